@@ -1,0 +1,82 @@
+"""``python -m derive``: regenerate generated/<model>/model.json and equations.md, or check them."""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import importlib.util
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from derive import audit, registry, report, serialise
+from derive.engine import derive
+
+
+def write_model(name: str, out: Path) -> float:
+    """Derive one model into ``out/<name>/``; return the seconds it took."""
+    t0 = time.perf_counter()
+    model = registry.load(name)
+    derived = derive(model)
+    rows = audit.run(derived)
+    inputs = {"model_file": registry.model_file(name)}
+    spec = importlib.util.find_spec(f"derive.audits.{name}")
+    if spec is not None and spec.origin is not None:
+        inputs["audit_file"] = Path(spec.origin)
+    doc = serialise.to_json(derived, rows, inputs=inputs)
+    folder = out / name
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "model.json").write_text(serialise.dumps(doc), encoding="utf-8")
+    md = report.render(derived, rows, input_sha256=doc["input_sha256"]["model_file"])
+    (folder / "equations.md").write_text(md, encoding="utf-8")
+    return time.perf_counter() - t0
+
+
+def check(names: list[str], committed: Path) -> int:
+    """Regenerate into a temporary folder and diff against ``committed``; 0 when byte-identical."""
+    bad = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in names:
+            write_model(name, Path(tmp))
+            for fname in ("model.json", "equations.md"):
+                new = (Path(tmp) / name / fname).read_text(encoding="utf-8")
+                old_path = committed / name / fname
+                old = old_path.read_text(encoding="utf-8") if old_path.exists() else ""
+                if new != old:
+                    bad += 1
+                    diff = difflib.unified_diff(old.splitlines(), new.splitlines(), str(old_path),
+                                                f"regenerated/{name}/{fname}", lineterm="", n=1)
+                    print("\n".join(list(diff)[:40]))
+    if bad:
+        print(f"\n{bad} generated file(s) differ from a fresh derivation. If the change is intended, update "
+              "them with `make derive` and commit generated/.")
+    return 1 if bad else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point."""
+    if os.environ.get("PYTHONHASHSEED") != "0":
+        # SymPy's simplification order can follow Python's string hashes; fix them so output is reproducible.
+        env = {**os.environ, "PYTHONHASHSEED": "0"}
+        return subprocess.run([sys.executable, "-m", "derive", *(argv or sys.argv[1:])], env=env,
+                              check=False).returncode
+    ap = argparse.ArgumentParser(prog="python -m derive", description=__doc__)
+    ap.add_argument("models", nargs="*", help=f"models to derive (default: all of {registry.available()})")
+    g = ap.add_mutually_exclusive_group(required=True)
+    g.add_argument("--out", type=Path, help="write generated/<model>/ under this folder")
+    g.add_argument("--check", type=Path, help="compare a fresh derivation with this folder")
+    args = ap.parse_args(argv)
+    names = args.models or registry.available()
+    if args.check is not None:
+        return check(names, args.check)
+    for name in names:
+        seconds = write_model(name, args.out)
+        print(f"derive {name}: {seconds:.1f} s -> {args.out / name}/model.json, equations.md")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,65 @@
+"""The paper audit: each printed equation a model lists, checked against the derivation.
+
+The verdict is computed, never declared: an entry agrees when ``derived − printed`` simplifies to zero (or when
+the entry's own ``compare`` says so). A discrepancy without a note is refused, so the report always says why.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from derive.engine import DerivedModel
+from derive.latex import tex
+from derive.errors import AuditError
+from derive.model import PaperEquation
+
+
+@dataclass(frozen=True)
+class AuditRow:
+    """One line of the audit table."""
+
+    label: str
+    agrees: bool
+    printed: str
+    derived: str
+    note: str
+
+    @property
+    def verdict(self) -> str:
+        """'agrees' or 'differs'."""
+        return "agrees" if self.agrees else "differs"
+
+
+def _is_zero(e: sp.Basic) -> bool:
+    if isinstance(e, sp.MatrixBase):
+        return all(_is_zero(x) for x in e)
+    e = sp.expand(sp.sympify(e))
+    if e == 0:
+        return True
+    return bool(sp.simplify(sp.trigsimp(e)) == 0)
+
+
+def check(entry: PaperEquation, derived: DerivedModel) -> AuditRow:
+    """Evaluate one audit entry."""
+    value = entry.derived(derived)
+    printed = entry.printed
+    if isinstance(value, sp.MatrixBase) != isinstance(printed, sp.MatrixBase) or (
+        isinstance(value, sp.MatrixBase) and value.shape != printed.shape
+    ):
+        raise AuditError(f"audit entry {entry.label!r}: the printed and derived values have different shapes; "
+                         "transcribe the printed matrix with the shape the derivation gives")
+    if entry.compare is not None:
+        agrees = bool(entry.compare(value, printed))
+    else:
+        agrees = _is_zero(value - printed)
+    if not agrees and not entry.note:
+        raise AuditError(f"audit entry {entry.label!r} differs from the derivation but has no note; say why it "
+                         "differs and what it changes")
+    return AuditRow(entry.label, agrees, tex(printed), tex(value), entry.note)
+
+
+def run(derived: DerivedModel) -> list[AuditRow]:
+    """Evaluate every audit entry of the derived model, in declaration order."""
+    return [check(e, derived) for e in derived.model.audit]

@@ -1,0 +1,381 @@
+"""The generic constrained-Lagrangian engine: a :class:`MechanicalModel` in, a :class:`DerivedModel` out.
+
+Nothing here knows which model it derives. Equation numbers refer to seed 001 (Nakashima), whose notation the
+engine follows: M(q)q̈ + h(q, q̇) + F_g(q) = −Aᵀλ + B u + Q (eq. 20), λ from eq. 21, q̇ = S ẋ_c (eq. 27),
+M_c ẍ_c + C_c ẋ_c + F_gc = B_c u (eq. 30).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from derive.errors import (
+    ConstraintNullSpaceError,
+    DimensionError,
+    ModelError,
+    NotAnEquilibriumError,
+    SingularMassMatrixError,
+    UnboundSymbolError,
+)
+from derive.model import MechanicalModel, acceleration_of, velocity_of
+
+
+def _poly_simp(e: sp.Expr) -> sp.Expr:
+    e = sp.expand(e)
+    return sp.trigsimp(e) if e.has(sp.sin, sp.cos) else e
+
+
+#: Expressions with more operations than this are kept as they are: trigonometric simplification of large
+#: rational expressions costs minutes and rarely shrinks them; the C printer's CSE handles their repetition.
+SIMPLIFY_OPS_LIMIT = 400
+
+
+def simp(e: sp.Expr) -> sp.Expr:
+    """The engine's canonical simplification of one scalar expression (deterministic for a given SymPy).
+
+    Numerator and denominator are simplified apart: expanding a nested fraction whole is what makes SymPy slow.
+    """
+    e = sp.sympify(e)
+    if sp.count_ops(e) > SIMPLIFY_OPS_LIMIT:
+        return e
+    e = sp.together(e)
+    num, den = sp.fraction(e)
+    num, den = _poly_simp(num), _poly_simp(den)
+    if num == 0:
+        return sp.Integer(0)
+    return sp.factor_terms(sp.cancel(num / den)) if den != 1 else sp.factor_terms(num)
+
+
+def simp_matrix(m: sp.Matrix) -> sp.Matrix:
+    """Apply :func:`simp` to every entry."""
+    return m.applyfunc(simp)
+
+
+def solve_linear(M: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
+    """M⁻¹b by the adjugate over a once-simplified determinant (small dense symbolic M)."""
+    if M.is_diagonal():
+        return simp_matrix(sp.Matrix(b.rows, b.cols, lambda i, j: b[i, j] / M[i, i]))
+    det = simp(M.det(method="berkowitz"))
+    adj = simp_matrix(M.adjugate(method="berkowitz"))
+    return (adj * b).applyfunc(lambda e: simp(e / det))
+
+
+@dataclass(frozen=True)
+class Linearisation:
+    """ẋ ≈ A δx + B δu, y ≈ C δx + D δu about (x_eq, u_eq): the exact Jacobian of the nonlinear right-hand side.
+
+    ``mass`` and ``stiffness`` give the second-order form M δẍ + D_v δẋ + K δx = B₂ δu of the same linearisation
+    (what seed 001 eq. 33 calls M̄_c and K̄_c), with ``stiffness = ∂(F_gc − B_c u − Q_c)/∂x_c`` at the point.
+    """
+
+    state: tuple[sp.Symbol, ...]
+    inputs: tuple[sp.Symbol, ...]
+    outputs: tuple[str, ...]
+    x_eq: sp.Matrix
+    u_eq: sp.Matrix
+    A: sp.Matrix
+    B: sp.Matrix
+    C: sp.Matrix
+    D: sp.Matrix
+    mass: sp.Matrix
+    damping: sp.Matrix
+    stiffness: sp.Matrix
+    input_matrix: sp.Matrix
+
+
+@dataclass(frozen=True)
+class DerivedModel:
+    """Everything the engine derives from one model. Matrices are exact SymPy expressions.
+
+    Full model (coordinates q, velocities q̇): ``M``, ``coriolis`` (C(q, q̇), Christoffel form), ``h = C q̇``,
+    ``F_g = ∂V/∂q``, ``Q`` (dissipation), ``B``, ``A``, ``Adot_qdot``, ``lam`` (eq. 21), ``q_ddot`` (explicit,
+    multipliers substituted), ``constraint_forces`` (frame name → Rᵀλ, eq. 45), ``energy``.
+
+    Reduced model (control variables x_c; x_c = q and S = I when the model declares none): ``S``, ``S_dot``,
+    ``AS`` (the simplified product, the proof of eq. 28), ``M_c``, ``C_c``, ``F_gc``, ``B_c``, ``Q_c``,
+    ``xc_ddot`` (explicit reduced ODE), ``energy_c``.
+    """
+
+    model: MechanicalModel
+    q: tuple[sp.Symbol, ...]
+    qd: tuple[sp.Symbol, ...]
+    u: tuple[sp.Symbol, ...]
+    M: sp.Matrix
+    coriolis: sp.Matrix
+    h: sp.Matrix
+    F_g: sp.Matrix
+    Q: sp.Matrix
+    B: sp.Matrix
+    A: sp.Matrix
+    Adot_qdot: sp.Matrix
+    lam: sp.Matrix
+    q_ddot: sp.Matrix
+    constraint_forces: dict[str, sp.Matrix]
+    energy: sp.Expr
+    x: tuple[sp.Symbol, ...]
+    xd: tuple[sp.Symbol, ...]
+    q_of_x: sp.Matrix
+    S: sp.Matrix
+    S_dot: sp.Matrix
+    AS: sp.Matrix
+    M_c: sp.Matrix
+    C_c: sp.Matrix
+    F_gc: sp.Matrix
+    B_c: sp.Matrix
+    Q_c: sp.Matrix
+    xc_ddot: sp.Matrix
+    energy_c: sp.Expr
+    linearisation: Linearisation | None
+
+    @property
+    def has_control_variables(self) -> bool:
+        """Whether the model declared control variables (otherwise the reduced model is the full one)."""
+        return self.model.control is not None
+
+    def reduced_residual(self) -> sp.Matrix:
+        """r(x_c, ẋ_c, u) = B_c u + Q_c − C_c ẋ_c − F_gc, so that M_c ẍ_c = r (eq. 30)."""
+        xd = sp.Matrix(self.xd)
+        return self.B_c * sp.Matrix(self.u) + self.Q_c - self.C_c * xd - self.F_gc
+
+
+def _check_shape(what: str, m: sp.Matrix, expected: tuple[int, int], fix: str = "") -> None:
+    if m.shape != expected:
+        raise DimensionError(what, expected=expected, actual=tuple(m.shape), fix=fix)
+
+
+def _check_bound(where: str, e: sp.Basic, allowed: set[sp.Symbol]) -> None:
+    free = {s for s in e.free_symbols if isinstance(s, sp.Symbol)}
+    extra = sorted(s.name for s in free - allowed)
+    if extra:
+        raise UnboundSymbolError(where, extra)
+
+
+def _time_derivative(m: sp.Matrix, coords: tuple[sp.Symbol, ...], vels: tuple[sp.Symbol, ...]) -> sp.Matrix:
+    """d/dt of an expression of ``coords`` along ``vels``: Σ ∂m/∂c · ċ."""
+    out = sp.zeros(*m.shape)
+    for c, v in zip(coords, vels, strict=True):
+        out += m.diff(c) * v
+    return out
+
+
+def _christoffel_coriolis(M: sp.Matrix, q: tuple[sp.Symbol, ...], qd: tuple[sp.Symbol, ...]) -> sp.Matrix:
+    """C(q, q̇) with C_ij = Σ_k Γ_ijk q̇_k, so that Ṁ − 2C is skew-symmetric."""
+    n = len(q)
+    C = sp.zeros(n, n)
+    for i in range(n):
+        for j in range(n):
+            C[i, j] = simp(
+                sum(
+                    (sp.Rational(1, 2) * (M[i, j].diff(q[k]) + M[i, k].diff(q[j]) - M[j, k].diff(q[i])) * qd[k]
+                     for k in range(n)),
+                    sp.Integer(0),
+                )
+            )
+    return C
+
+
+def _validate(model: MechanicalModel) -> None:
+    n, k = len(model.q), len(model.inputs)
+    if len(model.qd) != n:
+        raise DimensionError("qd", expected=(n,), actual=(len(model.qd),), fix="give one velocity per coordinate")
+    _check_shape("B", model.B, (n, k), "B maps the inputs u to one generalised force per coordinate")
+    if model.dissipation is not None:
+        _check_shape("dissipation", model.dissipation, (n, 1))
+    if model.constraints_A is not None and model.constraints_phi is not None:
+        raise ModelError("give the constraints either as A(q) or as φ(q), not both")
+    if model.constraints_A is not None and model.constraints_A.shape[1] != n:
+        raise DimensionError("constraints_A", expected=(model.constraints_A.shape[0], n),
+                             actual=tuple(model.constraints_A.shape), fix="A needs one column per coordinate")
+    if model.constraints_phi is not None and model.constraints_phi.shape[1] != 1:
+        raise DimensionError("constraints_phi", expected=(model.constraints_phi.shape[0], 1),
+                             actual=tuple(model.constraints_phi.shape), fix="φ(q) is a column vector")
+    params = set(model.parameter_symbols)
+    q_syms, qd_syms, u_syms = set(model.q), set(model.qd), set(model.inputs)
+    config = params | q_syms
+    phase = config | qd_syms
+    _check_bound("the kinetic energy T", model.kinetic, phase)
+    _check_bound("the potential energy V", model.potential, config)
+    _check_bound("B", model.B, config)
+    if model.dissipation is not None:
+        _check_bound("the dissipation forces", model.dissipation, phase | u_syms)
+    for nm, m in (("A", model.constraints_A), ("φ", model.constraints_phi)):
+        if m is not None:
+            _check_bound(f"the constraints {nm}", m, config)
+    for fname, R in model.constraint_frames.items():
+        _check_bound(f"the constraint frame {fname!r}", R, config)
+    for p in model.parameters:
+        _check_bound(f"the value of parameter {p.symbol.name}", sp.sympify(p.value), params)
+    if model.control is not None:
+        cv = model.control
+        _check_shape("control.q_of_x", cv.q_of_x, (n, 1), "q(x_c) gives every coordinate")
+        _check_bound("the control-variable map q(x_c)", cv.q_of_x, params | set(cv.x))
+    state = set(model.control.x) if model.control is not None else q_syms
+    state_v = {velocity_of(s) for s in state}
+    for oname, y in model.outputs.items():
+        _check_bound(f"output {oname!r}", y, params | state | state_v)
+    m_constraints = (model.constraints_A if model.constraints_A is not None else model.constraints_phi)
+    if m_constraints is not None and model.control is not None:
+        expected_dof = n - m_constraints.shape[0]
+        if len(model.control.x) != expected_dof:
+            raise DimensionError(
+                "control variables x_c", expected=(expected_dof,), actual=(len(model.control.x),),
+                fix=f"{n} coordinates with {m_constraints.shape[0]} constraints leave {expected_dof} degrees of "
+                    "freedom: declare that many control variables",
+            )
+    if model.operating_point is not None:
+        op = model.operating_point
+        needed = [*sorted(state, key=sp.default_sort_key), *sorted(state_v, key=sp.default_sort_key)]
+        missing = [s.name for s in needed if s not in op.state]
+        missing += [s.name for s in model.inputs if s not in op.inputs]
+        if missing:
+            raise ModelError(f"the operating point gives no value for {', '.join(missing)}; give every state "
+                             "coordinate, velocity and input a value")
+        for s, v in [*op.state.items(), *op.inputs.items()]:
+            _check_bound(f"the operating value of {s}", sp.sympify(v), params)
+
+
+def _require_nonsingular(what: str, M: sp.Matrix, where: str, model: MechanicalModel) -> None:
+    """Refuse a matrix that is singular for every state, tested at seeded random states and the default parameters.
+
+    A symbolic determinant of a dense trigonometric matrix is slow to simplify; an identically singular matrix is
+    singular at every point, so three random points decide it (with probability one) in milliseconds.
+    """
+    import numpy as np
+
+    values = model.parameter_values()
+    syms = sorted(M.free_symbols - set(values), key=sp.default_sort_key)
+    f = sp.lambdify(syms, M.subs(values), modules="numpy")
+    rng = np.random.default_rng(20261213)
+    for _ in range(3):
+        Mn = np.array(f(*rng.uniform(-1.0, 1.0, len(syms))), dtype=float)
+        sv = np.linalg.svd(Mn, compute_uv=False)
+        if sv[-1] > 1e-12 * max(sv[0], 1e-300):
+            return
+    _, sv, vt = np.linalg.svd(Mn)
+    direction = ", ".join(f"{v:+.3g}" for v in vt[-1])
+    raise SingularMassMatrixError(
+        f"the {what} is singular ({where}): at random states its singular values are "
+        f"{', '.join(f'{v:.3g}' for v in sv)}, with null direction [{direction}]. A coordinate has no inertia "
+        "(a massless body, or a coordinate the kinetic energy does not contain); give it a mass or inertia, or "
+        "remove the coordinate"
+    )
+
+
+def _linearise(model: MechanicalModel, x: tuple[sp.Symbol, ...], xd: tuple[sp.Symbol, ...],
+               u: tuple[sp.Symbol, ...], M_c: sp.Matrix, residual: sp.Matrix) -> Linearisation | None:
+    op = model.operating_point
+    if op is None:
+        return None
+    subs = {s: sp.sympify(v) for s, v in [*op.state.items(), *op.inputs.items()]}
+    at_eq = residual.subs(subs).applyfunc(sp.simplify)
+    vel_nonzero = [s for s in xd if sp.simplify(sp.sympify(op.state[s])) != 0]
+    if vel_nonzero or any(e != 0 for e in at_eq):
+        res = [(f"{acceleration_of(s).name} (M_c·ẍ_c)", str(e)) for s, e in zip(x, at_eq, strict=True) if e != 0]
+        res += [(f"{s.name}", "nonzero velocity") for s in vel_nonzero]
+        raise NotAnEquilibriumError(res)
+    n = len(x)
+    M0 = simp_matrix(M_c.subs(subs))
+    K = simp_matrix(-residual.jacobian(sp.Matrix(x)).subs(subs))
+    Dv = simp_matrix(-residual.jacobian(sp.Matrix(xd)).subs(subs))
+    B2 = simp_matrix(residual.jacobian(sp.Matrix(u)).subs(subs))
+    M0inv = solve_linear(M0, sp.eye(n))
+    A = sp.zeros(2 * n, 2 * n)
+    A[:n, n:] = sp.eye(n)
+    A[n:, :n] = simp_matrix(-M0inv * K)
+    A[n:, n:] = simp_matrix(-M0inv * Dv)
+    Bl = sp.zeros(2 * n, len(u))
+    Bl[n:, :] = simp_matrix(M0inv * B2)
+    X = sp.Matrix([*x, *xd])
+    names = tuple(model.outputs)
+    Y = sp.Matrix([model.outputs[k] for k in names]) if names else sp.zeros(0, 1)
+    C = simp_matrix(Y.jacobian(X).subs(subs)) if names else sp.zeros(0, 2 * n)
+    D = simp_matrix(Y.jacobian(sp.Matrix(u)).subs(subs)) if names else sp.zeros(0, len(u))
+    return Linearisation(
+        state=tuple(X), inputs=u, outputs=names,
+        x_eq=X.subs(subs), u_eq=sp.Matrix(u).subs(subs),
+        A=A, B=Bl, C=C, D=D, mass=M0, damping=Dv, stiffness=K, input_matrix=B2,
+    )
+
+
+def derive(model: MechanicalModel) -> DerivedModel:
+    """Derive the full and reduced equations of motion, multipliers, energy and linearisation of ``model``.
+
+    Raises a :class:`~derive.errors.ModelError` subclass naming the cause when the declaration is inconsistent.
+    """
+    _validate(model)
+    q, qd, u = model.q, model.qd, model.inputs
+    n = len(q)
+    qv, qdv, uv = sp.Matrix(q), sp.Matrix(qd), sp.Matrix(u)
+    T, V = sp.sympify(model.kinetic), sp.sympify(model.potential)
+
+    # Full model, eq. 20: M q̈ + C q̇ + F_g = −Aᵀλ + B u + Q.
+    M = simp_matrix(sp.hessian(T, qd))
+    if simp(T - (qdv.T * M * qdv)[0] / 2) != 0:
+        raise ModelError("the kinetic energy is not a quadratic form in the velocities; write T = ½ q̇ᵀM(q)q̇")
+    _require_nonsingular("mass matrix M(q)", M, "for all q", model)
+    coriolis = _christoffel_coriolis(M, q, qd)
+    h = simp_matrix(coriolis * qdv)
+    F_g = simp_matrix(sp.Matrix([V.diff(s) for s in q]))
+    Q = model.dissipation if model.dissipation is not None else sp.zeros(n, 1)
+    B = model.B
+    if model.constraints_phi is not None:
+        A = simp_matrix(model.constraints_phi.jacobian(qv))
+    elif model.constraints_A is not None:
+        A = model.constraints_A
+    else:
+        A = sp.zeros(0, n)
+    m = A.shape[0]
+    generalised = B * uv + Q - h - F_g
+    if m:
+        A = simp_matrix(A)
+        Adot_qdot = simp_matrix(_time_derivative(A, q, qd) * qdv)
+        MinvAT = solve_linear(M, A.T)
+        Minvg = solve_linear(M, generalised)
+        G = simp_matrix(A * MinvAT)
+        _require_nonsingular("constraint matrix A M⁻¹ Aᵀ", G, "the constraints are dependent", model)
+        lam = solve_linear(G, simp_matrix(A * Minvg + Adot_qdot))  # eq. 21
+        q_ddot = simp_matrix(Minvg - MinvAT * lam)
+    else:
+        Adot_qdot = sp.zeros(0, 1)
+        lam = sp.zeros(0, 1)
+        q_ddot = solve_linear(M, generalised)
+    frames = {name: simp_matrix(R.T * lam) for name, R in sorted(model.constraint_frames.items())}
+    energy = simp(T + V)
+
+    # Reduced model, eqs 27–30.
+    if model.control is not None:
+        x = model.control.x
+        q_of_x = model.control.q_of_x
+    elif m:
+        raise ModelError("a constrained model needs control variables x_c with q = q(x_c) for its reduced model "
+                         "and linearisation; declare ControlVariables")
+    else:
+        x, q_of_x = q, qv
+    xd = tuple(velocity_of(s) for s in x)
+    xdv = sp.Matrix(xd)
+    S = simp_matrix(q_of_x.jacobian(sp.Matrix(x)))
+    S_dot = simp_matrix(_time_derivative(S, x, xd))
+    to_x = {**dict(zip(q, q_of_x, strict=True)), **dict(zip(qd, S * xdv, strict=True))}
+    AS = simp_matrix(A.subs(to_x) * S) if m else sp.zeros(0, len(x))
+    nonzero = [(i, j, str(AS[i, j])) for i in range(AS.rows) for j in range(AS.cols) if AS[i, j] != 0]
+    if nonzero:
+        raise ConstraintNullSpaceError(nonzero)
+    Mx = M.subs(to_x)
+    M_c = simp_matrix(S.T * Mx * S)
+    _require_nonsingular("reduced mass matrix M_c = SᵀMS", M_c, "S has dependent columns", model)
+    C_c = simp_matrix(S.T * (Mx * S_dot + coriolis.subs(to_x) * S))
+    F_gc = simp_matrix(S.T * F_g.subs(to_x))
+    B_c = simp_matrix(S.T * B.subs(to_x))
+    Q_c = simp_matrix(S.T * Q.subs(to_x))
+    residual = B_c * uv + Q_c - C_c * xdv - F_gc
+    xc_ddot = solve_linear(M_c, residual)
+    energy_c = simp(energy.subs(to_x))
+    lin = _linearise(model, x, xd, u, M_c, residual)
+    return DerivedModel(
+        model=model, q=q, qd=qd, u=u, M=M, coriolis=coriolis, h=h, F_g=F_g, Q=Q, B=B, A=A,
+        Adot_qdot=Adot_qdot, lam=lam, q_ddot=q_ddot, constraint_forces=frames, energy=energy,
+        x=x, xd=xd, q_of_x=q_of_x, S=S, S_dot=S_dot, AS=AS, M_c=M_c, C_c=C_c, F_gc=F_gc, B_c=B_c, Q_c=Q_c,
+        xc_ddot=xc_ddot, energy_c=energy_c, linearisation=lin,
+    )

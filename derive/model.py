@@ -1,0 +1,178 @@
+"""The declaration of a mechanical model: what a model file builds and the engine reads.
+
+A model file under ``derive/models/`` builds one :class:`MechanicalModel` in a function ``model()``. Everything the
+engine derives follows from these fields; the engine never looks at the model's name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import sympy as sp
+
+if TYPE_CHECKING:
+    from derive.engine import DerivedModel
+
+
+def coordinates(names: str) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...]]:
+    """Real symbols for generalised coordinates and their velocities (``<name>_dot``)."""
+    q = tuple(sp.symbols(names, real=True, seq=True))
+    qd = tuple(sp.Symbol(f"{s.name}_dot", real=True) for s in q)
+    return q, qd
+
+
+def velocity_of(s: sp.Symbol) -> sp.Symbol:
+    """The velocity symbol that :func:`coordinates` pairs with ``s``."""
+    return sp.Symbol(f"{s.name}_dot", real=True)
+
+
+def acceleration_of(s: sp.Symbol) -> sp.Symbol:
+    """The acceleration symbol the engine uses for ``s`` (``<name>_ddot``)."""
+    return sp.Symbol(f"{s.name}_ddot", real=True)
+
+
+def rotation(phi: sp.Expr) -> sp.Matrix:
+    """Planar rotation matrix R(φ) (seed 001 eq. 2)."""
+    return sp.Matrix([[sp.cos(phi), -sp.sin(phi)], [sp.sin(phi), sp.cos(phi)]])
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A named physical parameter with its default value, unit and meaning.
+
+    ``value`` is a number, or an expression in other parameters (``J_F = m_F l_F²/12``); ``source`` says where the
+    value comes from (the paper's section, or why it was chosen where the paper gives none).
+    """
+
+    symbol: sp.Symbol
+    value: float | sp.Expr
+    unit: str
+    meaning: str
+    source: str = ""
+
+
+def parameter(name: str, value: float | sp.Expr, unit: str, meaning: str, source: str = "", *,
+              positive: bool = True) -> Parameter:
+    """A real parameter symbol (positive unless told otherwise) with its metadata."""
+    sym = sp.Symbol(name, positive=True) if positive else sp.Symbol(name, real=True)
+    return Parameter(sym, value, unit, meaning, source)
+
+
+@dataclass(frozen=True)
+class ControlVariables:
+    """Control variables x_c with q = q(x_c) (seed 001 eqs 22–24); the engine derives S = ∂q/∂x_c (eq. 27)."""
+
+    x: tuple[sp.Symbol, ...]
+    q_of_x: sp.Matrix
+    meaning: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class PaperEquation:
+    """One printed equation (or matrix entry) of a paper, checked against the derivation.
+
+    ``derived`` computes the engine's counterpart from the derived model; ``printed`` is the expression as the paper
+    prints it, transcribed literally (typos included). The verdict is computed: ``simplify(derived - printed)``.
+    ``note`` says why they differ and what it changes; it is required whenever they do.
+    ``compare`` may replace the default symbolic difference (for example a numerical check of a special function).
+    """
+
+    label: str
+    printed: sp.Expr | sp.Matrix
+    derived: Callable[[DerivedModel], sp.Expr | sp.Matrix]
+    note: str = ""
+    compare: Callable[[sp.Expr | sp.Matrix, sp.Expr | sp.Matrix], bool] | None = None
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """State and input about which the model is linearised.
+
+    ``state`` maps each coordinate (of x_c when control variables are declared, otherwise of q) and velocity to
+    its value; ``inputs`` maps each input to its value (an expression in the parameters, such as gravity
+    compensation, seed 001 eq. 34).
+    """
+
+    state: Mapping[sp.Symbol, sp.Expr | float]
+    inputs: Mapping[sp.Symbol, sp.Expr | float]
+
+
+@dataclass(frozen=True)
+class MechanicalModel:
+    """A constrained Lagrangian system, as declared in one model file.
+
+    Attributes:
+        name: identifier, used for the output folder and C symbol prefix.
+        title: a human title for reports.
+        source: the paper the model comes from.
+        parameters: physical parameters.
+        q, qd: generalised coordinates and their velocities (see :func:`coordinates`).
+        kinetic, potential: T(q, q̇) and V(q).
+        inputs: the input vector u.
+        B: the input matrix: generalised force B(q)·u.
+        dissipation: further generalised forces Q(q, q̇), for example viscous damping; zero by default.
+        constraints_A: velocity constraints A(q)·q̇ = 0 (m×n), or None.
+        constraints_phi: holonomic constraints φ(q) = 0 (m×1), differentiated to A = ∂φ/∂q; or None.
+        constraint_frames: name → rotation R(q) so that the constraint force in that frame is Rᵀλ (001 eq. 45).
+        control: control variables with q = q(x_c), or None.
+        outputs: name → expression of the state (x_c, ẋ_c when control variables are declared, else q, q̇).
+        operating_point: where to linearise, or None.
+        notes: free text for the report: modelling choices and values chosen where the paper is silent.
+        audit: printed equations of the paper to check against the derivation.
+    """
+
+    name: str
+    title: str
+    source: str
+    parameters: tuple[Parameter, ...]
+    q: tuple[sp.Symbol, ...]
+    qd: tuple[sp.Symbol, ...]
+    kinetic: sp.Expr
+    potential: sp.Expr
+    inputs: tuple[sp.Symbol, ...]
+    B: sp.Matrix
+    dissipation: sp.Matrix | None = None
+    constraints_A: sp.Matrix | None = None
+    constraints_phi: sp.Matrix | None = None
+    constraint_frames: Mapping[str, sp.Matrix] = field(default_factory=dict)
+    control: ControlVariables | None = None
+    outputs: Mapping[str, sp.Expr] = field(default_factory=dict)
+    operating_point: OperatingPoint | None = None
+    notes: tuple[str, ...] = ()
+    audit: tuple[PaperEquation, ...] = ()
+
+    def symbol(self, name: str) -> sp.Symbol:
+        """The declared symbol called ``name``: a parameter, coordinate, velocity, input or control variable."""
+        pool = [*self.parameter_symbols, *self.q, *self.qd, *self.inputs]
+        if self.control is not None:
+            pool += [*self.control.x, *(velocity_of(s) for s in self.control.x)]
+        for s in pool:
+            if s.name == name:
+                return s
+        raise KeyError(f"model {self.name!r} declares no symbol {name!r}")
+
+    @property
+    def parameter_symbols(self) -> tuple[sp.Symbol, ...]:
+        """The parameters' symbols, in declaration order."""
+        return tuple(p.symbol for p in self.parameters)
+
+    def parameter_values(self) -> dict[sp.Symbol, float]:
+        """Default numeric values of every parameter, resolving values given as expressions of others."""
+        raw = {p.symbol: sp.sympify(p.value) for p in self.parameters}
+        resolved: dict[sp.Symbol, float] = {}
+        for _ in range(len(raw) + 1):
+            for s, v in raw.items():
+                if s in resolved:
+                    continue
+                v2 = v.subs(resolved)
+                if not v2.free_symbols:
+                    resolved[s] = float(v2)
+            if len(resolved) == len(raw):
+                return resolved
+        missing = sorted(str(s) for s in raw if s not in resolved)
+        raise ValueError(
+            f"parameter values of {', '.join(missing)} depend on undeclared symbols or on each other in a "
+            "cycle; give each a number or an expression of other parameters"
+        )

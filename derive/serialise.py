@@ -1,0 +1,109 @@
+"""model.json: the derive stage's artefact, exact (``sympy.srepr``), sorted, with the hash of its inputs."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+import sympy as sp
+
+from derive.audit import AuditRow
+from derive.engine import DerivedModel
+
+FORMAT_VERSION = 1
+
+
+def sha256_file(path: Path) -> str:
+    """Hex SHA-256 of a file's bytes."""
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def engine_sha256() -> str:
+    """One hash over the engine's sources (every derive/*.py, sorted by name), so a changed engine shows."""
+    h = hashlib.sha256()
+    for p in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(p.name.encode() + b"\0" + p.read_bytes())
+    return h.hexdigest()
+
+
+def ex(e: sp.Basic) -> str:
+    """Exact text of an expression or matrix; matrices are made immutable so the text does not depend on it."""
+    if isinstance(e, sp.MatrixBase):
+        e = sp.ImmutableMatrix(e)
+    return sp.srepr(e)
+
+
+_NAMESPACE: dict[str, Any] = {}
+exec("from sympy import *", _NAMESPACE)  # noqa: S102 - the names srepr text refers to
+
+
+def load_expr(text: str) -> Any:
+    """Inverse of :func:`ex`: the exact expression or matrix back from its srepr text."""
+    return eval(text, dict(_NAMESPACE))  # noqa: S307 - srepr text written by this module
+
+
+def to_json(d: DerivedModel, audit: list[AuditRow], *, inputs: dict[str, Path]) -> dict[str, Any]:
+    """The JSON document of a derived model."""
+    m = d.model
+    lin = d.linearisation
+    doc: dict[str, Any] = {
+        "format_version": FORMAT_VERSION,
+        "generator": {"module": "derive", "sympy": sp.__version__, "engine_sha256": engine_sha256()},
+        "input_sha256": {k: sha256_file(p) for k, p in sorted(inputs.items())},
+        "model": {"name": m.name, "title": m.title, "source": m.source, "notes": list(m.notes)},
+        "parameters": {
+            p.symbol.name: {"symbol": ex(p.symbol), "value": ex(sp.sympify(p.value)),
+                            "numeric": m.parameter_values()[p.symbol], "unit": p.unit, "meaning": p.meaning,
+                            "source": p.source}
+            for p in m.parameters
+        },
+        "q": [ex(s) for s in d.q],
+        "qd": [ex(s) for s in d.qd],
+        "u": [ex(s) for s in d.u],
+        "x_c": [ex(s) for s in d.x],
+        "xd_c": [ex(s) for s in d.xd],
+        "control_variables_declared": d.has_control_variables,
+        "outputs": {k: ex(v) for k, v in m.outputs.items()},
+        "T": ex(m.kinetic),
+        "V": ex(m.potential),
+        "M": ex(d.M),
+        "coriolis": ex(d.coriolis),
+        "h": ex(d.h),
+        "F_g": ex(d.F_g),
+        "Q": ex(d.Q),
+        "B": ex(d.B),
+        "A": ex(d.A),
+        "Adot_qdot": ex(d.Adot_qdot),
+        "lambda": ex(d.lam),
+        "constraint_frames": {k: ex(v) for k, v in m.constraint_frames.items()},
+        "energy": ex(d.energy),
+        "q_of_x": ex(d.q_of_x),
+        "S": ex(d.S),
+        "S_dot": ex(d.S_dot),
+        "AS": ex(d.AS),
+        "M_c": ex(d.M_c),
+        "C_c": ex(d.C_c),
+        "F_gc": ex(d.F_gc),
+        "B_c": ex(d.B_c),
+        "Q_c": ex(d.Q_c),
+        "xc_ddot": ex(d.xc_ddot),
+        "energy_c": ex(d.energy_c),
+        "audit": [{"label": r.label, "verdict": r.verdict, "printed": r.printed, "derived": r.derived,
+                   "note": r.note} for r in audit],
+    }
+    if lin is not None:
+        doc["linearisation"] = {
+            "state": [ex(s) for s in lin.state], "inputs": [ex(s) for s in lin.inputs],
+            "outputs": list(lin.outputs), "x_eq": ex(lin.x_eq), "u_eq": ex(lin.u_eq),
+            "A": ex(lin.A), "B": ex(lin.B), "C": ex(lin.C), "D": ex(lin.D),
+            "mass": ex(lin.mass), "damping": ex(lin.damping), "stiffness": ex(lin.stiffness),
+            "input_matrix": ex(lin.input_matrix),
+        }
+    return doc
+
+
+def dumps(doc: dict[str, Any]) -> str:
+    """Canonical JSON text: sorted keys, two-space indent, UTF-8, final newline; floats round-trip (repr)."""
+    return json.dumps(doc, sort_keys=True, indent=2, ensure_ascii=False) + "\n"
