@@ -5,15 +5,23 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 MODELS ?= ball_beam swing
+SYNTH_MODELS ?= ball_beam
+CODEGEN_MODELS ?= ball_beam
+C_DIR := generated/ball_beam/c
+C_BUILD := $(CURDIR)/build/ball_beam
 
-.PHONY: help venv derive check-generated test lint demo clean
+.PHONY: help venv derive synth codegen build sim demo test lint check-generated clang clean
 
 help:
-	@echo "make demo    set up, derive every model, print where the outputs are"
-	@echo "make test    set up, run pytest, ruff and mypy"
-	@echo "make derive  regenerate generated/<model>/model.json and equations.md (MODELS='$(MODELS)')"
-	@echo "make check-generated  regenerate into a temporary folder and diff against generated/"
-	@echo "make venv    create .venv from pyproject.toml"
+	@echo "make demo             set up, derive, synth, codegen, build, simulate and plot (outputs in build/)"
+	@echo "make test             set up, run pytest, ruff and mypy"
+	@echo "make derive           regenerate generated/<model>/model.json and equations.md ($(MODELS))"
+	@echo "make synth            regenerate generated/<model>/design.json and design.md ($(SYNTH_MODELS))"
+	@echo "make codegen          regenerate generated/<model>/c/ ($(CODEGEN_MODELS))"
+	@echo "make build            compile the generated C: gcc and clang, double and float, strict warnings"
+	@echo "make sim              run the closed-loop scenarios, write CSV, figures and metrics to build/<model>/"
+	@echo "make check-generated  regenerate every stage into a temporary folder and diff against generated/"
+	@echo "make venv             create .venv from pyproject.toml"
 
 # The virtual environment is rebuilt whenever pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -27,21 +35,42 @@ venv: $(STAMP)
 derive: $(STAMP)
 	$(PY) -m derive --out generated $(MODELS)
 
+synth: $(STAMP)
+	$(PY) -m synth --out generated $(SYNTH_MODELS)
+
+codegen: $(STAMP)
+	$(PY) -m codegen $(CODEGEN_MODELS)
+
+# clang is a system tool: installed here when absent (Debian package), never assumed.
+clang:
+	@command -v clang >/dev/null || { apt-get update -q && apt-get install -y -q clang; }
+
+build: $(STAMP) clang
+	$(MAKE) --no-print-directory -C $(C_DIR) BUILD=$(C_BUILD)/c CC=gcc
+	$(MAKE) --no-print-directory -C $(C_DIR) BUILD=$(C_BUILD)/c-f32 CC=gcc FLOAT=1
+	$(MAKE) --no-print-directory -C $(C_DIR) BUILD=$(C_BUILD)/c-clang CC=clang
+	$(MAKE) --no-print-directory -C $(C_DIR) BUILD=$(C_BUILD)/c-clang-f32 CC=clang FLOAT=1
+
+sim: build
+	$(PY) -m codegen.sim ball_beam
+
+demo: derive synth codegen build sim
+	@echo
+	@echo "equations and paper audit: generated/<model>/equations.md   gains: generated/ball_beam/design.md"
+	@echo "C sources: $(C_DIR)/   simulations, figures, metrics: build/ball_beam/"
+
 check-generated: $(STAMP)
 	$(PY) -m derive --check generated $(MODELS)
+	$(PY) -m synth --check generated $(SYNTH_MODELS)
+	$(PY) -m codegen --check $(CODEGEN_MODELS)
 
 lint: $(STAMP)
 	$(PY) -m ruff check derive synth codegen tests
 	$(PY) -m mypy
 
-test: $(STAMP)
+test: $(STAMP) clang
 	$(PY) -m pytest
 	$(MAKE) --no-print-directory lint
-
-demo: derive
-	@echo
-	@for m in $(MODELS); do echo "  generated/$$m/model.json     exact symbolic results"; \
-	  echo "  generated/$$m/equations.md   readable equations and the paper audit"; done
 
 clean:
 	rm -rf build

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import sympy as sp
 
 from derive.engine import DerivedModel
-from derive.latex import tex
 from derive.errors import AuditError
+from derive.latex import tex
 from derive.model import PaperEquation
 
 
@@ -51,7 +51,7 @@ def check(entry: PaperEquation, derived: DerivedModel) -> AuditRow:
         raise AuditError(f"audit entry {entry.label!r}: the printed and derived values have different shapes; "
                          "transcribe the printed matrix with the shape the derivation gives")
     if entry.compare is not None:
-        agrees = bool(entry.compare(value, printed))
+        agrees = bool(entry.compare(derived, value, printed))
     else:
         agrees = _is_zero(value - printed)
     if not agrees and not entry.note:

@@ -1,4 +1,4 @@
-"""LaTeX of engine expressions, with velocity symbols printed as dots (``phi_F_dot`` → \\dot{\\phi}_{F})."""
+r"""LaTeX of engine expressions, with velocity symbols printed as dots (``phi_F_dot`` → \\dot{\\phi}_{F})."""
 
 from __future__ import annotations
 

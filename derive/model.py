@@ -76,14 +76,16 @@ class PaperEquation:
     ``derived`` computes the engine's counterpart from the derived model; ``printed`` is the expression as the paper
     prints it, transcribed literally (typos included). The verdict is computed: ``simplify(derived - printed)``.
     ``note`` says why they differ and what it changes; it is required whenever they do.
-    ``compare`` may replace the default symbolic difference (for example a numerical check of a special function).
+    ``compare(d, derived, printed)`` may replace the default symbolic difference: for a printed equation in other
+    variables (evaluate it on the control-variable map) or an expression too large to simplify (compare at seeded
+    random points).
     """
 
     label: str
     printed: sp.Expr | sp.Matrix
     derived: Callable[[DerivedModel], sp.Expr | sp.Matrix]
     note: str = ""
-    compare: Callable[[sp.Expr | sp.Matrix, sp.Expr | sp.Matrix], bool] | None = None
+    compare: Callable[[DerivedModel, sp.Expr | sp.Matrix, sp.Expr | sp.Matrix], bool] | None = None
 
 
 @dataclass(frozen=True)

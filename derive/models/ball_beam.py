@@ -43,7 +43,7 @@ def model() -> MechanicalModel:
     p_Fx, p_Fy, phi_F, p_Ox, p_Oy, phi_O = q
     v_Fx, v_Fy, w_F, v_Ox, v_Oy, w_O = qd
     p_F, p_O = sp.Matrix([p_Fx, p_Fy]), sp.Matrix([p_Ox, p_Oy])
-    e_x, e_y = sp.Matrix([1, 0]), sp.Matrix([0, 1])
+    e_x = sp.Matrix([1, 0])
     R_F, R_O, R90 = rotation(phi_F), rotation(phi_O), rotation(sp.pi / 2)
 
     # Lagrangian, eq. 15.

@@ -1,0 +1,208 @@
+"""ctypes binding of a compiled generated library (``lib<model>.so``), NumPy in and out.
+
+The binding knows the C API's shape from model.json (sizes, parameter names), so it holds for any model the
+generator emits. Every function takes and returns float64 arrays; a float build converts at the boundary.
+"""
+
+from __future__ import annotations
+
+import ctypes as ct
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from codegen.artefacts import ModelArtefact
+
+_Arr = np.ndarray
+
+
+class Library:
+    """The plant and controller functions of one compiled model library."""
+
+    def __init__(self, path: Path, model: ModelArtefact, *, float_build: bool = False) -> None:
+        self.path = path
+        self.model = model
+        self.float_build = float_build
+        self._lib = ct.CDLL(str(path))
+        self._real: Any = ct.c_float if float_build else ct.c_double
+        self._np = np.float32 if float_build else np.float64
+        self.nq, self.nx, self.nu = len(model.q), len(model.x), len(model.u)
+        self.nl = model.matrix("A").rows
+        self.ny = len(model.outputs)
+        real = self._real
+        self._Params = type("Params", (ct.Structure,), {"_fields_": [(p.name, real) for p in model.parameters]})
+        self._Baum = type("Baumgarte", (ct.Structure,), {"_fields_": [("alpha", real), ("beta", real)]})
+        ny, nu, nxx = self.ny, self.nu, 2 * self.nx
+        self._ref_names = self._reference_fields()
+        cfg_fields: list[tuple[str, Any]] = [("K_F", real * nxx * nu), ("K_I", real * ny * nu), ("u_g", real * nu),
+                                             ("Ts", real)]
+        cfg_fields += [(n, real) for n in self._ref_names] + [("law", ct.c_int)]
+        self._Config = type("CtrlConfig", (ct.Structure,), {"_fields_": cfg_fields})
+        self._State = type("CtrlState", (ct.Structure,), {"_fields_": [("w", real * ny)]})
+        self.prefix = model.name
+
+    def _reference_fields(self) -> list[str]:
+        from codegen import models
+
+        return [s.name for s, *_ in models.load(self.model).reference_parameters]
+
+    def _fn(self, name: str) -> Any:
+        return getattr(self._lib, f"{self.prefix}_{name}")
+
+    def _buf(self, values: Any, n: int) -> Any:
+        a = np.ascontiguousarray(np.asarray(values, dtype=float).reshape(-1), dtype=self._np)
+        if a.size != n:
+            raise ValueError(f"expected {n} values, got {a.size}")
+        return a
+
+    def _out(self, n: int) -> _Arr:
+        return np.zeros(n, dtype=self._np)
+
+    @staticmethod
+    def _p(a: _Arr) -> Any:
+        return a.ctypes.data_as(ct.c_void_p)
+
+    # Parameters -------------------------------------------------------------------------------------------
+    def params(self, overrides: Mapping[str, float] | None = None) -> Any:
+        """The model's default parameters, with ``overrides`` applied (no derived update)."""
+        p = self._Params()
+        self._fn("params_default")(ct.byref(p))
+        for k, v in (overrides or {}).items():
+            setattr(p, k, v)
+        return p
+
+    def update_derived(self, p: Any) -> None:
+        """``<model>_params_update_derived``."""
+        self._fn("params_update_derived")(ct.byref(p))
+
+    def baumgarte(self, alpha: float, beta: float) -> Any:
+        """A Baumgarte gains struct."""
+        return self._Baum(alpha, beta)
+
+    def baumgarte_for_step(self, h: float) -> Any:
+        """The documented choice for step h."""
+        bg = self._Baum()
+        self._fn("baumgarte_for_step")(self._real(h), ct.byref(bg))
+        return bg
+
+    # Plant ------------------------------------------------------------------------------------------------
+    def _call(self, name: str, args: list[Any], n_out: int | list[int]) -> Any:
+        outs = [self._out(n) for n in ([n_out] if isinstance(n_out, int) else n_out)]
+        self._fn(name)(*args, *(self._p(o) for o in outs))
+        res = [o.astype(float) for o in outs]
+        return res[0] if isinstance(n_out, int) else res
+
+    def reduced_rhs(self, p: Any, x: Any, u: Any) -> _Arr:
+        """[ẋ_c; ẍ_c]."""
+        return self._call("reduced_rhs", [ct.byref(p), self._p(self._buf(x, 2 * self.nx)),
+                                          self._p(self._buf(u, self.nu))], 2 * self.nx)
+
+    def reduced_to_full(self, p: Any, x: Any) -> _Arr:
+        """[q; q̇] of a reduced state."""
+        return self._call("reduced_to_full", [ct.byref(p), self._p(self._buf(x, 2 * self.nx))], 2 * self.nq)
+
+    def full_to_reduced(self, p: Any, z: Any) -> _Arr:
+        """[x_c; ẋ_c] of a full state."""
+        return self._call("full_to_reduced", [ct.byref(p), self._p(self._buf(z, 2 * self.nq))], 2 * self.nx)
+
+    def full_dynamics(self, p: Any, bg: Any, z: Any, u: Any) -> tuple[_Arr, _Arr]:
+        """([q̇; q̈], λ)."""
+        zd, lam = self._call("full_dynamics", [ct.byref(p), ct.byref(bg), self._p(self._buf(z, 2 * self.nq)),
+                                               self._p(self._buf(u, self.nu))], [2 * self.nq, self.nl])
+        return zd, lam
+
+    def full_residuals(self, p: Any, z: Any) -> _Arr:
+        """[ψ(q); A q̇]."""
+        return self._call("full_residuals", [ct.byref(p), self._p(self._buf(z, 2 * self.nq))], 2 * self.nl)
+
+    def reduced_residuals(self, p: Any, x: Any) -> _Arr:
+        """[ψ; A q̇] of a reduced state."""
+        return self._call("reduced_residuals", [ct.byref(p), self._p(self._buf(x, 2 * self.nx))], 2 * self.nl)
+
+    def _energy(self, name: str, p: Any, v: Any, n: int) -> float:
+        f = self._fn(name)
+        f.restype = self._real
+        return float(f(ct.byref(p), self._p(self._buf(v, n))))
+
+    def full_energy(self, p: Any, z: Any) -> float:
+        """T + V of a full state."""
+        return self._energy("full_energy", p, z, 2 * self.nq)
+
+    def reduced_energy(self, p: Any, x: Any) -> float:
+        """T + V of a reduced state."""
+        return self._energy("reduced_energy", p, x, 2 * self.nx)
+
+    def force_in_frame(self, frame: str, p: Any, z: Any, lam: Any) -> _Arr:
+        """Rᵀλ in a named frame."""
+        return self._call(f"force_in_{frame}", [ct.byref(p), self._p(self._buf(z, 2 * self.nq)),
+                                                 self._p(self._buf(lam, self.nl))], self.nl)
+
+    def full_contact_force(self, p: Any, bg: Any, z: Any, u: Any) -> _Arr:
+        """Contact force in the contact frame of a full state."""
+        return self._call("full_contact_force", [ct.byref(p), ct.byref(bg), self._p(self._buf(z, 2 * self.nq)),
+                                                 self._p(self._buf(u, self.nu))], self.nl)
+
+    def reduced_contact_force(self, p: Any, x: Any, u: Any) -> _Arr:
+        """Contact force in the contact frame of a reduced state."""
+        return self._call("reduced_contact_force", [ct.byref(p), self._p(self._buf(x, 2 * self.nx)),
+                                                    self._p(self._buf(u, self.nu))], self.nl)
+
+    def reduced_rk4_step(self, p: Any, x: Any, u: Any, h: float) -> _Arr:
+        """One RK4 step of the reduced model."""
+        return self._call("reduced_rk4_step", [ct.byref(p), self._p(self._buf(x, 2 * self.nx)),
+                                               self._p(self._buf(u, self.nu)), self._real(h)], 2 * self.nx)
+
+    def full_rk4_step(self, p: Any, bg: Any, z: Any, u: Any, h: float) -> _Arr:
+        """One RK4 step of the full model."""
+        return self._call("full_rk4_step", [ct.byref(p), ct.byref(bg), self._p(self._buf(z, 2 * self.nq)),
+                                            self._p(self._buf(u, self.nu)), self._real(h)], 2 * self.nq)
+
+    # Controller -------------------------------------------------------------------------------------------
+    def ctrl_config(self, variant: int, law: int) -> Any:
+        """``<model>_ctrl_config_init``; raises on an unknown variant or law."""
+        cfg = self._Config()
+        if self._fn("ctrl_config_init")(ct.byref(cfg), variant, law) != 0:
+            raise ValueError(f"unknown controller variant {variant} or law {law}")
+        return cfg
+
+    def ctrl_state(self, cfg: Any) -> Any:
+        """A zeroed controller state."""
+        st = self._State()
+        self._fn("ctrl_init")(ct.byref(cfg), ct.byref(st))
+        return st
+
+    def ctrl_reference(self, cfg: Any, t: float) -> _Arr:
+        """x_d(t) = [r; ṙ]."""
+        return self._call("ctrl_reference", [ct.byref(cfg), self._real(t)], 2 * self.nx)
+
+    def ctrl_outputs(self, x: Any) -> _Arr:
+        """y(x)."""
+        return self._call("ctrl_outputs", [self._p(self._buf(x, 2 * self.nx))], self.ny)
+
+    def ctrl_law(self, cfg: Any, t: float, x: Any, w: Any) -> _Arr:
+        """u of eq. 44 or 46."""
+        return self._call("ctrl_law", [ct.byref(cfg), self._real(t), self._p(self._buf(x, 2 * self.nx)),
+                                       self._p(self._buf(w, self.ny))], self.nu)
+
+    def ctrl_integrand(self, cfg: Any, t: float, x: Any) -> _Arr:
+        """r − y."""
+        return self._call("ctrl_integrand", [ct.byref(cfg), self._real(t), self._p(self._buf(x, 2 * self.nx))],
+                          self.ny)
+
+    def ctrl_step(self, cfg: Any, st: Any, t: float, x: Any) -> _Arr:
+        """One sample: u, and the state advanced in place; raises when cfg.Ts <= 0 (nothing to advance)."""
+        u = self._out(self.nu)
+        rc = self._fn("ctrl_step")(ct.byref(cfg), ct.byref(st), self._real(t), self._p(self._buf(x, 2 * self.nx)),
+                                   self._p(u))
+        if rc != 0:
+            raise ValueError(f"ctrl_step returned {rc}: the config has Ts = {cfg.Ts} (set it to the loop period)")
+        return u.astype(float)
+
+    def gains(self, cfg: Any) -> tuple[_Arr, _Arr, _Arr]:
+        """(K_F, K_I, u_g) as stored in a config."""
+        nxx = 2 * self.nx
+        kf = np.array([[cfg.K_F[i][j] for j in range(nxx)] for i in range(self.nu)])
+        ki = np.array([[cfg.K_I[i][j] for j in range(self.ny)] for i in range(self.nu)])
+        return kf, ki, np.array(list(cfg.u_g))

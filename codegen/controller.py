@@ -1,0 +1,99 @@
+"""The LQ servo controller of seed 001 §3.4 and §4: reference, outputs and the gain tables of design.json.
+
+The law itself (eq. 44: u = −K_F x − K_I w + u_g; eq. 46: u = −K_F (x − x_d) − K_I w + u_g, with the K_I that
+the printed eq. 46 drops) is a short loop in the template over runtime gains; what is printed here is the
+reference x_d(t) = [r(t); ṙ(t)] of §4.1 and the outputs y(x) of eq. 38, in the controller's real type.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from codegen.artefacts import DesignArtefact, ModelArtefact
+from codegen.errors import ArtefactError
+from codegen.functions import CFunction, Names, outputs
+from codegen.plant import CNames
+from codegen.printer import real_literal
+from codegen.program import cse_program
+from codegen.spec import CodegenSpec
+
+
+def reference(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> CFunction:
+    """x_d(t) = [r(t); ṙ(t)] over the control variables."""
+    n = len(model.x)
+    names = Names().fields("cfg", [s for s, *_ in spec.reference_parameters]).scalar(spec.time, "t")
+    r = spec.reference
+    rdot = r.diff(spec.time)
+    prog = cse_program(outputs("xd", list(r)) + outputs("xd", list(rdot), n), reserved=names.symbols)
+    return CFunction(
+        name=f"{c.prefix}_ctrl_reference",
+        args=(f"const {c.prefix}_ctrl_config_t *cfg", f"{c.ctrl_real} t", f"{c.ctrl_real} xd[{2 * n}]"),
+        doc="The desired state x_d = [r(t); r'(t)] of seed 001 eq. 46, with r(t) of §4.1.",
+        program=prog, names=names.table(),
+    )
+
+
+def output_map(model: ModelArtefact, c: CNames) -> CFunction:
+    """y(x) of eq. 38 (the model's outputs, which may use the state only)."""
+    n = len(model.x)
+    names = Names().array("x", model.x).array("x", model.xd, n)
+    ys = [e for _, e in model.outputs]
+    unbound = sorted({s.name for e in ys for s in e.free_symbols} - {s.name for s in names.symbols})
+    if unbound:
+        raise ArtefactError(f"the outputs use {', '.join(unbound)}; the controller only sees the state x, so an "
+                            "output must be an expression of x_c and x_c'")
+    prog = cse_program(outputs("y", ys), reserved=names.symbols)
+    return CFunction(
+        name=f"{c.prefix}_ctrl_outputs",
+        args=(f"const {c.ctrl_real} x[{2 * n}]", f"{c.ctrl_real} y[{len(ys)}]"),
+        doc="Servo outputs y = C x (seed 001 eq. 38): " + ", ".join(k for k, _ in model.outputs) + ".",
+        program=prog, names=names.table(),
+    )
+
+
+def _lit(c: CNames, v: float) -> str:
+    v = float(v)
+    if v == 0.0:
+        return f"{c.ctrl_macro}R(0.0)"
+    return ("-" if v < 0 else "") + f"{c.ctrl_macro}R({real_literal(abs(v))})"
+
+
+def variant_symbol(label: str) -> str:
+    """``Ts0.02`` → ``TS0_02``, ``continuous`` → ``CONTINUOUS``."""
+    return label.upper().replace(".", "_")
+
+
+def gain_tables(design: DesignArtefact, c: CNames) -> str:
+    """``static const`` tables of K_F, K_I, Ts (one entry per variant) and u_g."""
+    vs = design.variants
+    nu, nx = vs[0].K_F.shape
+    ny = vs[0].K_I.shape[1]
+    rt = c.ctrl_real
+
+    def mat(a: list[list[float]], indent: str) -> str:
+        rows = [indent + "  {" + ", ".join(_lit(c, v) for v in row) + "}" for row in a]
+        return indent + "{\n" + ",\n".join(rows) + "\n" + indent + "}"
+
+    kf = ",\n".join(f"  /* {g.label} */\n" + mat(g.K_F.tolist(), "  ") for g in vs)
+    ki = ",\n".join(f"  /* {g.label} */\n" + mat(g.K_I.tolist(), "  ") for g in vs)
+    ts = ", ".join(_lit(c, g.Ts or 0.0) for g in vs)
+    ug = ", ".join(_lit(c, v) for v in design.u_g)
+    p = c.prefix
+    return (f"static const {rt} {p}_ctrl_K_F[{len(vs)}][{nu}][{nx}] = {{\n{kf}\n}};\n\n"
+            f"static const {rt} {p}_ctrl_K_I[{len(vs)}][{nu}][{ny}] = {{\n{ki}\n}};\n\n"
+            f"static const {rt} {p}_ctrl_Ts[{len(vs)}] = {{{ts}}};\n\n"
+            f"static const {rt} {p}_ctrl_u_g[{nu}] = {{{ug}}};")
+
+
+def check_design(model: ModelArtefact, design: DesignArtefact) -> None:
+    """Refuse a design whose gravity compensation disagrees with the model's operating input."""
+    op = model.doc.get("linearisation", {}).get("u_eq")
+    if op is None:
+        return
+    from derive.serialise import load_expr
+
+    u_eq = sp.Matrix(load_expr(op)).subs(model.parameter_values())
+    want = [float(v) for v in u_eq]
+    if max(abs(a - b) for a, b in zip(want, design.u_g, strict=True)) > 1e-9 * max(1.0, max(map(abs, want))):
+        raise ArtefactError(f"design.json u_g = {list(design.u_g)} but model.json's operating input is {want}; "
+                            "regenerate design.json with `make synth`")

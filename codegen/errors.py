@@ -1,0 +1,35 @@
+"""Domain exceptions of the codegen stage: each message says what is wrong and how to fix it."""
+
+from __future__ import annotations
+
+
+class CodegenError(ValueError):
+    """An artefact or request that the code generator cannot turn into C."""
+
+
+class UnboundSymbolError(CodegenError):
+    """An expression to print uses a symbol that is no argument, parameter or temporary of the C function."""
+
+    def __init__(self, where: str, names: list[str]) -> None:
+        super().__init__(
+            f"{where} uses {', '.join(sorted(names))}, which the C function does not bind; pass it as an "
+            "argument (a state, input or parameter) or give the printer a C name for it"
+        )
+        self.names = names
+
+
+class UnsupportedOperationError(CodegenError):
+    """An expression uses a function the generated C has no macro for (it would bypass the float build)."""
+
+    def __init__(self, name: str, supported: list[str]) -> None:
+        super().__init__(f"the function {name} has no C macro in codegen.printer.MATH_MACROS (supported: "
+                         f"{', '.join(sorted(supported))}); add one there, or rewrite the model without it")
+        self.name = name
+
+
+class ArtefactError(CodegenError):
+    """model.json or design.json is missing, stale or lacks a key the generator needs."""
+
+
+class CompileError(CodegenError):
+    """A C compiler rejected generated code (the compiler's message is attached)."""

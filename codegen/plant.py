@@ -1,0 +1,265 @@
+"""The plant programs: the reduced model (seed 001 eq. 30) and the full constrained model (eqs 20–21).
+
+Reduced, state x = [x_c; ẋ_c]: ẍ_c solves M_c ẍ_c = B_c u + Q_c − C_c ẋ_c − F_gc by an unrolled LDLᵀ of the 4×4
+M_c (not the explicit inverse that model.json's ``xc_ddot`` spells out, 2412 operations before CSE).
+
+Full, state z = [q; q̇]: M q̈ = g − Aᵀλ with g = B u + Q − h − F_g, and λ from the constraint at the acceleration
+level with Baumgarte stabilisation,
+
+    A q̈ + Ȧq̇ = −2α A q̇ − β² ψ(q)   ⇒   (A M⁻¹ Aᵀ) λ = A M⁻¹ g + Ȧq̇ + 2α A q̇ + β² ψ(q),
+
+which is eq. 21 when the constraints hold (A q̇ = 0, ψ = 0). ψ(q) = A(q)·(q − q(x_c(q))) is the position-level
+residual, exact to first order: q(x_c(q)) is a point of the constraint manifold near q and ∂ψ/∂q = A there (for
+the ball–beam its norm is the norm of [rolling, normal] residuals in metres: ψ = −R_F [φ_t, φ_n]ᵀ). The 2×2 system
+is solved by an unrolled LDLᵀ too; M is solved by division when it is diagonal, by LDLᵀ otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from codegen.artefacts import ModelArtefact
+from codegen.errors import ArtefactError
+from codegen.functions import CFunction, Names, outputs
+from codegen.program import Builder, cse_program
+from codegen.spec import CodegenSpec
+
+ALPHA = sp.Symbol("baumgarte_alpha", real=True)
+BETA = sp.Symbol("baumgarte_beta", real=True)
+
+
+@dataclass(frozen=True)
+class CNames:
+    """The C type names of one model, from its symbol prefix."""
+
+    prefix: str
+
+    @property
+    def real(self) -> str:
+        """The plant's real type."""
+        return f"{self.prefix}_real_t"
+
+    @property
+    def ctrl_real(self) -> str:
+        """The controller's real type (float in a firmware build, double by default)."""
+        return f"{self.prefix}_ctrl_real_t"
+
+    @property
+    def params(self) -> str:
+        """The parameter struct."""
+        return f"{self.prefix}_params_t"
+
+    @property
+    def baumgarte(self) -> str:
+        """The Baumgarte gains struct."""
+        return f"{self.prefix}_baumgarte_t"
+
+    @property
+    def macro(self) -> str:
+        """The plant's macro prefix (``BALL_BEAM_``)."""
+        return f"{self.prefix.upper()}_"
+
+    @property
+    def ctrl_macro(self) -> str:
+        """The controller's macro prefix (``BALL_BEAM_CTRL_``)."""
+        return f"{self.prefix.upper()}_CTRL_"
+
+
+def check_spec(model: ModelArtefact, spec: CodegenSpec) -> None:
+    """Refuse a supplement whose x_c(q) is not the inverse of model.json's q(x_c)."""
+    q_of_x = model.matrix("q_of_x")
+    back = spec.x_of_q.subs(dict(zip(model.q, q_of_x, strict=True)))
+    diff = (back - sp.Matrix(model.x)).applyfunc(sp.simplify)
+    bad = [f"x_c[{i}]: {d}" for i, d in enumerate(diff) if d != 0]
+    if bad:
+        raise ArtefactError(f"codegen/models/{model.name}.py: x_c(q(x_c)) − x_c is not zero ({'; '.join(bad)}); "
+                            "x_of_q must invert q_of_x on the constraint manifold")
+
+
+def position_residual(model: ModelArtefact, spec: CodegenSpec) -> sp.Matrix:
+    """ψ(q) = A(q)·(q − q(x_c(q))): the position-level constraint residual in the rows of A (see module doc)."""
+    q_of_x = model.matrix("q_of_x")
+    proj = q_of_x.subs(dict(zip(model.x, spec.x_of_q, strict=True)))
+    return model.matrix("A") * (sp.Matrix(model.q) - proj)
+
+
+def _params_arg(c: CNames) -> str:
+    return f"const {c.params} *p"
+
+
+def reduced_rhs(model: ModelArtefact, c: CNames, *, explicit: bool = False) -> CFunction:
+    """ẋ = [ẋ_c; ẍ_c] of the reduced model (eq. 30): LDLᵀ of M_c, or (``explicit``) model.json's xc_ddot."""
+    n = len(model.x)
+    names = Names().fields("p", model.parameter_symbols).array("x", model.x).array("x", model.xd, n) \
+        .array("u", model.u)
+    b = Builder(reserved=names.symbols)
+    if explicit:
+        xdd = sp.Matrix(b.cse(list(model.matrix("xc_ddot"))))
+        how = "model.json's explicit xc_ddot (the symbolic inverse of M_c), with CSE"  # ASCII: it goes into C
+    else:
+        xdv, uv = sp.Matrix(model.xd), sp.Matrix(model.u)
+        r = model.matrix("B_c") * uv + model.matrix("Q_c") - model.matrix("C_c") * xdv - model.matrix("F_gc")
+        Mc, rr = b.cse_matrices([model.matrix("M_c"), r])
+        xdd = b.solve_ldlt(b.named(Mc, "mc"), b.named(rr, "rc"), "s")
+        how = "an unrolled LDL^T solve of M_c x_c'' = B_c u + Q_c - C_c x_c' - F_gc"
+    outs = outputs("xdot", list(model.xd)) + outputs("xdot", list(xdd), n)
+    name = f"{c.prefix}_reduced_rhs" + ("_explicit" if explicit else "")
+    return CFunction(
+        name=name,
+        args=(_params_arg(c), f"const {c.real} x[{2 * n}]", f"const {c.real} u[{len(model.u)}]",
+              f"{c.real} xdot[{2 * n}]"),
+        doc=f"Reduced model (seed 001 eq. 30), x = [x_c; x_c'], xdot = [x_c'; x_c''].\nx_c'' by {how}.",
+        program=b.program(outs), names=names.table(),
+    )
+
+
+def reduced_to_full(model: ModelArtefact, c: CNames) -> CFunction:
+    """z = [q(x_c); S(x_c) ẋ_c] (eqs 23, 24, 27)."""
+    n = len(model.x)
+    names = Names().fields("p", model.parameter_symbols).array("x", model.x).array("x", model.xd, n)
+    q = model.matrix("q_of_x")
+    qd = model.matrix("S") * sp.Matrix(model.xd)
+    nq = len(model.q)
+    prog = cse_program(outputs("z", list(q)) + outputs("z", list(qd), nq), reserved=names.symbols)
+    return CFunction(
+        name=f"{c.prefix}_reduced_to_full",
+        args=(_params_arg(c), f"const {c.real} x[{2 * n}]", f"{c.real} z[{2 * nq}]"),
+        doc="Generalised coordinates and velocities of a reduced state: z = [q(x_c); S(x_c) x_c'] "
+            "(seed 001 eqs 23, 24, 27).",
+        program=prog, names=names.table(),
+    )
+
+
+def full_to_reduced(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> CFunction:
+    """x = [x_c(q); (∂x_c/∂q) q̇]."""
+    nq, n = len(model.q), len(model.x)
+    names = Names().fields("p", model.parameter_symbols).array("z", model.q).array("z", model.qd, nq)
+    xdot = spec.x_of_q.jacobian(sp.Matrix(model.q)) * sp.Matrix(model.qd)
+    prog = cse_program(outputs("x", list(spec.x_of_q)) + outputs("x", list(xdot), n), reserved=names.symbols)
+    return CFunction(
+        name=f"{c.prefix}_full_to_reduced",
+        args=(_params_arg(c), f"const {c.real} z[{2 * nq}]", f"{c.real} x[{2 * n}]"),
+        doc="Control variables of a full state: x = [x_c(q); (dx_c/dq) q'] (x_c(q) from eq. 10).",
+        program=prog, names=names.table(),
+    )
+
+
+def full_dynamics(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> CFunction:
+    """ż = [q̇; q̈] and λ of the full model with Baumgarte stabilisation (see the module docstring)."""
+    nq, m = len(model.q), model.matrix("A").rows
+    names = Names().fields("p", model.parameter_symbols).array("z", model.q).array("z", model.qd, nq) \
+        .array("u", model.u).scalar(ALPHA, "bg->alpha").scalar(BETA, "bg->beta")
+    b = Builder(reserved=names.symbols)
+    M = model.matrix("M")
+    g = model.matrix("B") * sp.Matrix(model.u) + model.matrix("Q") - model.matrix("h") - model.matrix("F_g")
+    psi = position_residual(model, spec)
+    diag = M.is_diagonal()
+    Mpart = sp.Matrix([M[i, i] for i in range(nq)]) if diag else M
+    Mr, A, adq, gr, psir = b.cse_matrices([Mpart, model.matrix("A"), model.matrix("Adot_qdot"), g, psi])
+    A = b.named(A, "a")
+    rhs = A.T.row_join(gr)
+    if diag:
+        X = b.solve_diagonal(list(Mr), rhs, "minv")
+    else:
+        X = b.solve_ldlt(b.named(Mr, "m"), rhs, "mm")
+    X = b.named(X, "y")
+    Y, zg = X[:, :m], X[:, m]
+    qdv = sp.Matrix(model.qd)
+    G = b.named(A * Y, "g")
+    cvec = A * zg + adq + 2 * ALPHA * (A * qdv) + BETA**2 * psir
+    lam = b.solve_ldlt(G, b.named(cvec, "c"), "l")
+    qdd = zg - Y * lam
+    outs = outputs("zdot", list(model.qd)) + outputs("zdot", list(qdd), nq) + outputs("lambda", list(lam))
+    return CFunction(
+        name=f"{c.prefix}_full_dynamics",
+        args=(_params_arg(c), f"const {c.baumgarte} *bg", f"const {c.real} z[{2 * nq}]",
+              f"const {c.real} u[{len(model.u)}]", f"{c.real} zdot[{2 * nq}]", f"{c.real} lambda[{m}]"),
+        doc="Full constrained model (seed 001 eq. 20), z = [q; q'], zdot = [q'; q''], and the multipliers\n"
+            "lambda (eq. 21, the contact force on the ball in the base frame, eq. 18) with Baumgarte terms:\n"
+            "(A M^-1 A^T) lambda = A M^-1 (B u + Q - h - F_g) + Adot q' + 2 alpha A q' + beta^2 psi(q).\n"
+            "With bg->alpha = bg->beta = 0 this is eq. 21 exactly.",
+        program=b.program(outs), names=names.table(),
+    )
+
+
+def full_lambda_explicit(model: ModelArtefact, c: CNames) -> CFunction:
+    """λ from model.json's explicit eq. 21 expression (for the measured comparison only)."""
+    nq = len(model.q)
+    names = Names().fields("p", model.parameter_symbols).array("z", model.q).array("z", model.qd, nq) \
+        .array("u", model.u)
+    lam = model.matrix("lambda")
+    prog = cse_program(outputs("lambda", list(lam)), reserved=names.symbols)
+    return CFunction(
+        name=f"{c.prefix}_full_lambda_explicit",
+        args=(_params_arg(c), f"const {c.real} z[{2 * nq}]", f"const {c.real} u[{len(model.u)}]",
+              f"{c.real} lambda[{lam.rows}]"),
+        doc="lambda of eq. 21 printed from model.json's explicit expression, with CSE.",
+        program=prog, names=names.table(),
+    )
+
+
+def frame_force(model: ModelArtefact, c: CNames, frame: str) -> CFunction:
+    """Rᵀλ: the constraint force in a named frame (eq. 45)."""
+    R = dict(model.constraint_frames)[frame]
+    nq = len(model.q)
+    lam_syms = tuple(sp.Symbol(f"lambda_{i}", real=True) for i in range(R.rows))
+    names = Names().fields("p", model.parameter_symbols).array("z", model.q).array("lambda", lam_syms)
+    prog = cse_program(outputs("f", list(R.T * sp.Matrix(lam_syms))), reserved=names.symbols)
+    return CFunction(
+        name=f"{c.prefix}_force_in_{frame}",
+        args=(_params_arg(c), f"const {c.real} z[{2 * nq}]", f"const {c.real} lambda[{R.rows}]",
+              f"{c.real} f[{R.rows}]"),
+        doc=f"The constraint force in frame '{frame}': f = R^T lambda (seed 001 eq. 45).",
+        program=prog, names=names.table(),
+    )
+
+
+def full_energy(model: ModelArtefact, c: CNames) -> CFunction:
+    """T + V of the full model."""
+    nq = len(model.q)
+    names = Names().fields("p", model.parameter_symbols).array("z", model.q).array("z", model.qd, nq)
+    prog = cse_program([("return", model.expr("energy"))], reserved=names.symbols)
+    return CFunction(
+        name=f"{c.prefix}_full_energy", args=(_params_arg(c), f"const {c.real} z[{2 * nq}]"),
+        doc="Total energy T + V of a full state.", program=prog, names=names.table(), returns=c.real,
+    )
+
+
+def reduced_energy(model: ModelArtefact, c: CNames) -> CFunction:
+    """T + V in the control variables."""
+    n = len(model.x)
+    names = Names().fields("p", model.parameter_symbols).array("x", model.x).array("x", model.xd, n)
+    prog = cse_program([("return", model.expr("energy_c"))], reserved=names.symbols)
+    return CFunction(
+        name=f"{c.prefix}_reduced_energy", args=(_params_arg(c), f"const {c.real} x[{2 * n}]"),
+        doc="Total energy T + V of a reduced state.", program=prog, names=names.table(), returns=c.real,
+    )
+
+
+def full_residuals(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> CFunction:
+    """[ψ(q); A(q) q̇]: position- and velocity-level constraint residuals."""
+    nq = len(model.q)
+    names = Names().fields("p", model.parameter_symbols).array("z", model.q).array("z", model.qd, nq)
+    psi = position_residual(model, spec)
+    vel = model.matrix("A") * sp.Matrix(model.qd)
+    m = psi.rows
+    prog = cse_program(outputs("res", list(psi)) + outputs("res", list(vel), m), reserved=names.symbols)
+    return CFunction(
+        name=f"{c.prefix}_full_residuals",
+        args=(_params_arg(c), f"const {c.real} z[{2 * nq}]", f"{c.real} res[{2 * m}]"),
+        doc="Constraint residuals: res = [psi(q); A(q) q'], psi(q) = A(q) (q - q(x_c(q))) the position-level\n"
+            "residual (metres; zero on the constraint manifold), A q' the velocity-level one (eq. 14).",
+        program=prog, names=names.table(),
+    )
+
+
+def plant_functions(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunction]:
+    """Every printed plant function, in the order they appear in the C file."""
+    check_spec(model, spec)
+    fns = [reduced_rhs(model, c), reduced_to_full(model, c), reduced_energy(model, c),
+           full_dynamics(model, spec, c), full_to_reduced(model, spec, c), full_energy(model, c),
+           full_residuals(model, spec, c)]
+    fns += [frame_force(model, c, name) for name, _ in model.constraint_frames]
+    return fns

@@ -1,0 +1,69 @@
+"""``python -m synth``: write generated/<model>/design.json and design.md from model.json, or check them."""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from synth import params, report, serialise
+from synth.design import design
+from synth.load import load
+
+FILES = ("design.json", "design.md")
+
+
+def write_design(name: str, source: Path, out: Path) -> float:
+    """Design ``name`` from ``source/<name>/model.json`` into ``out/<name>/``; return the seconds it took."""
+    t0 = time.perf_counter()
+    plant = load(source / name / "model.json", name)
+    doc = serialise.to_json(design(plant, params.for_model(name)))
+    folder = out / name
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "design.json").write_text(serialise.dumps(doc), encoding="utf-8")
+    (folder / "design.md").write_text(report.render(doc), encoding="utf-8")
+    return time.perf_counter() - t0
+
+
+def check(names: list[str], committed: Path) -> int:
+    """Regenerate into a temporary folder and diff against ``committed``; 0 when byte-identical."""
+    bad = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in names:
+            write_design(name, committed, Path(tmp))
+            for fname in FILES:
+                new = (Path(tmp) / name / fname).read_text(encoding="utf-8")
+                old_path = committed / name / fname
+                old = old_path.read_text(encoding="utf-8") if old_path.exists() else ""
+                if new != old:
+                    bad += 1
+                    diff = difflib.unified_diff(old.splitlines(), new.splitlines(), str(old_path),
+                                                f"regenerated/{name}/{fname}", lineterm="", n=1)
+                    print("\n".join(list(diff)[:40]))
+    if bad:
+        print(f"\n{bad} design file(s) differ from a fresh synthesis. If the change is intended, update them "
+              "with `make synth` and commit generated/.")
+    return 1 if bad else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(prog="python -m synth", description=__doc__)
+    ap.add_argument("models", nargs="+", help="models to design (each needs <folder>/<model>/model.json)")
+    g = ap.add_mutually_exclusive_group(required=True)
+    g.add_argument("--out", type=Path, help="read <out>/<model>/model.json, write design.json and design.md there")
+    g.add_argument("--check", type=Path, help="compare a fresh design with the files in this folder")
+    args = ap.parse_args(argv)
+    if args.check is not None:
+        return check(args.models, args.check)
+    for name in args.models:
+        seconds = write_design(name, args.out, args.out)
+        print(f"synth {name}: {seconds:.1f} s -> {args.out / name}/design.json, design.md")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

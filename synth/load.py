@@ -1,0 +1,121 @@
+"""model.json (the derive stage's artefact) → a :class:`PlantModel`: exact expressions plus parameter values."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from derive.serialise import load_expr
+from synth.errors import DimensionError, ModelFileError
+
+_REQUIRED = ("parameters", "x_c", "xd_c", "u", "xc_ddot", "linearisation")
+_REQUIRED_LIN = ("state", "inputs", "outputs", "x_eq", "u_eq", "A", "B", "C", "D")
+
+
+@dataclass(frozen=True, eq=False)
+class PlantModel:
+    """The reduced model of seed 001 eq. 30 in explicit form ẍ_c = f(x_c, ẋ_c, u), with everything numeric.
+
+    ``xc_ddot`` and the ``*_sym`` matrices keep the parameters as symbols; ``values`` binds them (each value as
+    the exact rational of its double, so that exact evaluation and CasADi's double arithmetic see one number).
+    """
+
+    name: str
+    model_sha256: str
+    parameters: dict[str, float]
+    values: dict[sp.Symbol, sp.Rational]
+    positions: tuple[sp.Symbol, ...]
+    velocities: tuple[sp.Symbol, ...]
+    inputs: tuple[sp.Symbol, ...]
+    output_names: tuple[str, ...]
+    xc_ddot: sp.Matrix
+    x_eq: np.ndarray
+    u_eq: np.ndarray
+    A_sym: sp.Matrix
+    B_sym: sp.Matrix
+    C_sym: sp.Matrix
+    D_sym: sp.Matrix
+
+    @property
+    def state(self) -> tuple[sp.Symbol, ...]:
+        """x = [x_c; ẋ_c] (eq. 36)."""
+        return self.positions + self.velocities
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state entries."""
+        return tuple(s.name for s in self.state)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """Names of the inputs."""
+        return tuple(s.name for s in self.inputs)
+
+    def numeric(self, m: sp.Matrix) -> np.ndarray:
+        """An exact matrix evaluated at the parameter values: 30 digits, then rounded once to double."""
+        vals = m.xreplace(self.values).evalf(30)
+        free = sorted(s.name for s in vals.free_symbols)
+        if free:
+            raise ModelFileError(f"{self.name}: symbol(s) {', '.join(free)} have no parameter value; declare them as "
+                                 "parameters of the model and run `make derive`")
+        return np.array([[float(vals[i, j]) for j in range(m.cols)] for i in range(m.rows)], dtype=float)
+
+
+def _get(doc: dict[str, Any], key: str, where: str) -> Any:
+    if key not in doc:
+        raise ModelFileError(f"{where} has no key {key!r}; regenerate it with `make derive`")
+    return doc[key]
+
+
+def _matrix(text: str, what: str, shape: tuple[int, int]) -> sp.Matrix:
+    m = sp.Matrix(load_expr(text))
+    if m.shape != shape:
+        raise DimensionError(what, expected=shape, actual=m.shape, fix="regenerate model.json with `make derive`")
+    return m
+
+
+def load(path: Path, name: str) -> PlantModel:
+    """Read ``path`` (generated/<name>/model.json) into a :class:`PlantModel`."""
+    if not path.is_file():
+        raise ModelFileError(f"no model file {path}; write it with `make derive` (python -m derive --out ...)")
+    raw = path.read_bytes()
+    doc = json.loads(raw)
+    where = str(path)
+    for key in _REQUIRED:
+        _get(doc, key, where)
+    lin = doc["linearisation"]
+    if lin is None:
+        raise ModelFileError(f"{where} has no linearisation: the model declares no operating point")
+    for key in _REQUIRED_LIN:
+        _get(lin, key, f"{where} linearisation")
+    params = {k: float(v["numeric"]) for k, v in sorted(doc["parameters"].items())}
+    values = {load_expr(v["symbol"]): sp.Rational(float(v["numeric"])) for _, v in sorted(doc["parameters"].items())}
+    pos = tuple(load_expr(s) for s in doc["x_c"])
+    vel = tuple(load_expr(s) for s in doc["xd_c"])
+    u = tuple(load_expr(s) for s in doc["u"])
+    n, m = 2 * len(pos), len(u)
+    state = tuple(load_expr(s) for s in lin["state"])
+    if state != pos + vel:
+        raise ModelFileError(f"{where}: linearisation state {[s.name for s in state]} is not [x_c; ẋ_c]")
+    if tuple(load_expr(s) for s in lin["inputs"]) != u:
+        raise ModelFileError(f"{where}: linearisation inputs differ from u")
+    outputs = tuple(lin["outputs"])
+    p = len(outputs)
+    xc_ddot = _matrix(doc["xc_ddot"], "xc_ddot", (len(pos), 1))
+    plant = PlantModel(
+        name=name, model_sha256=hashlib.sha256(raw).hexdigest(), parameters=params, values=values,
+        positions=pos, velocities=vel, inputs=u, output_names=outputs, xc_ddot=xc_ddot,
+        x_eq=np.zeros(0), u_eq=np.zeros(0),
+        A_sym=_matrix(lin["A"], "linearisation A", (n, n)), B_sym=_matrix(lin["B"], "linearisation B", (n, m)),
+        C_sym=_matrix(lin["C"], "linearisation C", (p, n)), D_sym=_matrix(lin["D"], "linearisation D", (p, m)),
+    )
+    x_eq = plant.numeric(_matrix(lin["x_eq"], "linearisation x_eq", (n, 1))).ravel()
+    u_eq = plant.numeric(_matrix(lin["u_eq"], "linearisation u_eq", (m, 1))).ravel()
+    return dataclasses.replace(plant, x_eq=x_eq, u_eq=u_eq)

@@ -1,0 +1,83 @@
+"""The C closed-loop simulation against itself and against SciPy.
+
+- the full 6-DOF constrained plant (multipliers, Baumgarte) and the reduced plant (eq. 30) agree:
+  max |Δx_c| < 1e-6 m over the 20 s §4.1 scenario, continuous and sampled;
+- the C simulation (RK4, 1 ms, the continuous law integrated with the plant) ends within 1e-8 of a DOP853
+  solve_ivp reference (rtol 1e-12) on model.json's explicit reduced ODE;
+- contact loss stops a run with its status.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from codegen import models, sim, sim_metrics, testing
+from codegen.artefacts import load_design, load_model
+from codegen.reference import SymbolicModel, closed_loop_reference
+
+
+@pytest.fixture(scope="module")
+def env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    tmp = tmp_path_factory.mktemp("sim")
+    src = testing.sources("ball_beam", tmp / "src")
+    exe = sim.build_driver("ball_beam", tmp, src=src.folder)
+    model = load_model(src.model_path)
+    design = load_design(src.design_path, n_x=8, n_u=3, n_y=3)
+    return {"exe": exe, "tmp": tmp, "model": model, "design": design, "spec": models.load(model)}
+
+
+def _run(env: dict[str, Any], plant: str, law: int, variant: str, **kw: Any) -> tuple[dict[str, Any], Any]:
+    r = sim.Run(f"{plant}{law}{variant}", law, variant, plant)
+    csv = env["tmp"] / f"{r.name}.csv"
+    status = sim.execute(env["exe"], r, csv, **kw)
+    return status, sim_metrics.load_csv(csv)
+
+
+@pytest.mark.parametrize(("law", "variant"), [(44, "continuous"), (46, "continuous"), (46, "Ts0.02")])
+def test_full_and_reduced_plants_agree(env: dict[str, Any], law: int, variant: str) -> None:
+    s_full, full = _run(env, "full", law, variant)
+    s_red, red = _run(env, "reduced", law, variant)
+    assert s_full["status"] == s_red["status"] == "ok"
+    names = [f"x.{s.name}" for s in env["model"].x]
+    dx = max(np.abs(full[n] - red[n]).max() for n in names)
+    assert dx < 1e-6, f"max |x_c(full) - x_c(reduced)| = {dx:.3g}"
+    assert s_full["residual_max"] < 1e-8, "the Baumgarte-stabilised constraints drift"
+
+
+@pytest.mark.parametrize("plant", ["reduced", "full"])
+@pytest.mark.parametrize("law", [44, 46])
+def test_c_simulation_matches_solve_ivp(env: dict[str, Any], law: int, plant: str) -> None:
+    key = f"ivp{law}"
+    if key not in env:
+        ref = SymbolicModel(env["model"], env["spec"])
+        x0 = np.concatenate([env["spec"].scenarios[0].x0, np.zeros(4)])
+        sol = closed_loop_reference(ref, env["design"], law, x0, env["spec"].scenarios[0].duration)
+        assert sol.success, sol.message
+        env[key] = sol.y[:, -1]
+    status, cols = _run(env, plant, law, "continuous", log_every=100000)
+    assert status["status"] == "ok"
+    m = env["model"]
+    final = np.array([cols[f"x.{s.name}"][-1] for s in m.x] + [cols[f"xd.{s.name}"][-1] for s in m.x]
+                     + [cols[f"w.{k}"][-1] for k, _ in m.outputs])
+    err = np.abs(final - env[key]).max()
+    assert err < 1e-8, f"final state differs from solve_ivp by {err:.3g}"
+
+
+def test_contact_loss_stops_the_run(env: dict[str, Any]) -> None:
+    status, cols = _run(env, "full", 46, "continuous", disturbance=(0.0, -10.0, 0.0))
+    assert status["status"] == "contact_lost"
+    assert status["t_end"] < 1.0
+    assert cols["f.contact_F.1"][-1] <= 0.0 < cols["f.contact_F.1"][:-1].min()
+    m = sim_metrics.run_metrics(cols, status, x_names=("p_Ox", "p_Oy", "alpha_F"), ref_frequency=0.2)
+    assert m["status"] == "contact_lost" and m["pO_final_mm"] is None and m["alphaF_rms_last10_m"] is None
+
+
+def test_continuous_gains_sampled_at_20_ms_fail(env: dict[str, Any]) -> None:
+    # synth: the continuous gains under a 20 ms sample-and-hold are unstable (spectral radius 1.14); the
+    # nonlinear plant loses contact at the first held sample.
+    r = sim.Run("sampled", 44, "continuous", "full")
+    assert sim.execute(env["exe"], r, None, sample_time=0.01)["status"] == "ok"
+    assert sim.execute(env["exe"], r, None, sample_time=0.02)["status"] == "contact_lost"
