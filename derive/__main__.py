@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import difflib
 import importlib.util
 import os
 import subprocess
@@ -12,7 +11,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from derive import audit, registry, report, serialise
+from derive import audit, golden, registry, report, serialise
 from derive.engine import derive
 
 
@@ -37,23 +36,11 @@ def write_model(name: str, out: Path) -> float:
 
 def check(names: list[str], committed: Path) -> int:
     """Regenerate into a temporary folder and diff against ``committed``; 0 when byte-identical."""
-    bad = 0
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
             write_model(name, Path(tmp))
-            for fname in ("model.json", "equations.md"):
-                new = (Path(tmp) / name / fname).read_text(encoding="utf-8")
-                old_path = committed / name / fname
-                old = old_path.read_text(encoding="utf-8") if old_path.exists() else ""
-                if new != old:
-                    bad += 1
-                    diff = difflib.unified_diff(old.splitlines(), new.splitlines(), str(old_path),
-                                                f"regenerated/{name}/{fname}", lineterm="", n=1)
-                    print("\n".join(list(diff)[:40]))
-    if bad:
-        print(f"\n{bad} generated file(s) differ from a fresh derivation. If the change is intended, update "
-              "them with `make derive` and commit generated/.")
-    return 1 if bad else 0
+        rel = [f"{name}/{f}" for name in names for f in ("model.json", "equations.md")]
+        return golden.diff_against(committed, Path(tmp), rel, command="make derive")
 
 
 def main(argv: list[str] | None = None) -> int:

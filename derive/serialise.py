@@ -20,11 +20,15 @@ def sha256_file(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+#: The modules whose code determines model.json and equations.md (not the CLI, discovery or check helpers).
+ENGINE_MODULES = ("audit.py", "engine.py", "latex.py", "model.py", "report.py", "serialise.py")
+
+
 def engine_sha256() -> str:
-    """One hash over the engine's sources (every derive/*.py, sorted by name), so a changed engine shows."""
+    """One hash over the engine's sources (sorted by name), so that a changed engine shows in the artefact."""
     h = hashlib.sha256()
-    for p in sorted(Path(__file__).parent.glob("*.py")):
-        h.update(p.name.encode() + b"\0" + p.read_bytes())
+    for name in ENGINE_MODULES:
+        h.update(name.encode() + b"\0" + (Path(__file__).parent / name).read_bytes())
     return h.hexdigest()
 
 

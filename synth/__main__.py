@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import difflib
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+from derive import golden
 from synth import params, report, serialise
 from synth.design import design
 from synth.load import load
@@ -30,23 +30,11 @@ def write_design(name: str, source: Path, out: Path) -> float:
 
 def check(names: list[str], committed: Path) -> int:
     """Regenerate into a temporary folder and diff against ``committed``; 0 when byte-identical."""
-    bad = 0
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
             write_design(name, committed, Path(tmp))
-            for fname in FILES:
-                new = (Path(tmp) / name / fname).read_text(encoding="utf-8")
-                old_path = committed / name / fname
-                old = old_path.read_text(encoding="utf-8") if old_path.exists() else ""
-                if new != old:
-                    bad += 1
-                    diff = difflib.unified_diff(old.splitlines(), new.splitlines(), str(old_path),
-                                                f"regenerated/{name}/{fname}", lineterm="", n=1)
-                    print("\n".join(list(diff)[:40]))
-    if bad:
-        print(f"\n{bad} design file(s) differ from a fresh synthesis. If the change is intended, update them "
-              "with `make synth` and commit generated/.")
-    return 1 if bad else 0
+        rel = [f"{name}/{f}" for name in names for f in FILES]
+        return golden.diff_against(committed, Path(tmp), rel, command="make synth")
 
 
 def main(argv: list[str] | None = None) -> int:
