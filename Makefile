@@ -10,7 +10,8 @@ CODEGEN_MODELS ?= ball_beam
 C_DIR := generated/ball_beam/c
 C_BUILD := $(CURDIR)/build/ball_beam
 
-.PHONY: help venv derive synth codegen build sim demo test lint check-generated clang clean
+.PHONY: help venv derive synth codegen build sim demo test lint check-generated clang clean \
+	firmware firmware-tools firmware-tools-or-skip
 
 help:
 	@echo "make demo             set up, derive, synth, codegen, build, simulate and plot (outputs in build/)"
@@ -20,6 +21,7 @@ help:
 	@echo "make codegen          regenerate generated/<model>/c/ ($(CODEGEN_MODELS))"
 	@echo "make build            compile the generated C: gcc and clang, double and float, strict warnings"
 	@echo "make sim              run the closed-loop scenarios, write CSV, figures and metrics to build/<model>/"
+	@echo "make firmware         cross-compile the controllers for a Cortex-M4F, run them under QEMU, report"
 	@echo "make check-generated  regenerate every stage into a temporary folder and diff against generated/"
 	@echo "make venv             create .venv from pyproject.toml"
 
@@ -59,6 +61,24 @@ demo: derive synth codegen build sim
 	@echo "equations and paper audit: generated/<model>/equations.md   gains: generated/ball_beam/design.md"
 	@echo "C sources: $(C_DIR)/   simulations, figures, metrics: build/ball_beam/"
 
+# The Cortex-M4F cross toolchain, newlib and QEMU are system tools: installed here when absent (Debian packages).
+FIRMWARE_PACKAGES := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+FW_CPU := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
+FW_TOOLS_PRESENT := command -v arm-none-eabi-gcc >/dev/null && command -v qemu-system-arm >/dev/null \
+  && [ -f "$$(arm-none-eabi-gcc $(FW_CPU) -print-file-name=librdimon.a)" ]
+FW_INSTALL := apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q $(FIRMWARE_PACKAGES)
+
+firmware-tools:
+	@$(FW_TOOLS_PRESENT) || { $(FW_INSTALL); }
+
+# For `make test`: without root or network the firmware tests skip, and say why.
+firmware-tools-or-skip:
+	@$(FW_TOOLS_PRESENT) || { $(FW_INSTALL); } \
+	  || echo "firmware toolchain not installable here: tests/test_firmware.py will skip"
+
+firmware: $(STAMP) firmware-tools
+	$(PY) -m codegen.firmware
+
 check-generated: $(STAMP)
 	$(PY) -m derive --check generated $(MODELS)
 	$(PY) -m synth --check generated $(SYNTH_MODELS)
@@ -68,7 +88,7 @@ lint: $(STAMP)
 	$(PY) -m ruff check derive synth codegen tests
 	$(PY) -m mypy
 
-test: $(STAMP) clang
+test: $(STAMP) clang firmware-tools-or-skip
 	$(PY) -m pytest
 	$(MAKE) --no-print-directory lint
 
