@@ -11,7 +11,7 @@ C_DIR := generated/ball_beam/c
 C_BUILD := $(CURDIR)/build/ball_beam
 
 .PHONY: help venv derive synth codegen build sim demo test lint check-generated clang clean \
-	firmware firmware-tools firmware-tools-or-skip
+	firmware firmware-tools firmware-tools-or-skip bench
 
 help:
 	@echo "make demo             set up, derive, synth, codegen, build, simulate and plot (outputs in build/)"
@@ -22,6 +22,7 @@ help:
 	@echo "make build            compile the generated C: gcc and clang, double and float, strict warnings"
 	@echo "make sim              run the closed-loop scenarios, write CSV, figures and metrics to build/<model>/"
 	@echo "make firmware         cross-compile the controllers for a Cortex-M4F, run them under QEMU, report"
+	@echo "make bench            time derive, generated C and the closed loop against SymPy, CasADi, SciPy (build/bench/)"
 	@echo "make check-generated  regenerate every stage into a temporary folder and diff against generated/"
 	@echo "make venv             create .venv from pyproject.toml"
 
@@ -78,6 +79,9 @@ firmware-tools-or-skip:
 
 firmware: $(STAMP) firmware-tools
 	$(PY) -m codegen.firmware
+
+bench: $(STAMP) build
+	$(PY) -m codegen.bench
 
 check-generated: $(STAMP)
 	$(PY) -m derive --check generated $(MODELS)

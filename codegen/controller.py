@@ -51,6 +51,54 @@ def output_map(model: ModelArtefact, c: CNames) -> CFunction:
     )
 
 
+def _servo_symbols(model: ModelArtefact, spec: CodegenSpec) -> tuple[Names, sp.Matrix, sp.Matrix]:
+    """Names of the law's inputs (runtime gains of the config), u of eq. 46 and r(t) − y(x) of eq. 39."""
+    nu, nx, ny = len(model.u), 2 * len(model.x), len(model.outputs)
+    xs = list(model.x) + list(model.xd)
+    KF = sp.Matrix(nu, nx, lambda i, j: sp.Symbol(f"K_F_{i}_{j}", real=True))
+    KI = sp.Matrix(nu, ny, lambda i, j: sp.Symbol(f"K_I_{i}_{j}", real=True))
+    ug = sp.Matrix([sp.Symbol(f"u_g_{i}", real=True) for i in range(nu)])
+    w = sp.Matrix([sp.Symbol(f"w_{j}", real=True) for j in range(ny)])
+    t = spec.time
+    xd = sp.Matrix(list(spec.reference) + list(spec.reference.diff(t)))
+    ys = sp.Matrix([e for _, e in model.outputs])
+    r = ys.subs(dict(zip(xs, xd, strict=True)), simultaneous=True)
+    names = Names().array("x", model.x).array("x", model.xd, len(model.x)).array("w", list(w)).scalar(t, "t")
+    names.fields("cfg", [s for s, *_ in spec.reference_parameters])
+    for i in range(nu):
+        names.scalar(ug[i], f"cfg->u_g[{i}]")
+        for j in range(nx):
+            names.scalar(KF[i, j], f"cfg->K_F[{i}][{j}]")
+        for j in range(ny):
+            names.scalar(KI[i, j], f"cfg->K_I[{i}][{j}]")
+    return names, ug - KF * (sp.Matrix(xs) - xd) - KI * w, r - ys
+
+
+def servo_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunction]:
+    """Law 46 printed as straight-line code over the config's runtime gains (static helpers of ctrl.c).
+
+    ``<p>_ctrl_law46``: u = u_g − K_F (x − x_d(t)) − K_I w (eq. 46 with K_I); ``<p>_ctrl_step46``: u and
+    w' = r(t) − y(x) (eq. 39) together, sharing x_d(t) and its trigonometry. Printing (rather than a loop over
+    x − x_d) drops the entries of x_d(t) that are identically zero and the loop and branch overhead.
+    """
+    names, u, wdot = _servo_symbols(model, spec)
+    nx, nu, ny = 2 * len(model.x), len(model.u), len(model.outputs)
+    rt = c.ctrl_real
+    args = (f"const {c.prefix}_ctrl_config_t *cfg", f"{rt} t", f"const {rt} x[{nx}]", f"const {rt} w[{ny}]",
+            f"{rt} u[{nu}]")
+    law = CFunction(
+        name=f"{c.prefix}_ctrl_law46", args=args, static=True, names=names.table(),
+        doc="u = u_g - K_F (x - x_d(t)) - K_I w (seed 001 eq. 46 with K_I), printed over the runtime gains.",
+        program=cse_program(outputs("u", list(u)), reserved=names.symbols),
+    )
+    step = CFunction(
+        name=f"{c.prefix}_ctrl_step46", args=(*args, f"{rt} wdot[{ny}]"), static=True, names=names.table(),
+        doc="u of eq. 46 and the integrand w' = r(t) - y(x) of eq. 39, sharing x_d(t).",
+        program=cse_program(outputs("u", list(u)) + outputs("wdot", list(wdot)), reserved=names.symbols),
+    )
+    return [law, step]
+
+
 def _lit(c: CNames, v: float) -> str:
     v = float(v)
     if v == 0.0:

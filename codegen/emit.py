@@ -141,7 +141,8 @@ def generate(inp: Inputs) -> dict[str, str]:
     files[f"{p}_ctrl.c"] = template("ctrl.c.in").substitute(
         cc, provenance=prov("codegen.controller", "ctrl.c.in"), tables=controller.gain_tables(d, c),
         ref_defaults=ref_defaults,
-        functions="\n".join(render(f, macro_prefix=c.ctrl_macro, real_t=c.ctrl_real) for f in cfns),
+        functions="\n".join(render(f, macro_prefix=c.ctrl_macro, real_t=c.ctrl_real)
+                             for f in cfns + controller.servo_laws(m, spec, c)),
     )
 
     sc = spec.scenarios[0]

@@ -85,6 +85,11 @@ def position_residual(model: ModelArtefact, spec: CodegenSpec) -> sp.Matrix:
     return model.matrix("A") * (sp.Matrix(model.q) - proj)
 
 
+def simplify_pivot(e: sp.Expr) -> sp.Expr:
+    """The simplification :meth:`Builder.solve_ldlt` applies to M_c's factorisation: trigsimp, then cancel."""
+    return sp.cancel(sp.trigsimp(sp.factor_terms(sp.expand(e))))
+
+
 def _params_arg(c: CNames) -> str:
     return f"const {c.params} *p"
 
@@ -102,7 +107,7 @@ def reduced_rhs(model: ModelArtefact, c: CNames, *, explicit: bool = False) -> C
         xdv, uv = sp.Matrix(model.xd), sp.Matrix(model.u)
         r = model.matrix("B_c") * uv + model.matrix("Q_c") - model.matrix("C_c") * xdv - model.matrix("F_gc")
         Mc, rr = b.cse_matrices([model.matrix("M_c"), r])
-        xdd = b.solve_ldlt(b.named(Mc, "mc"), b.named(rr, "rc"), "s")
+        xdd = b.solve_ldlt(b.named(Mc, "mc"), b.named(rr, "rc"), "s", simplify=simplify_pivot)
         how = "an unrolled LDL^T solve of M_c x_c'' = B_c u + Q_c - C_c x_c' - F_gc"
     outs = outputs("xdot", list(model.xd)) + outputs("xdot", list(xdd), n)
     name = f"{c.prefix}_reduced_rhs" + ("_explicit" if explicit else "")

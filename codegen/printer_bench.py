@@ -14,6 +14,7 @@ import argparse
 import json
 import subprocess
 import sys
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from importlib.metadata import version
 from pathlib import Path
@@ -74,8 +75,12 @@ def bench_functions(model: ModelArtefact, c: CNames) -> list[CFunction]:
 
 
 def bench_sources(fns: list[tuple[str, CFunction]], struct_sizes: dict[str, int], *, header: str,
-                  batches: int = BATCHES, calls: int = CALLS) -> str:
-    """A C program timing each ``(c_name, fn)``: prints ``name median min max checksum`` per function."""
+                  batches: int = BATCHES, calls: int = CALLS, extra_setup: Sequence[str] = ()) -> str:
+    """A C program timing each ``(c_name, fn)``: prints ``name median min max checksum`` per function.
+
+    The arguments of function ``k`` are variables ``v<k>_<name>`` filled with seeded values; ``extra_setup``
+    lines run after that (to set, say, an int field of a struct the filler treats as reals).
+    """
     lines = ["#define _POSIX_C_SOURCE 199309L", "#include <stdio.h>", "#include <stdlib.h>", "#include <time.h>",
              f'#include "{header}"', "",
              "static double now_ns(void)", "{", "  struct timespec ts;",
@@ -121,7 +126,8 @@ def bench_sources(fns: list[tuple[str, CFunction]], struct_sizes: dict[str, int]
         report += [f"  qsort(t[{k}], {batches}, sizeof t[{k}][0], cmp);",
                    f'  printf("{cname} %.3f %.3f %.3f %.17g\\n", t[{k}][{batches // 2}], t[{k}][0], '
                    f"t[{k}][{batches - 1}], acc);"]
-    lines += setup + [f"  for (b = 0; b < {batches}; ++b) {{ /* the functions interleaved, batch by batch */"]
+    lines += setup + list(extra_setup)
+    lines += [f"  for (b = 0; b < {batches}; ++b) {{ /* the functions interleaved, batch by batch */"]
     lines += timed + ["  }"] + report
     lines += ["  return 0;", "}", ""]
     return "\n".join(lines)

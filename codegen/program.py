@@ -11,7 +11,7 @@ the explicit inverse. The same program goes to the SymPy printer (:func:`print_b
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import sympy as sp
@@ -115,11 +115,33 @@ class Builder:
         inv = [self.let(1 / sp.sympify(di), f"{stem}i{i}") for i, di in enumerate(d)]
         return sp.Matrix(B.rows, B.cols, lambda i, j: inv[i] * B[i, j])
 
-    def solve_ldlt(self, M: sp.Matrix, B: sp.Matrix, stem: str) -> sp.Matrix:
+    def expand_temps(self, e: sp.Expr) -> sp.Expr:
+        """``e`` with every temporary replaced by its definition, down to the inputs."""
+        defs = dict(self._temps)
+        for _ in range(len(defs) + 1):
+            nxt = e.xreplace(defs)
+            if nxt == e:
+                return e
+            e = nxt
+        raise CodegenError("the temporaries are cyclic")  # unreachable: each refers to earlier ones only
+
+    def _simplified(self, e: sp.Expr, simplify: Callable[[sp.Expr], sp.Expr] | None) -> sp.Expr:
+        """``e``, or its simplification over the inputs when that has fewer operations than ``e`` expanded."""
+        if simplify is None:
+            return e
+        full = self.expand_temps(sp.sympify(e))
+        simp = simplify(full)
+        return simp if sp.count_ops(simp) < sp.count_ops(full) else e
+
+    def solve_ldlt(self, M: sp.Matrix, B: sp.Matrix, stem: str, *,
+                   simplify: Callable[[sp.Expr], sp.Expr] | None = None) -> sp.Matrix:
         """M⁻¹B for a symmetric positive definite M, by an unrolled LDLᵀ factorisation (lower triangle of M read).
 
         n reciprocals, no square roots; structural zeros of M drop out of the products. Intermediates:
         ``<stem>d<j>`` (D), ``<stem>e<i><j>`` (L D), ``<stem>l<i><j>`` (L), ``<stem>z``/``<stem>x`` (the sweeps).
+        With ``simplify``, each entry of the factorisation (D⁻¹, L D, L) is also simplified over the inputs and the
+        simpler form kept: in a mass matrix, sin² + cos² = 1 often makes pivots independent of the angles, which
+        takes the reciprocals off the path that starts at the trigonometric calls.
         """
         n = M.rows
         if M.cols != n or B.rows != n:
@@ -131,12 +153,14 @@ class Builder:
         inv: list[sp.Expr] = []
         for j in range(n):
             d = M[j, j] - sum((L[j, k] * E[j, k] for k in range(j)), sp.Integer(0))
-            dj = self.let(d, f"{stem}d{j}")
-            inv.append(self.let(1 / dj, f"{stem}id{j}"))
+            d_s = self._simplified(d, simplify)
+            dj = self.let(d_s, f"{stem}d{j}")
+            # A simplified pivot p/q gives its reciprocal as q/p: one division, not two.
+            inv.append(self.let(1 / d_s if d_s is not d else 1 / dj, f"{stem}id{j}"))
             for i in range(j + 1, n):
                 e = M[i, j] - sum((L[i, k] * E[j, k] for k in range(j)), sp.Integer(0))
-                E[i, j] = self.let(e, f"{stem}e{i}{j}")
-                L[i, j] = self.let(E[i, j] * inv[j], f"{stem}l{i}{j}")
+                E[i, j] = self.let(self._simplified(e, simplify), f"{stem}e{i}{j}")
+                L[i, j] = self.let(self._simplified(E[i, j] * inv[j], simplify), f"{stem}l{i}{j}")
         self.comment("forward, diagonal and backward sweeps")
         X = sp.zeros(n, B.cols)
         for c in range(B.cols):

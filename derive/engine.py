@@ -53,10 +53,17 @@ def simp_matrix(m: sp.Matrix) -> sp.Matrix:
     return m.applyfunc(simp)
 
 
-def solve_linear(M: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
-    """M⁻¹b by the adjugate over a once-simplified determinant (small dense symbolic M)."""
+def solve_linear(M: sp.Matrix, b: sp.Matrix, *, simplify: bool = True) -> sp.Matrix:
+    """M⁻¹b by the adjugate over a once-simplified determinant (small dense symbolic M).
+
+    With ``simplify=False`` nothing is simplified: for systems whose solution is too large to be worth it (the
+    C printer's CSE and a numeric solve handle those), and which would only cost minutes of trigonometry.
+    """
     if M.is_diagonal():
-        return simp_matrix(sp.Matrix(b.rows, b.cols, lambda i, j: b[i, j] / M[i, i]))
+        out = sp.Matrix(b.rows, b.cols, lambda i, j: b[i, j] / M[i, i])
+        return simp_matrix(out) if simplify else out
+    if not simplify:
+        return M.adjugate(method="berkowitz") * b / M.det(method="berkowitz")
     det = simp(M.det(method="berkowitz"))
     adj = simp_matrix(M.adjugate(method="berkowitz"))
     return (adj * b).applyfunc(lambda e: simp(e / det))
@@ -333,15 +340,17 @@ def derive(model: MechanicalModel) -> DerivedModel:
         Adot_qdot = simp_matrix(_time_derivative(A, q, qd) * qdv)
         MinvAT = solve_linear(M, A.T)
         Minvg = solve_linear(M, generalised)
-        G = simp_matrix(A * MinvAT)
+        # λ in q is a large rational expression (the contact coordinates are trigonometric functions of q):
+        # simplifying it costs most of the derivation and does not shrink it, so it is kept as formed.
+        G = A * MinvAT
         _require_nonsingular("constraint matrix A M⁻¹ Aᵀ", G, "the constraints are dependent", model)
-        lam = solve_linear(G, simp_matrix(A * Minvg + Adot_qdot))  # eq. 21
-        q_ddot = simp_matrix(Minvg - MinvAT * lam)
+        lam = solve_linear(G, A * Minvg + Adot_qdot, simplify=False)  # eq. 21
+        q_ddot = Minvg - MinvAT * lam
     else:
         Adot_qdot = sp.zeros(0, 1)
         lam = sp.zeros(0, 1)
         q_ddot = solve_linear(M, generalised)
-    frames = {name: simp_matrix(R.T * lam) for name, R in sorted(model.constraint_frames.items())}
+    frames = {name: R.T * lam for name, R in sorted(model.constraint_frames.items())}
     energy = simp(T + V)
 
     # Reduced model, eqs 27–30.

@@ -112,30 +112,61 @@ void ball_beam_ctrl_outputs(const ball_beam_ctrl_real_t x[8], ball_beam_ctrl_rea
   y[2] = x[2];
 }
 
-void ball_beam_ctrl_law(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t,
-    const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3])
+/*
+ * u = u_g - K_F (x - x_d(t)) - K_I w (seed 001 eq. 46 with K_I), printed over the runtime gains.
+ */
+static void ball_beam_ctrl_law46(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3])
 {
-  ball_beam_ctrl_real_t e[8];
+  const ball_beam_ctrl_real_t t0 = BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_frequency;
+  const ball_beam_ctrl_real_t t1 = t*t0;
+  const ball_beam_ctrl_real_t t2 = x[2] + cfg->ref_amplitude*BALL_BEAM_CTRL_COS(t1);
+  const ball_beam_ctrl_real_t t3 = x[6] - cfg->ref_amplitude*t0*BALL_BEAM_CTRL_SIN(t1);
+  u[0] = -cfg->K_F[0][0]*x[0] - cfg->K_F[0][1]*x[1] - cfg->K_F[0][2]*t2 - cfg->K_F[0][3]*x[3] - cfg->K_F[0][4]*x[4] - cfg->K_F[0][5]*x[5] - cfg->K_F[0][6]*t3 - cfg->K_F[0][7]*x[7] - cfg->K_I[0][0]*w[0] - cfg->K_I[0][1]*w[1] - cfg->K_I[0][2]*w[2] + cfg->u_g[0];
+  u[1] = -cfg->K_F[1][0]*x[0] - cfg->K_F[1][1]*x[1] - cfg->K_F[1][2]*t2 - cfg->K_F[1][3]*x[3] - cfg->K_F[1][4]*x[4] - cfg->K_F[1][5]*x[5] - cfg->K_F[1][6]*t3 - cfg->K_F[1][7]*x[7] - cfg->K_I[1][0]*w[0] - cfg->K_I[1][1]*w[1] - cfg->K_I[1][2]*w[2] + cfg->u_g[1];
+  u[2] = -cfg->K_F[2][0]*x[0] - cfg->K_F[2][1]*x[1] - cfg->K_F[2][2]*t2 - cfg->K_F[2][3]*x[3] - cfg->K_F[2][4]*x[4] - cfg->K_F[2][5]*x[5] - cfg->K_F[2][6]*t3 - cfg->K_F[2][7]*x[7] - cfg->K_I[2][0]*w[0] - cfg->K_I[2][1]*w[1] - cfg->K_I[2][2]*w[2] + cfg->u_g[2];
+}
+
+/*
+ * u of eq. 46 and the integrand w' = r(t) - y(x) of eq. 39, sharing x_d(t).
+ */
+static void ball_beam_ctrl_step46(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3], ball_beam_ctrl_real_t wdot[3])
+{
+  const ball_beam_ctrl_real_t t0 = BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_frequency;
+  const ball_beam_ctrl_real_t t1 = t*t0;
+  const ball_beam_ctrl_real_t t2 = x[2] + cfg->ref_amplitude*BALL_BEAM_CTRL_COS(t1);
+  const ball_beam_ctrl_real_t t3 = x[6] - cfg->ref_amplitude*t0*BALL_BEAM_CTRL_SIN(t1);
+  u[0] = -cfg->K_F[0][0]*x[0] - cfg->K_F[0][1]*x[1] - cfg->K_F[0][2]*t2 - cfg->K_F[0][3]*x[3] - cfg->K_F[0][4]*x[4] - cfg->K_F[0][5]*x[5] - cfg->K_F[0][6]*t3 - cfg->K_F[0][7]*x[7] - cfg->K_I[0][0]*w[0] - cfg->K_I[0][1]*w[1] - cfg->K_I[0][2]*w[2] + cfg->u_g[0];
+  u[1] = -cfg->K_F[1][0]*x[0] - cfg->K_F[1][1]*x[1] - cfg->K_F[1][2]*t2 - cfg->K_F[1][3]*x[3] - cfg->K_F[1][4]*x[4] - cfg->K_F[1][5]*x[5] - cfg->K_F[1][6]*t3 - cfg->K_F[1][7]*x[7] - cfg->K_I[1][0]*w[0] - cfg->K_I[1][1]*w[1] - cfg->K_I[1][2]*w[2] + cfg->u_g[1];
+  u[2] = -cfg->K_F[2][0]*x[0] - cfg->K_F[2][1]*x[1] - cfg->K_F[2][2]*t2 - cfg->K_F[2][3]*x[3] - cfg->K_F[2][4]*x[4] - cfg->K_F[2][5]*x[5] - cfg->K_F[2][6]*t3 - cfg->K_F[2][7]*x[7] - cfg->K_I[2][0]*w[0] - cfg->K_I[2][1]*w[1] - cfg->K_I[2][2]*w[2] + cfg->u_g[2];
+  wdot[0] = -x[0];
+  wdot[1] = -x[1];
+  wdot[2] = -t2;
+}
+
+/* u of eq. 44: u = u_g - K_F x - K_I w. */
+static void ball_beam_ctrl_law44(const ball_beam_ctrl_config_t *cfg, const ball_beam_ctrl_real_t x[8],
+    const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3])
+{
   int i, j;
-  if (cfg->law == BALL_BEAM_LAW46) {
-    ball_beam_ctrl_reference(cfg, t, e);
-    for (j = 0; j < 8; ++j) {
-      e[j] = x[j] - e[j];
-    }
-  } else {
-    for (j = 0; j < 8; ++j) {
-      e[j] = x[j];
-    }
-  }
   for (i = 0; i < 3; ++i) {
     ball_beam_ctrl_real_t acc = cfg->u_g[i];
     for (j = 0; j < 8; ++j) {
-      acc -= cfg->K_F[i][j] * e[j];
+      acc -= cfg->K_F[i][j] * x[j];
     }
     for (j = 0; j < 3; ++j) {
       acc -= cfg->K_I[i][j] * w[j];
     }
     u[i] = acc;
+  }
+}
+
+void ball_beam_ctrl_law(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t,
+    const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3])
+{
+  if (cfg->law == BALL_BEAM_LAW46) {
+    ball_beam_ctrl_law46(cfg, t, x, w, u);
+  } else {
+    ball_beam_ctrl_law44(cfg, x, w, u);
   }
 }
 
@@ -157,11 +188,15 @@ int ball_beam_ctrl_step(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state
 {
   ball_beam_ctrl_real_t wdot[3];
   int i;
-  ball_beam_ctrl_law(cfg, t, x, st->w, u);
+  if (cfg->law == BALL_BEAM_LAW46) {
+    ball_beam_ctrl_step46(cfg, t, x, st->w, u, wdot); /* u and w' share x_d(t) and its sine and cosine */
+  } else {
+    ball_beam_ctrl_law44(cfg, x, st->w, u);
+    ball_beam_ctrl_integrand(cfg, t, x, wdot);
+  }
   if (!(cfg->Ts > BALL_BEAM_CTRL_R(0.0))) {
     return -1;
   }
-  ball_beam_ctrl_integrand(cfg, t, x, wdot);
   for (i = 0; i < 3; ++i) {
     st->w[i] += cfg->Ts * wdot[i];
   }

@@ -53,13 +53,8 @@ void ball_beam_reduced_rhs(const ball_beam_params_t *p, const ball_beam_real_t x
   const ball_beam_real_t t11 = x[2]*t1;
   const ball_beam_real_t t12 = p->r_O*t4 - t11;
   const ball_beam_real_t t13 = p->m_F*t12;
-  const ball_beam_real_t t14 = p->r_O*p->r_O;
-  const ball_beam_real_t t15 = p->J_O + p->m_F*t14;
-  const ball_beam_real_t t16 = -t15/p->r_O;
   const ball_beam_real_t t17 = x[6]*x[7];
   const ball_beam_real_t t18 = p->m_F*x[7];
-  const ball_beam_real_t mc22 = t15/t14;
-  const ball_beam_real_t mc33 = p->J_F + x[2]*x[2]*p->m_F + t15;
   const ball_beam_real_t rc0 = u[0] - t17*t9 - t18*(x[6]*t4 - x[7]*p->r_O*t4 + x[7]*t11);
   const ball_beam_real_t rc1 = u[1] - p->g*t0 + t17*t2 - t18*(-x[6]*t1 + x[7]*t5 + x[7]*t6);
   const ball_beam_real_t rc2 = x[2]*p->m_F*x[7]*x[7] - u[0]*t1 - u[1]*t4 + p->g*t9;
@@ -70,17 +65,13 @@ void ball_beam_reduced_rhs(const ball_beam_params_t *p, const ball_beam_real_t x
   const ball_beam_real_t sl30 = sid0*t8;
   const ball_beam_real_t sl21 = sid0*t10;
   const ball_beam_real_t sl31 = sid0*t13;
-  const ball_beam_real_t sd2 = mc22 - sl20*t3 - sl21*t10;
-  const ball_beam_real_t sid2 = BALL_BEAM_R(1.0)/sd2;
-  const ball_beam_real_t se32 = -sl30*t3 - sl31*t10 + t16;
-  const ball_beam_real_t sl32 = se32*sid2;
-  const ball_beam_real_t sd3 = mc33 - se32*sl32 - sl30*t8 - sl31*t13;
-  const ball_beam_real_t sid3 = BALL_BEAM_R(1.0)/sd3;
+  const ball_beam_real_t sid2 = (p->m_F*p->r_O*p->r_O + p->m_O*p->r_O*p->r_O)/(p->J_O*p->m_F + p->J_O*p->m_O + p->m_F*p->m_O*p->r_O*p->r_O);
+  const ball_beam_real_t sid3 = (p->m_F + p->m_O)/(p->J_F*p->m_F + p->J_F*p->m_O + x[2]*x[2]*p->m_F*p->m_O);
   /* forward, diagonal and backward sweeps */
   const ball_beam_real_t sz2 = -rc0*sl20 - rc1*sl21 + rc2;
-  const ball_beam_real_t sz3 = -rc0*sl30 - rc1*sl31 + rc3 - sl32*sz2;
+  const ball_beam_real_t sz3 = p->r_O*sz2 - rc0*sl30 - rc1*sl31 + rc3;
   const ball_beam_real_t sx3 = sid3*sz3;
-  const ball_beam_real_t sx2 = sid2*sz2 - sl32*sx3;
+  const ball_beam_real_t sx2 = p->r_O*sx3 + sid2*sz2;
   const ball_beam_real_t sx1 = rc1*sid0 - sl21*sx2 - sl31*sx3;
   const ball_beam_real_t sx0 = rc0*sid0 - sl20*sx2 - sl30*sx3;
   xdot[0] = x[4];

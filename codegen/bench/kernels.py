@@ -1,0 +1,554 @@
+"""Generated-code speed: one model function through underact and through the tools a user would use instead.
+
+Variants of each kernel (issue 7, item 1):
+
+- ``underact``: the function as ``make codegen`` emits it (generated/<model>/c, linked as it is);
+- ``sympy_cse``: model.json's explicit expressions (xc_ddot, eq. 21's λ; no LDLᵀ), ``sympy.cse`` and the stock
+  ``sympy.printing.c.C99CodePrinter`` — the peer's path, printed into a function with underact's signature;
+- ``casadi``: the same explicit expressions as one CasADi SX graph (subtrees shared, so evaluated once) through
+  ``Function.generate``'s code generator, behind a wrapper with underact's signature;
+- ``casadi_program``: underact's own program (CSE, unrolled LDLᵀ) through CasADi (printer_bench's comparison);
+- ``numpy``: the explicit expressions lambdified (``modules="numpy"``, ``cse=True``), called with Python floats.
+
+All C goes into one timing program (:func:`codegen.printer_bench.bench_sources`, functions interleaved batch by
+batch) and into one shared library, through which :func:`check` evaluates every variant at seeded points against
+the NumPy one.
+"""
+
+from __future__ import annotations
+
+import ctypes as ct
+import inspect
+import re
+import shutil
+import subprocess
+import timeit
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+
+from codegen import casadi_backend, models, plant, printer_bench
+from codegen.artefacts import ModelArtefact
+from codegen.build import compile_c
+from codegen.errors import CodegenError
+from codegen.functions import CFunction, Names, outputs
+from codegen.plant import CNames
+from codegen.program import OpCount, Program, count_ops
+
+VARIANTS = ("underact", "sympy_cse", "casadi", "casadi_program", "numpy")
+#: Calls per function in the program run under callgrind.
+CG_CALLS = 1000
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """One benchmarked function: underact's C function and the explicit expressions the baselines print.
+
+    ``explicit`` has the outputs (C lvalue, expression) over the symbols of ``names``; ``program`` is underact's
+    own :class:`CFunction` when it is a printed program (for ``casadi_program``), else None.
+    """
+
+    key: str
+    underact: CFunction
+    explicit: tuple[tuple[str, sp.Expr], ...]
+    names: tuple[tuple[sp.Symbol, str], ...]
+    program: CFunction | None
+    extra_setup: tuple[str, ...] = ()
+    #: The functions whose text is counted for underact's ops (default: the function itself), and operations
+    #: the template adds around them (add, mul, div, call).
+    ops_of: tuple[str, ...] = ()
+    ops_extra: tuple[int, int, int, int] = (0, 0, 0, 0)
+
+
+@dataclass(frozen=True)
+class Timing:
+    """ns per call of one kernel variant, with its counted operations."""
+
+    kernel: str
+    variant: str
+    ns_median: float
+    ns_min: float
+    ns_max: float
+    add: int
+    mul: int
+    div: int
+    call: int
+
+    @property
+    def ops(self) -> int:
+        """All counted operations."""
+        return self.add + self.mul + self.div + self.call
+
+
+def _ctrl_fields(nu: int, nx: int, ny: int, ref: Sequence[str]) -> list[str]:
+    """The real fields of ``<prefix>_ctrl_config_t`` in memory order (the trailing int ``law`` excluded)."""
+    return ([f"K_F[{i}][{j}]" for i in range(nu) for j in range(nx)]
+            + [f"K_I[{i}][{j}]" for i in range(nu) for j in range(ny)]
+            + [f"u_g[{i}]" for i in range(nu)] + ["Ts", *ref])
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Struct layouts of one model's C API, for the harness and the CasADi wrappers."""
+
+    fields: dict[str, list[str]]
+
+    @property
+    def sizes(self) -> dict[str, int]:
+        """Reals per struct."""
+        return {k: len(v) for k, v in self.fields.items()}
+
+
+def layout(model: ModelArtefact, c: CNames) -> Layout:
+    """Parameter, Baumgarte, controller config and state structs as lists of real fields."""
+    spec = models.load(model)
+    nu, nx, ny = len(model.u), 2 * len(model.x), len(model.outputs)
+    ref = [s.name for s, *_ in spec.reference_parameters]
+    return Layout({c.params: [p.name for p in model.parameters], c.baumgarte: ["alpha", "beta"],
+                   f"{c.prefix}_ctrl_config_t": _ctrl_fields(nu, nx, ny, ref),
+                   f"{c.prefix}_ctrl_state_t": [f"w[{j}]" for j in range(ny)]})
+
+
+def reduced_kernel(model: ModelArtefact, c: CNames) -> Kernel:
+    """ẋ = [ẋ_c; ẍ_c] (seed 001 eq. 30); baselines print model.json's explicit xc_ddot."""
+    fn = plant.reduced_rhs(model, c)
+    n = len(model.x)
+    names = Names().fields("p", model.parameter_symbols).array("x", model.x).array("x", model.xd, n) \
+        .array("u", model.u)
+    outs = outputs("xdot", list(model.xd)) + outputs("xdot", list(model.matrix("xc_ddot")), n)
+    return Kernel("reduced_rhs", fn, tuple(outs), names.table(), fn)
+
+
+def full_kernel(model: ModelArtefact, c: CNames) -> Kernel:
+    """ż = [q̇; q̈] and λ (eqs 20–21); baselines print eq. 21's explicit λ and q̈ = M⁻¹(g − Aᵀλ), M diagonal.
+
+    The baselines have no Baumgarte terms; the check runs underact's function with α = β = 0 (eq. 21 exactly),
+    the timing with the harness's values (the same arithmetic either way).
+    """
+    spec = models.load(model)
+    fn = plant.full_dynamics(model, spec, c)
+    nq = len(model.q)
+    names = Names().fields("p", model.parameter_symbols).array("z", model.q).array("z", model.qd, nq) \
+        .array("u", model.u)
+    M = model.matrix("M")
+    if not M.is_diagonal():
+        raise CodegenError(f"{model.name}: the full-dynamics baseline needs a diagonal M (q'' = M^-1(g - A^T "
+                           "lambda) printed explicitly); this M is not")
+    lam = model.matrix("lambda")
+    g = model.matrix("B") * sp.Matrix(model.u) + model.matrix("Q") - model.matrix("h") - model.matrix("F_g")
+    qdd = g - model.matrix("A").T * lam
+    qdd = sp.Matrix([qdd[i] / M[i, i] for i in range(nq)])
+    outs = outputs("zdot", list(model.qd)) + outputs("zdot", list(qdd), nq) + outputs("lambda", list(lam))
+    return Kernel("full_dynamics", fn, tuple(outs), names.table(), fn)
+
+
+def ctrl_kernel(model: ModelArtefact, c: CNames) -> Kernel:
+    """One LQ-servo sample with law 46 (seed 001 eq. 46 with K_I, eq. 39 forward Euler for w).
+
+    u = u_g − K_F (x − x_d(t)) − K_I w, then w ← w + Ts (r(t) − y(x)); gains and reference parameters are
+    runtime fields of the config struct in every variant.
+    """
+    spec = models.load(model)
+    nu, nx, ny = len(model.u), 2 * len(model.x), len(model.outputs)
+    xs = list(model.x) + list(model.xd)
+    KF = sp.Matrix(nu, nx, lambda i, j: sp.Symbol(f"K_F_{i}_{j}", real=True))
+    KI = sp.Matrix(nu, ny, lambda i, j: sp.Symbol(f"K_I_{i}_{j}", real=True))
+    ug = sp.Matrix([sp.Symbol(f"u_g_{i}", real=True) for i in range(nu)])
+    w = sp.Matrix([sp.Symbol(f"w_{j}", real=True) for j in range(ny)])
+    Ts = sp.Symbol("Ts", positive=True)
+    t = spec.time
+    xd = sp.Matrix(list(spec.reference) + list(spec.reference.diff(t)))
+    ys = sp.Matrix([e for _, e in model.outputs])
+    r = ys.subs(dict(zip(xs, xd, strict=True)), simultaneous=True)
+    u = ug - KF * (sp.Matrix(xs) - xd) - KI * w
+    wn = w + Ts * (r - ys)
+    names = Names().array("x", model.x).array("x", model.xd, len(model.x)).scalar(t, "t").scalar(Ts, "cfg->Ts")
+    names.fields("cfg", [s for s, *_ in spec.reference_parameters])
+    for i in range(nu):
+        names.scalar(ug[i], f"cfg->u_g[{i}]")
+        for j in range(nx):
+            names.scalar(KF[i, j], f"cfg->K_F[{i}][{j}]")
+        for j in range(ny):
+            names.scalar(KI[i, j], f"cfg->K_I[{i}][{j}]")
+    for j in range(ny):
+        names.scalar(w[j], f"st->w[{j}]")
+    outs = outputs("u", list(u)) + [(f"st->w[{j}]", wn[j]) for j in range(ny)]
+    rt = c.ctrl_real
+    fn = CFunction(name=f"{c.prefix}_ctrl_step", doc="", program=Program((), ()), names=(), returns="int",
+                   args=(f"const {c.prefix}_ctrl_config_t *cfg", f"{c.prefix}_ctrl_state_t *st", f"{rt} t",
+                         f"const {rt} x[{nx}]", f"{rt} u[{nu}]"))
+    setup = (f"  v{{k}}_cfg.law = {c.macro}LAW46;", "  v{k}_cfg.Ts = 0.001;", "  v{k}_cfg.ref_amplitude = 0.1;",
+             "  v{k}_cfg.ref_frequency = 0.2;")
+    # Ops: the printed law-46 sample, plus the template's w += Ts * w' (ny additions and multiplications).
+    return Kernel("ctrl_step46", fn, tuple(outs), names.table(), None, extra_setup=setup,
+                  ops_of=(f"{c.prefix}_ctrl_step46",), ops_extra=(ny, ny, 0, 0))
+
+
+def kernels(model: ModelArtefact, c: CNames) -> list[Kernel]:
+    """The kernels of issue 7, item 1, for a model with a reduced and a full plant and an LQ servo."""
+    return [reduced_kernel(model, c), full_kernel(model, c), ctrl_kernel(model, c)]
+
+
+# The baselines' C ------------------------------------------------------------------------------------------
+
+def stock_c(k: Kernel, name: str) -> str:
+    """``sympy.cse`` + the stock ``C99CodePrinter``: locals for the inputs, the temporaries, the outputs."""
+    pr = C99CodePrinter()
+    exprs = [e for _, e in k.explicit]
+    used = set().union(*(e.free_symbols for e in exprs))
+    taken = {s.name for s in used}
+    syms = (sp.Symbol(f"c{i}") for i in range(10**6) if f"c{i}" not in taken)
+    repl, red = sp.cse(exprs, symbols=syms, order="canonical")
+    real = next(a.split()[-2] if a.split()[0] != "const" else a.split()[1]
+                for a in k.underact.args if "*" not in a)
+    lines = [k.underact.signature().replace(f"{k.underact.name}(", f"{name}(", 1).replace("static ", ""), "{"]
+    for s, cexpr in k.names:
+        if s in used and s.name != cexpr:
+            lines.append(f"  const {real} {s.name} = {cexpr};")
+    for s, e in repl:
+        lines.append(f"  const {real} {s.name} = {pr.doprint(e)};")
+    for (lhs, _), e in zip(k.explicit, red, strict=True):
+        lines.append(f"  {lhs} = {pr.doprint(e)};")
+    args = [a for a in (_arg_name(x) for x in k.underact.args)
+            if not any(_mentions(line, a) for line in lines[2:])]
+    lines[2:2] = [f"  (void){a};" for a in args]
+    if k.underact.returns != "void":
+        lines.append("  return 0;")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def _arg_name(decl: str) -> str:
+    return decl.replace("[", " [").split()[-2 if "[" in decl else -1].lstrip("*")
+
+
+def _mentions(line: str, name: str) -> bool:
+    return re.search(rf"\b{re.escape(name)}\b", line) is not None
+
+
+def explicit_cfunction(k: Kernel, *, const_state: bool = False) -> CFunction:
+    """``k``'s explicit expressions as a program without temporaries (CasADi shares subtrees itself)."""
+    args = k.underact.args
+    if const_state:  # the controller: state read through a const pointer, written to an extra output
+        args = tuple(("const " + a) if a.endswith("*st") else a for a in args)
+        nw = sum(1 for lhs, _ in k.explicit if lhs.startswith("st->"))
+        args = (*args, f"{args[-1].split()[0]} w_next[{nw}]")
+    outs = []
+    j = 0
+    for lhs, e in k.explicit:
+        if lhs.startswith("st->"):
+            outs.append((f"w_next[{j}]", e))
+            j += 1
+        else:
+            outs.append((lhs, e))
+    return CFunction(name=k.underact.name + "_explicit", args=args, doc="", program=Program((), tuple(outs)),
+                     names=k.names, returns="void")
+
+
+def casadi_c(k: Kernel, lay: Layout) -> tuple[list[Any], str, dict[str, str]]:
+    """CasADi functions, their wrappers with underact's signature, and the CasADi name of each variant."""
+    fns: list[Any] = []
+    wrappers: list[str] = []
+    names: dict[str, str] = {}
+    is_ctrl = k.program is None
+    ef = explicit_cfunction(k, const_state=is_ctrl)
+    g = casadi_backend.casadi_function(ef, lay.fields, lay.sizes)
+    fns.append(g)
+    names["casadi"] = g.name()
+    if is_ctrl:
+        inner = casadi_backend.wrapper(ef, g, lay.sizes, suffix="_casadi")
+        wrappers.append("static " + inner)
+        nw = int(ef.args[-1].split("[")[1].rstrip("]"))
+        real = ef.args[-1].split()[0]
+        sig = k.underact.signature().replace(f"{k.underact.name}(", f"{k.underact.name}_casadi(", 1)
+        wrappers.append("\n".join([
+            sig, "{", f"  {real} wn[{nw}];", "  int j;",
+            f"  {ef.name}_casadi(cfg, st, t, x, u, wn);",
+            f"  for (j = 0; j < {nw}; ++j) st->w[j] = wn[j];", "  return 0;", "}", ""]))
+    else:
+        wrappers.append(casadi_backend.wrapper(ef, g, lay.sizes, suffix="_casadi")
+                        .replace(f"{ef.name}_casadi(", f"{k.underact.name}_casadi(", 1))
+        if k.program is not None:
+            gp = casadi_backend.casadi_function(k.program, lay.fields, lay.sizes)
+            fns.append(gp)
+            names["casadi_program"] = gp.name()
+            wrappers.append(casadi_backend.wrapper(k.program, gp, lay.sizes, suffix="_casadi_program"))
+    return fns, "\n".join(wrappers), names
+
+
+# NumPy ------------------------------------------------------------------------------------------------------
+
+def numpy_function(k: Kernel) -> tuple[Callable[..., Any], list[sp.Symbol]]:
+    """The explicit outputs lambdified over the bound symbols (in the names table's order)."""
+    syms = [s for s, _ in k.names]
+    f = sp.lambdify(syms, [e for _, e in k.explicit], modules="numpy", cse=True)
+    return f, syms
+
+
+def time_numpy(k: Kernel, values: dict[str, float], *, repeats: int, number: int) -> tuple[float, float, float]:
+    """(median, min, max) ns per call of the lambdified function with Python floats."""
+    f, _ = numpy_function(k)
+    args = [values[c] for _, c in k.names]
+    ts = sorted(t / number * 1e9 for t in timeit.repeat(lambda: f(*args), repeat=repeats, number=number))
+    return ts[len(ts) // 2], ts[0], ts[-1]
+
+
+# Build, time, check ------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Built:
+    """The compiled timing program and shared library of a kernel set."""
+
+    exe: Path
+    lib: Path
+    cg_exe: Path
+    cg_calls: int
+    ops: dict[tuple[str, str], Any]
+    casadi_names: dict[tuple[str, str], str]
+
+
+def _c_name(k: Kernel, variant: str) -> str:
+    return k.underact.name if variant == "underact" else f"{k.underact.name}_{variant}"
+
+
+def build(model: ModelArtefact, ks: list[Kernel], src: Path, work: Path, *, cc: str, opt: str,
+          batches: int, calls: int) -> Built:
+    """Write the baselines' C and the timing program; compile both the program and a shared library."""
+    c = CNames(model.name)
+    lay = layout(model, c)
+    work.mkdir(parents=True, exist_ok=True)
+    hdrs = [f'#include "{c.prefix}_plant.h"', f'#include "{c.prefix}_ctrl.h"', ""]
+    stock = ["#define _XOPEN_SOURCE 700  /* M_PI, which the stock printer uses */", "#include <math.h>", *hdrs]
+    ca_fns: list[Any] = []
+    wrappers = list(hdrs)
+    ca_names: dict[tuple[str, str], str] = {}
+    ops: dict[tuple[str, str], Any] = {}
+    underact_text = (src / f"{c.prefix}_plant.c").read_text(encoding="utf-8") + \
+        (src / f"{c.prefix}_ctrl.c").read_text(encoding="utf-8")
+    for k in ks:
+        text = stock_c(k, _c_name(k, "sympy_cse"))
+        stock.append(text)
+        ops[(k.key, "sympy_cse")] = count_ops(text.split("{", 1)[1])
+        ops[(k.key, "underact")] = underact_ops(underact_text, k, c)
+        fns, wr, names = casadi_c(k, lay)
+        ca_fns += fns
+        wrappers.append(wr)
+        for v, n in names.items():
+            ca_names[(k.key, v)] = n
+    ca_code = f'#include "{c.prefix}_real.h"\n' + casadi_backend.generate(ca_fns, real_t=c.real,
+                                                                          prefix=f"{c.prefix}_bench_ca_")
+    for (key, v), n in ca_names.items():
+        ops[(key, v)] = count_ops(casadi_backend.function_body(ca_code, n))
+    protos = [f"int {g.name()}(const {c.real} **arg, {c.real} **res, int *iw, {c.real} *w, int mem);"
+              for g in ca_fns]
+    wrappers[len(hdrs):len(hdrs)] = [*protos, ""]
+    (work / "stock_funcs.c").write_text("\n".join(stock), encoding="utf-8")
+    (work / "casadi_funcs.c").write_text(ca_code, encoding="utf-8")
+    (work / "casadi_wrappers.c").write_text("\n".join(wrappers), encoding="utf-8")
+    pairs: list[tuple[str, CFunction]] = []
+    extra: list[str] = []
+    for v in ("underact", "sympy_cse", "casadi", "casadi_program"):
+        for k in ks:
+            if (k.key, v) in ops:
+                pairs.append((_c_name(k, v), k.underact))
+                extra += [line.replace("{k}", str(len(pairs) - 1)) for line in k.extra_setup]
+    for fname, nb, nc in (("bench_main.c", batches, calls), ("bench_cg.c", 1, CG_CALLS)):
+        main = printer_bench.bench_sources(pairs, lay.sizes, header=f"{c.prefix}_ctrl.h", batches=nb,
+                                           calls=nc, extra_setup=extra)
+        main = main.replace(f'#include "{c.prefix}_ctrl.h"', f'#include "{c.prefix}_plant.h"\n'
+                            f'#include "{c.prefix}_ctrl.h"', 1)
+        (work / fname).write_text(main, encoding="utf-8")
+    srcs = [work / "stock_funcs.c", work / "casadi_funcs.c", work / "casadi_wrappers.c",
+            src / f"{c.prefix}_plant.c", src / f"{c.prefix}_ctrl.c"]
+    flags = ("-std=c99", opt)
+    exe = compile_c([work / "bench_main.c", *srcs], work / "bench", cc=cc, flags=flags, include=(src,))
+    cg = compile_c([work / "bench_cg.c", *srcs], work / "bench_cg", cc=cc, flags=flags, include=(src,))
+    lib = compile_c(srcs, work / "libbench.so", cc=cc, flags=flags, include=(src,), shared=True)
+    return Built(exe, lib, cg, CG_CALLS, ops, ca_names)
+
+
+def instructions(built: Built, ks: list[Kernel]) -> dict[tuple[str, str], float] | None:
+    """Instructions per call of each C variant under ``valgrind --tool=callgrind``; None without valgrind.
+
+    Inclusive counts (callees and libm included): a noise-free second measure beside the timings.
+    """
+    if shutil.which("valgrind") is None or shutil.which("callgrind_annotate") is None:
+        return None
+    out = built.cg_exe.parent / "callgrind.out"
+    subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(built.cg_exe)],
+                   capture_output=True, check=True)
+    ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out)], capture_output=True, text=True,
+                         check=True).stdout
+    ir: dict[str, int] = {}
+    for line in ann.splitlines():
+        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+\S*:(\w+)\s", line)
+        if m:
+            ir[m.group(2)] = int(m.group(1).replace(",", ""))
+    res = {}
+    for k in ks:
+        for v in VARIANTS:
+            name = _c_name(k, v)
+            if name in ir:
+                res[(k.key, v)] = ir[name] / built.cg_calls
+    return res
+
+
+def underact_ops(text: str, k: Kernel, c: CNames) -> OpCount:
+    """Operations in the text of underact's function (or of ``k.ops_of``), helpers of the same file included.
+
+    Each call of a function of the same file is replaced by that function's count (a helper called twice counts
+    twice); a loop body counts once.
+    """
+    lit = f"{c.ctrl_macro}R" if k.key.startswith("ctrl") else f"{c.macro}R"
+
+    def ops(name: str, depth: int) -> OpCount:
+        if depth > 8:
+            raise CodegenError(f"call chain through {name} is deeper than 8")
+        body = _function_body(text, name)
+        own = count_ops(body, literal_macro=lit)
+        subs = [ops(n, depth + 1) for n in _calls(body, c.prefix)]
+        return OpCount(own.add + sum(o.add for o in subs), own.mul + sum(o.mul for o in subs),
+                       own.div + sum(o.div for o in subs), own.call - len(subs) + sum(o.call for o in subs),
+                       own.assignments + sum(o.assignments for o in subs))
+
+    parts = [ops(n, 0) for n in (k.ops_of or (k.underact.name,))]
+    a, m, d, cl = k.ops_extra
+    return OpCount(a + sum(o.add for o in parts), m + sum(o.mul for o in parts), d + sum(o.div for o in parts),
+                   cl + sum(o.call for o in parts), sum(o.assignments for o in parts))
+
+
+def _calls(body: str, prefix: str) -> list[str]:
+    return re.findall(rf"\b({prefix}_\w+)\s*\(", body)
+
+
+def _function_body(text: str, name: str) -> str:
+    m = re.search(rf"^[\w ]*\b{re.escape(name)}\([^;{{]*\)\s*\{{", text, flags=re.M)
+    if m is None:
+        raise CodegenError(f"no definition of {name} in the generated C")
+    start = m.end() - 1
+    depth = 0
+    for i in range(start, len(text)):
+        if text[i] == "{":
+            depth += 1
+        elif text[i] == "}":
+            depth -= 1
+            if depth == 0:
+                return text[start + 1:i]
+    raise CodegenError(f"unbalanced braces in {name}")
+
+
+def run(built: Built, ks: list[Kernel], model: ModelArtefact, *, repeats: int, number: int) -> list[Timing]:
+    """Run the timing program and time the NumPy variants."""
+    res = subprocess.run([str(built.exe)], capture_output=True, text=True, check=True)
+    by_name = {_c_name(k, v): (k.key, v) for k in ks for v in VARIANTS}
+    out = []
+    for line in res.stdout.splitlines():
+        name, med, lo, hi, _ = line.split()
+        key, v = by_name[name]
+        o = built.ops[(key, v)]
+        out.append(Timing(key, v, float(med), float(lo), float(hi), o.add, o.mul, o.div, o.call))
+    vals = sample_values(model, ks, seed=7)[0]
+    for k in ks:
+        nmed, nlo, nhi = time_numpy(k, vals, repeats=repeats, number=number)
+        o = count_ops(_numpy_source(k))
+        out.append(Timing(k.key, "numpy", nmed, nlo, nhi, o.add, o.mul, o.div, o.call))
+    return out
+
+
+def _numpy_source(k: Kernel) -> str:
+    f, _ = numpy_function(k)
+    src = inspect.getsource(f)
+    return src.split(":", 1)[1].replace("**", "*")
+
+
+def sample_values(model: ModelArtefact, ks: list[Kernel], *, seed: int, n: int = 1) -> list[dict[str, float]]:
+    """Seeded input values keyed by C expression: default parameters, states and inputs ~ 0.3·N(0, 1)."""
+    rng = np.random.default_rng(seed)
+    params = {f"p->{p.name}": p.numeric for p in model.parameters}
+    cexprs = sorted({c for k in ks for _, c in k.names})
+    out = []
+    for _ in range(n):
+        v = dict(params)
+        for cx in cexprs:
+            if cx in v:
+                continue
+            if cx == "cfg->Ts":
+                v[cx] = 1e-3
+            elif cx.startswith("cfg->ref_"):
+                v[cx] = 0.1 + 0.1 * float(rng.random())
+            else:
+                v[cx] = 0.3 * float(rng.standard_normal())
+        out.append(v)
+    return out
+
+
+def check(built: Built, ks: list[Kernel], model: ModelArtefact, *, points: int = 8, rtol: float = 1e-9,
+          seed: int = 11) -> dict[str, float]:
+    """Evaluate every variant at seeded points; the largest relative deviation from NumPy per kernel.
+
+    Raises :class:`CodegenError` naming the kernel, variant and output when one exceeds ``rtol``.
+    """
+    c = CNames(model.name)
+    lay = layout(model, c)
+    lib = ct.CDLL(str(built.lib))
+    worst: dict[str, float] = {}
+    for vals in sample_values(model, ks, seed=seed, n=points):
+        for k in ks:
+            f, _ = numpy_function(k)
+            want = np.array([float(x) for x in f(*[vals[cx] for _, cx in k.names])])
+            variants = [v for v in VARIANTS if v != "numpy" and (v == "underact" or (k.key, v) in built.ops)]
+            for v in variants:
+                got = _call_c(lib, k, _c_name(k, v), vals, lay)
+                scale = np.maximum(1.0, np.abs(want))
+                err = float(np.max(np.abs(got - want) / scale))
+                worst[k.key] = max(worst.get(k.key, 0.0), err)
+                if not err <= rtol:
+                    i = int(np.argmax(np.abs(got - want) / scale))
+                    raise CodegenError(f"{k.key}/{v}: output {k.explicit[i][0]} = {got[i]!r}, NumPy gives "
+                                       f"{want[i]!r} (relative deviation {err:.3g} > {rtol:g})")
+    return worst
+
+
+def _call_c(lib: Any, k: Kernel, name: str, vals: dict[str, float], lay: Layout) -> np.ndarray:
+    """Call one compiled variant with ctypes; its outputs in the order of ``k.explicit``."""
+    args = casadi_backend.parse_args(k.underact, lay.sizes)
+    call: list[Any] = []
+    outs: dict[str, np.ndarray] = {}
+    keep: list[Any] = []
+    for a in args:
+        if a.kind == "struct":
+            fields = lay.fields[a.ctype]
+            buf = np.array([vals.get(f"{a.name}->{f}", 0.0) for f in fields] + [0.0], dtype=float)
+            if a.name == "cfg":
+                buf.view(np.int32)[2 * len(fields)] = 46  # the trailing int law: LAW46
+            if a.name == "bg":
+                buf[:] = 0.0  # alpha = beta = 0: eq. 21 exactly, as the baselines
+            if a.name == "st":
+                outs["st"] = buf
+            keep.append(buf)
+            call.append(buf.ctypes.data_as(ct.c_void_p))
+        elif a.kind == "array" and a.const:
+            buf = np.array([vals[f"{a.name}[{i}]"] for i in range(a.size)], dtype=float)
+            keep.append(buf)
+            call.append(buf.ctypes.data_as(ct.c_void_p))
+        elif a.kind == "array":
+            buf = np.zeros(a.size)
+            outs[a.name] = buf
+            call.append(buf.ctypes.data_as(ct.c_void_p))
+        else:
+            call.append(ct.c_double(vals[a.name]))
+    getattr(lib, name)(*call)
+    got = []
+    for lhs, _ in k.explicit:
+        if lhs.startswith("st->w["):
+            got.append(outs["st"][int(lhs[6:-1])])
+        else:
+            arr, idx = lhs[:-1].split("[")
+            got.append(outs[arr][int(idx)])
+    del keep
+    return np.array(got)

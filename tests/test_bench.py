@@ -1,0 +1,107 @@
+"""``make bench`` (issue 7) on a tiny configuration: it runs, and every variant computes the same numbers.
+
+Timings are never asserted: the machine is shared and noisy.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from codegen.artefacts import ModelArtefact, load_model
+from codegen.bench import kernels
+from codegen.build import have_compiler
+from codegen.errors import CodegenError
+from codegen.plant import CNames
+
+ROOT = Path(__file__).resolve().parent.parent
+pytestmark = pytest.mark.skipif(not have_compiler("gcc"), reason="gcc is not installed")
+
+
+@pytest.fixture(scope="module")
+def model() -> ModelArtefact:
+    return load_model(ROOT / "generated" / "ball_beam" / "model.json")
+
+
+@pytest.fixture(scope="module")
+def built(model: ModelArtefact, tmp_path_factory: pytest.TempPathFactory) -> tuple[kernels.Built, list[kernels.Kernel]]:
+    ks = kernels.kernels(model, CNames(model.name))
+    work = tmp_path_factory.mktemp("bench")
+    return kernels.build(model, ks, ROOT / "generated" / "ball_beam" / "c", work, cc="gcc", opt="-O2",
+                         batches=2, calls=20), ks
+
+
+def test_every_variant_computes_the_same_numbers(built: tuple[kernels.Built, list[kernels.Kernel]],
+                                                 model: ModelArtefact) -> None:
+    b, ks = built
+    worst = kernels.check(b, ks, model, points=4, rtol=1e-9)
+    assert set(worst) == {"reduced_rhs", "full_dynamics", "ctrl_step46"}
+    assert all(v <= 1e-9 for v in worst.values())
+
+
+def test_check_catches_a_variant_that_differs(built: tuple[kernels.Built, list[kernels.Kernel]],
+                                              model: ModelArtefact) -> None:
+    b, ks = built
+    k = ks[0]
+    wrong = kernels.Kernel(k.key, k.underact, ((k.explicit[0][0], k.explicit[0][1] + 1), *k.explicit[1:]),
+                           k.names, k.program)
+    with pytest.raises(CodegenError, match="reduced_rhs/underact: output xdot\\[0\\]"):
+        kernels.check(b, [wrong], model, points=1)
+
+
+def test_every_variant_is_timed_and_counted(built: tuple[kernels.Built, list[kernels.Kernel]],
+                                            model: ModelArtefact) -> None:
+    b, ks = built
+    res = kernels.run(b, ks, model, repeats=2, number=2)
+    got = {(t.kernel, t.variant) for t in res}
+    want = {(k, v) for k in ("reduced_rhs", "full_dynamics", "ctrl_step46")
+            for v in ("underact", "sympy_cse", "casadi", "numpy")}
+    want |= {("reduced_rhs", "casadi_program"), ("full_dynamics", "casadi_program")}
+    assert got == want
+    assert all(np.isfinite(t.ns_median) and t.ops > 0 for t in res)
+
+
+def test_the_sympy_baseline_is_the_stock_printer(built: tuple[kernels.Built, list[kernels.Kernel]]) -> None:
+    b, _ = built
+    text = (b.exe.parent / "stock_funcs.c").read_text(encoding="utf-8")
+    assert "BALL_BEAM_R(" not in text and "BALL_BEAM_COS(" not in text
+    assert "cos(" in text and "ball_beam_reduced_rhs_sympy_cse(" in text
+
+
+def test_lagranges_method_derives_the_constrained_ode() -> None:
+    res = subprocess.run([sys.executable, "-m", "codegen.bench.lagranges"], cwd=ROOT, capture_output=True,
+                         text=True, check=True, timeout=120)
+    doc = json.loads(res.stdout)
+    assert doc["rows"] == 14  # q', q'' and the two multipliers
+
+
+def test_lagranges_method_derives_the_same_system(model: ModelArtefact) -> None:
+    """The peer's q'' equals model.json's M^-1 (g - A^T lambda) at a seeded point: the ratio compares like with like."""
+    from codegen.bench import lagranges
+
+    ode = lagranges.explicit_ode()
+    k = kernels.full_kernel(model, CNames(model.name))
+    f, _ = kernels.numpy_function(k)
+    rng = np.random.default_rng(3)
+    z, u = 0.4 * rng.standard_normal(12), rng.standard_normal(3)
+    params = {p.name: p.numeric for p in model.parameters}
+    vals = {f"p->{n}": v for n, v in params.items()} | {f"z[{i}]": float(z[i]) for i in range(12)} | \
+        {f"u[{i}]": float(u[i]) for i in range(3)}
+    want = np.array([float(x) for x in f(*[vals[c] for _, c in k.names])])[6:12]
+    got = np.array(lagranges.qddot(ode, params, list(z[:6]), list(z[6:]), list(u)))
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+
+
+def test_tiny_benchmark_writes_every_ratio(tmp_path: Path) -> None:
+    subprocess.run([sys.executable, "-m", "codegen.bench", "--tiny", "--out", str(tmp_path)], cwd=ROOT,
+                   capture_output=True, text=True, check=True, timeout=300)
+    doc = json.loads((tmp_path / "bench.json").read_text(encoding="utf-8"))
+    assert set(doc["ratios"]) == {"rhs_vs_sympy_cse", "rhs_vs_casadi", "ctrl_vs_sympy_cse", "ctrl_vs_casadi",
+                                  "sim_speedup_vs_scipy", "derive_vs_lagranges"}
+    assert doc["machine"]["nproc"] >= 1 and doc["compiler"]["version"]
+    assert (tmp_path / "bench.md").read_text(encoding="utf-8").startswith("# underact benchmark")
