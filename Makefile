@@ -17,8 +17,8 @@ help:
 	@echo "make demo             set up, derive, synth, codegen, build, simulate and plot (outputs in build/)"
 	@echo "make test             set up, run pytest, ruff and mypy"
 	@echo "make derive           regenerate generated/<model>/model.json and equations.md ($(MODELS))"
-	@echo "make synth            regenerate generated/<model>/design.json and design.md ($(SYNTH_MODELS))"
-	@echo "make codegen          regenerate generated/<model>/c/ ($(CODEGEN_MODELS))"
+	@echo "make synth            regenerate generated/<model>/design.json and design.md (ball_beam LQ servo, swing oscillator)"
+	@echo "make codegen          regenerate generated/<model>/c/ (ball_beam, swing)"
 	@echo "make build            compile the generated C: gcc and clang, double and float, strict warnings"
 	@echo "make sim              run the closed-loop scenarios, write CSV, figures and metrics to build/<model>/"
 	@echo "make firmware         cross-compile the controllers for a Cortex-M4F, run them under QEMU, report"
@@ -40,9 +40,11 @@ derive: $(STAMP)
 
 synth: $(STAMP)
 	$(PY) -m synth --out generated $(SYNTH_MODELS)
+	$(PY) -m synth.oscillator --out generated --figures build/swing
 
 codegen: $(STAMP)
 	$(PY) -m codegen $(CODEGEN_MODELS)
+	$(PY) -m codegen.swing_c
 
 # clang is a system tool: installed here when absent (Debian package), never assumed.
 clang:
@@ -53,14 +55,19 @@ build: $(STAMP) clang
 	$(MAKE) --no-print-directory -C $(C_DIR) BUILD=$(C_BUILD)/c-f32 CC=gcc FLOAT=1
 	$(MAKE) --no-print-directory -C $(C_DIR) BUILD=$(C_BUILD)/c-clang CC=clang
 	$(MAKE) --no-print-directory -C $(C_DIR) BUILD=$(C_BUILD)/c-clang-f32 CC=clang FLOAT=1
+	for cc in gcc clang; do for fl in 0 1; do \
+	  $(MAKE) --no-print-directory -C generated/swing/c BUILD=$(CURDIR)/build/swing/c-$$cc-$$fl CC=$$cc FLOAT=$$fl \
+	  || exit 1; done; done
 
 sim: build
 	$(PY) -m codegen.sim ball_beam
+	$(PY) -m codegen.swing_sim
 
 demo: derive synth codegen build sim
 	@echo
 	@echo "equations and paper audit: generated/<model>/equations.md   gains: generated/ball_beam/design.md"
-	@echo "C sources: $(C_DIR)/   simulations, figures, metrics: build/ball_beam/"
+	@echo "swing analysis: generated/swing/design.md"
+	@echo "C sources: generated/<model>/c/   simulations, figures, metrics: build/ball_beam/, build/swing/"
 
 # The Cortex-M4F cross toolchain, newlib and QEMU are system tools: installed here when absent (Debian packages).
 FIRMWARE_PACKAGES := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
@@ -87,6 +94,8 @@ check-generated: $(STAMP)
 	$(PY) -m derive --check generated $(MODELS)
 	$(PY) -m synth --check generated $(SYNTH_MODELS)
 	$(PY) -m codegen --check $(CODEGEN_MODELS)
+	$(PY) -m synth.oscillator --check
+	$(PY) -m codegen.swing_c --check
 
 lint: $(STAMP)
 	$(PY) -m ruff check derive synth codegen tests

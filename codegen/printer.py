@@ -74,6 +74,13 @@ class RealCPrinter(C99CodePrinter):
     def _print_Mul(self, expr: sp.Mul, **kwargs: Any) -> str:
         if not expr.free_symbols:
             return self._print_Float(sp.Float(expr.evalf(20), 20))
+        # A lone denominator x**-k (2 ≤ k ≤ MAX_PRODUCT_POWER) prints as a product: it needs parentheses after
+        # "/" (SymPy would print a/x*x, which C reads as (a/x)*x).
+        dens = [a for a in expr.args if a.is_Pow and a.exp.is_Integer and a.exp < 0]
+        if len(dens) == 1 and -MAX_PRODUCT_POWER <= int(dens[0].exp) <= -2:
+            num = sp.Mul(*[a for a in expr.args if a is not dens[0]])
+            den = self._print(sp.Pow(dens[0].base, -dens[0].exp))
+            return f"{self.parenthesize(num, precedence(expr))}/({den})"
         # Numeric factors fold into one literal (2*pi*f → 6.28…*f), and a non-integer rational coefficient
         # multiplies (0.5*x), where SymPy would divide by its denominator.
         nums = [a for a in expr.args if a.is_number]

@@ -32,9 +32,11 @@ ROUNDING_NOTE = ("computed numbers have {d} significant digits (parameters and o
 
 
 def synth_sha256() -> str:
-    """One hash over synth's sources (every synth/*.py, sorted by name)."""
+    """One hash over synth's design sources (synth/*.py but the command line, sorted by name)."""
     h = hashlib.sha256()
     for p in sorted(Path(__file__).parent.glob("*.py")):
+        if p.name == "__main__.py":
+            continue
         h.update(p.name.encode() + b"\0" + p.read_bytes())
     return h.hexdigest()
 

@@ -1,0 +1,179 @@
+"""Entrainment of the van der Pol observer (seed 000 §4.1, eqs 18–29): harmonic balance against simulation.
+
+The oscillator of eq. 18, ẍ − ε(1 − ẋ²)ẋ + Ω²x = K θ̇, is driven by the swing's fundamental θ = a₁ cos ωt, i.e.
+by K θ̇ = −K a₁ ω sin ωt (the forcing behind eq. 21's signs). Harmonic balance with x = α sin(Ωt + Φ) +
+β sin(ωt + ψ) (eq. 19) gives, on the locked branch α = 0,
+
+* amplitude (eq. 24, exact within harmonic balance): β²(D² + ε²E²) = K²a₁², D = (Ω² − ω²)/ω, E = 1 − ¾β²ω²;
+* eq. 28, its ε → 0 limit: β² = K²a₁²ω²/(Ω² − ω²)² (unbounded at ω = Ω);
+* locking (eq. 27): β² ≥ 2/(3ω²); with eq. 24 at that β (E = ½) the boundary is
+  K_lock = √(2/3) √(D² + ε²/4)/(ω a₁) — with eq. 28 it is √(2/3)|Ω² − ω²|/(ω² a₁);
+* phase (eq. 21): cos ψ = −K a₁ ω C/(B² + C²), sin ψ = K a₁ ω B/(B² + C²), B = βεω(−1 + ¾β²ω²),
+  C = β(Ω² − ω²), so ψ = atan2(B, −C); eq. 29 is its approximation (eq. 28 for β, the −1 in B dropped).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+#: the amplitude of the swing's fundamental a₁ [rad] used for the tongue (the forcing is K a₁ ω).
+TONGUE_A1 = 0.05
+TONGUE_RATIOS = tuple(float(r) for r in np.round(np.linspace(0.6, 1.4, 33), 6))
+TONGUE_GAINS = tuple(float(k) for k in np.round(np.linspace(0.5, 16.0, 32), 6))
+SIM_DT = 0.004
+SIM_TRANSIENT_PERIODS = 80
+SIM_MEASURE_PERIODS = 60
+#: locked when the part of x that is not periodic with the forcing period is below this fraction (rms).
+LOCK_RESIDUAL = 0.05
+HARMONICS = 9
+
+
+@dataclass(frozen=True)
+class Oscillator:
+    """Eq. 18's constants (Table 1)."""
+
+    K: float
+    eps: float
+    Omega: float
+
+
+def beta_locked(osc: Oscillator, omega: float, a1: float) -> float:
+    """β of the locked branch from eq. 24 with α = 0 (the largest positive root of a cubic in β²)."""
+    D = (osc.Omega ** 2 - omega ** 2) / omega
+    c = 0.75 * omega ** 2
+    # u (D² + ε² (1 − c u)²) = K² a₁²  →  ε²c² u³ − 2ε²c u² + (D² + ε²) u − K²a₁² = 0
+    roots = np.roots([osc.eps ** 2 * c * c, -2 * osc.eps ** 2 * c, D * D + osc.eps ** 2, -(osc.K * a1) ** 2])
+    real = [float(r.real) for r in roots if abs(r.imag) < 1e-9 * max(1.0, abs(r)) and r.real > 0]
+    return math.sqrt(max(real))
+
+
+def beta_eq28(osc: Oscillator, omega: float, a1: float) -> float:
+    """Eq. 28: β = K a₁ ω/|Ω² − ω²|."""
+    return osc.K * a1 * omega / abs(osc.Omega ** 2 - omega ** 2)
+
+
+def k_lock(osc: Oscillator, omega: float, a1: float) -> float:
+    """The smallest K that satisfies eq. 27 with β from eq. 24 (exact within harmonic balance)."""
+    D = (osc.Omega ** 2 - omega ** 2) / omega
+    return math.sqrt(2.0 / 3.0) * math.sqrt(D * D + osc.eps ** 2 / 4) / (omega * a1)
+
+
+def k_lock_eq28(osc: Oscillator, omega: float, a1: float) -> float:
+    """The same with β from eq. 28."""
+    return math.sqrt(2.0 / 3.0) * abs(osc.Omega ** 2 - omega ** 2) / (omega ** 2 * a1)
+
+
+def psi_exact(osc: Oscillator, omega: float, a1: float) -> float:
+    """ψ from eq. 21 with β of eq. 24 (α = 0), in (−π, π]."""
+    beta = beta_locked(osc, omega, a1)
+    B = beta * osc.eps * omega * (-1 + 0.75 * beta ** 2 * omega ** 2)
+    C = beta * (osc.Omega ** 2 - omega ** 2)
+    return math.atan2(B, -C)
+
+
+def psi_eq29(osc: Oscillator, omega: float, a1: float) -> float:
+    """Eq. 29 as printed, on the branch of eq. 21 (ψ → π/2 as ω → Ω, ψ ∈ (0, π))."""
+    if omega == osc.Omega:
+        return math.pi / 2
+    tan = 3 * osc.eps * osc.K ** 2 * a1 ** 2 * omega ** 5 / (4 * (omega ** 2 - osc.Omega ** 2) ** 3)
+    return math.atan2(abs(tan), math.copysign(1.0, tan)) if tan != 0 else math.pi / 2
+
+
+def simulate_grid(osc: Oscillator, ratios: tuple[float, ...], gains: tuple[float, ...],
+                  a1: float) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 18 driven by K θ̇, θ = a₁ cos ωt, every (ω/Ω, K) at once (RK4, step SIM_DT, from x = 0.1, ẋ = 0).
+
+    Returns (locked [gains × ratios] bool, psi [gains × ratios], the phase of x's fundamental, x ≈ β sin(ωt + ψ)).
+    The measurement window is a whole number of forcing periods; x is projected on the harmonics of ω and the
+    rms of the remainder, relative to the rms of x, decides locking.
+    """
+    W, G = np.meshgrid(np.asarray(ratios) * osc.Omega, np.asarray(gains))
+    x = np.full(W.shape, 0.1)
+    v = np.zeros(W.shape)
+
+    def acc(t: float, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return osc.eps * (1 - v * v) * v - osc.Omega ** 2 * x - G * a1 * W * np.sin(W * t)
+
+    # per-column step so that each ω gets a whole number of periods: a common dt, per-ω sample counts
+    t_end = (SIM_TRANSIENT_PERIODS + SIM_MEASURE_PERIODS) * 2 * math.pi / np.min(W)
+    n = int(math.ceil(t_end / SIM_DT))
+    period = 2 * math.pi / W
+    t0_meas = t_end - SIM_MEASURE_PERIODS * period
+    sums = np.zeros((2 * HARMONICS + 1, *W.shape))
+    cnt = np.zeros(W.shape)
+    sq = np.zeros(W.shape)
+    t = 0.0
+    h = SIM_DT
+    for _ in range(n):
+        k1v = acc(t, x, v)
+        k1x = v
+        k2v = acc(t + h / 2, x + h / 2 * k1x, v + h / 2 * k1v)
+        k2x = v + h / 2 * k1v
+        k3v = acc(t + h / 2, x + h / 2 * k2x, v + h / 2 * k2v)
+        k3x = v + h / 2 * k2v
+        k4v = acc(t + h, x + h * k3x, v + h * k3v)
+        k4x = v + h * k3v
+        x = x + h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+        v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        t += h
+        mask = t > t0_meas
+        if mask.any():
+            cnt += mask
+            sq += mask * x * x
+            sums[0] += mask * x
+            for j in range(1, HARMONICS + 1):
+                sums[2 * j - 1] += mask * x * np.sin(j * W * t)
+                sums[2 * j] += mask * x * np.cos(j * W * t)
+    mean_sq = sq / cnt
+    coef = sums / cnt
+    periodic = coef[0] ** 2 + 2 * np.sum(coef[1:] ** 2, axis=0)  # amplitudes are 2·coef
+    residual = np.sqrt(np.maximum(mean_sq - periodic, 0.0) / mean_sq)
+    locked = residual < LOCK_RESIDUAL
+    # x ≈ β sin(ωt + ψ) = β (sin ωt cos ψ + cos ωt sin ψ): coefficients (2/N Σ x sin, 2/N Σ x cos) = β(cos ψ, sin ψ)
+    psi = np.arctan2(coef[2], coef[1])
+    return locked, psi
+
+
+def audit_eqs_22_25() -> dict[str, bool]:
+    """Symbolic harmonic balance of eq. 18 with eq. 19 (incommensurate Ω, ω), against the printed eqs 22–26.
+
+    Fundamental components of ẋ³ for ẋ = U cos a + V cos b: (¾U³ + (3/2)UV²) cos a + (¾V³ + (3/2)U²V) cos b.
+    """
+    al, be, Om, om, ep, K, a1 = sp.symbols("alpha beta Omega omega epsilon K a_1", positive=True)
+    U, V = al * Om, be * om
+    # ε-term at Ω: −ε(U − ¾U³ − (3/2)UV²) cos a; the Ω²x − ẍ part is zero at the free frequency.
+    A_derived = sp.expand((U - sp.Rational(3, 4) * U ** 3 - sp.Rational(3, 2) * U * V ** 2) / Om)
+    A_printed = al * (1 - sp.Rational(3, 2) * be ** 2 * om ** 2 - sp.Rational(3, 4) * al ** 2 * Om ** 2)
+    B_derived = sp.expand(-ep * (V - sp.Rational(3, 4) * V ** 3 - sp.Rational(3, 2) * U * U * V))
+    B_printed = be * ep * om * (-1 + sp.Rational(3, 4) * be ** 2 * om ** 2 + sp.Rational(3, 2) * al ** 2 * Om ** 2)
+    C_printed = be * (Om ** 2 - om ** 2)
+    # ω-part of eq. 18: B cos b + C sin b = −K a₁ ω sin ωt, b = ωt + ψ → two equations in cos ψ, sin ψ
+    cps, sps = sp.symbols("cpsi spsi", real=True)
+    sol = sp.solve([B_printed * cps + C_printed * sps, -B_printed * sps + C_printed * cps + K * a1 * om],
+                   [cps, sps], dict=True)[0]
+    F = K * a1 * om
+    eq21_c = sp.simplify(sol[cps] - (-F * C_printed / (B_printed ** 2 + C_printed ** 2))) == 0
+    eq21_s = sp.simplify(sol[sps] - (F * B_printed / (B_printed ** 2 + C_printed ** 2))) == 0
+    D = (Om ** 2 - om ** 2) / om
+    E = 1 - (3 * be ** 2 * om ** 2 + 6 * al ** 2 * Om ** 2) / 4
+    eq24 = sp.simplify(sp.expand(B_printed ** 2 + C_printed ** 2 - F ** 2)
+                       - sp.expand(om ** 2 * (be ** 2 * (D ** 2 + ep ** 2 * E ** 2) - K ** 2 * a1 ** 2))) == 0
+    eq23 = sp.simplify(A_printed - al * (1 - (6 * be ** 2 * om ** 2 + 3 * al ** 2 * Om ** 2) / 4)) == 0
+    a2 = sp.Symbol("a2", positive=True)
+    eq26 = sp.simplify(sp.solve(sp.Eq((A_printed / al).subs(al ** 2, a2), 0), a2)[0]
+                       - (4 - 6 * be ** 2 * om ** 2) / (3 * Om ** 2)) == 0
+    # eq. 29: tan ψ = −B/C with eq. 28's β and the −1 in B dropped (α = 0)
+    beta28 = K * a1 * om / (Om ** 2 - om ** 2)
+    tan_approx = (-(be * ep * om * sp.Rational(3, 4) * be ** 2 * om ** 2) / C_printed).subs(be, beta28)
+    tan_printed = 3 * ep * K ** 2 * a1 ** 2 * om ** 5 / (4 * (om ** 2 - Om ** 2) ** 3)
+    eq29 = sp.simplify(tan_approx - tan_printed) == 0
+    return {
+        "eq22_A": sp.simplify(A_derived - A_printed) == 0,
+        "eq22_B": sp.simplify(B_derived - B_printed) == 0,
+        "eq21_cos": bool(eq21_c), "eq21_sin": bool(eq21_s), "eq23": bool(eq23), "eq24_25": bool(eq24),
+        "eq26": bool(eq26), "eq29_from_eq28_and_dropped_linear_term": bool(eq29),
+    }
