@@ -247,11 +247,12 @@ class OpCount:
 def count_ops(body: str, *, literal_macro: str = "", square_calls: Sequence[str] = ("casadi_sq",)) -> OpCount:
     """Count binary +/- (subtractions included), *, /, and calls of functions or math macros in C text.
 
-    Unary minus is free; the literal macro (``<P>R(…)``) is no call; ``casadi_sq(x)`` counts as a multiplication.
+    Unary minus and member access (``p->m``) are free; the literal macro (``<P>R(…)``) is no call;
+    ``casadi_sq(x)`` counts as a multiplication.
     """
     add = mul = div = call = assign = 0
     prev = ""
-    body = re.sub(r"/\*.*?\*/", " ", body, flags=re.S)
+    body = re.sub(r"/\*.*?\*/", " ", body, flags=re.S).replace("->", ".")  # member access is no subtraction
     toks = [m.groups() for m in _TOKEN.finditer(body)]
     for i, (ident, num, op) in enumerate(toks):
         if ident:

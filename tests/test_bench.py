@@ -73,6 +73,76 @@ def test_the_sympy_baseline_is_the_stock_printer(built: tuple[kernels.Built, lis
     assert "cos(" in text and "ball_beam_reduced_rhs_sympy_cse(" in text
 
 
+@pytest.fixture(scope="module")
+def swing() -> ModelArtefact:
+    return load_model(ROOT / "generated" / "swing" / "model.json")
+
+
+@pytest.fixture(scope="module")
+def swing_built(swing: ModelArtefact,
+                tmp_path_factory: pytest.TempPathFactory) -> tuple[kernels.Built, list[kernels.Kernel]]:
+    ks = kernels.kernels(swing, CNames(swing.name))
+    work = tmp_path_factory.mktemp("bench_swing")
+    return kernels.build(swing, ks, ROOT / "generated" / "swing" / "c", work, cc="gcc", opt="-O2",
+                         batches=2, calls=20), ks
+
+
+def test_every_swing_variant_computes_the_same_numbers(swing_built: tuple[kernels.Built, list[kernels.Kernel]],
+                                                       swing: ModelArtefact) -> None:
+    b, ks = swing_built
+    worst = kernels.check(b, ks, swing, points=6, rtol=1e-9)
+    assert set(worst) == {"swing_rhs", "vdp_step"}
+    assert all(v <= 1e-9 for v in worst.values())
+
+
+def test_the_swing_kernels_are_the_generated_functions(swing_built: tuple[kernels.Built, list[kernels.Kernel]],
+                                                        swing: ModelArtefact) -> None:
+    """The explicit expressions agree with codegen.swing_reference (model.json lambdified; RK-Gill; eq. 31)."""
+    from types import SimpleNamespace
+
+    from codegen import swing_reference as ref
+
+    _, ks = swing_built
+    rhs, vdp = ks
+    vals = kernels.sample_values(swing, ks, seed=5)[0]
+    fr, _ = kernels.numpy_function(rhs)
+    got = [float(x) for x in fr(*[vals[cx] for _, cx in rhs.names])]
+    p = SimpleNamespace(**{f: vals.get(f"p->{f}", 0.0) for f in kernels.swing_layout().fields["swing_plant_params_t"]})
+    y = [vals[f"y[{i}]"] for i in range(4)]
+    want = ref.Reference.load(ROOT / "generated" / "swing" / "model.json").rhs(p, y, vals["r"])
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    fv, _ = kernels.numpy_function(vdp)
+    got = [float(x) for x in fv(*[vals[cx] for _, cx in vdp.names])]
+    c = SimpleNamespace(**{f: vals[f"p->{f}"] for f in kernels.swing_layout().fields["swing_ctrl_params_t"]})
+    z = ref.gill(c, [vals["st->z[0]"], vals["st->z[1]"]], vals["theta_dot"], c.h)
+    want = [*z, ref.command(c, z, int(vals["st->s"]))]
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+
+
+def test_check_catches_a_swing_variant_that_differs(swing_built: tuple[kernels.Built, list[kernels.Kernel]],
+                                                    swing: ModelArtefact) -> None:
+    b, ks = swing_built
+    k = ks[1]
+    wrong = kernels.Kernel(k.key, k.underact, (*k.explicit[:2], (k.explicit[2][0], k.explicit[2][1] + 1)),
+                           k.names, k.program, inputs=k.inputs, signs=k.signs)
+    with pytest.raises(CodegenError, match="vdp_step/underact: output return"):
+        kernels.check(b, [wrong], swing, points=1)
+
+
+def test_every_swing_variant_is_timed_and_counted(swing_built: tuple[kernels.Built, list[kernels.Kernel]],
+                                                  swing: ModelArtefact) -> None:
+    b, ks = swing_built
+    res = kernels.run(b, ks, swing, repeats=2, number=2)
+    got = {(t.kernel, t.variant) for t in res}
+    want = {(k, v) for k in ("swing_rhs", "vdp_step") for v in ("underact", "sympy_cse", "casadi", "numpy")}
+    assert got == want | {("swing_rhs", "casadi_program")}
+    assert all(np.isfinite(t.ns_median) and t.ops > 0 for t in res)
+    ops = {(t.kernel, t.variant): t for t in res}
+    # swing_ctrl_step with its callees: 4 x eq. 18 (3 +, 6 x), Gill's loops twice (9 +, 13 x), eq. 31 (1 +, 3 x)
+    u = ops["vdp_step", "underact"]
+    assert (u.add, u.mul, u.div) == (4 * 3 + 2 * 9 + 1, 4 * 6 + 2 * 13 + 3, 0)
+
+
 def test_lagranges_method_derives_the_constrained_ode() -> None:
     res = subprocess.run([sys.executable, "-m", "codegen.bench.lagranges"], cwd=ROOT, capture_output=True,
                          text=True, check=True, timeout=120)
@@ -102,6 +172,8 @@ def test_tiny_benchmark_writes_every_ratio(tmp_path: Path) -> None:
                    capture_output=True, text=True, check=True, timeout=300)
     doc = json.loads((tmp_path / "bench.json").read_text(encoding="utf-8"))
     assert set(doc["ratios"]) == {"rhs_vs_sympy_cse", "rhs_vs_casadi", "ctrl_vs_sympy_cse", "ctrl_vs_casadi",
-                                  "sim_speedup_vs_scipy", "derive_vs_lagranges"}
+                                  "swing_rhs_vs_sympy_cse", "swing_rhs_vs_casadi", "vdp_vs_sympy_cse",
+                                  "vdp_vs_casadi", "sim_speedup_vs_scipy", "derive_vs_lagranges"}
+    assert {(k["model"], k["kernel"]) for k in doc["kernels"]} >= {("swing", "swing_rhs"), ("swing", "vdp_step")}
     assert doc["machine"]["nproc"] >= 1 and doc["compiler"]["version"]
     assert (tmp_path / "bench.md").read_text(encoding="utf-8").startswith("# underact benchmark")

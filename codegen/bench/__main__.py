@@ -27,8 +27,12 @@ from codegen.plant import CNames
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Targets of issue 7 (ratio ≤ target, except the speed-up: ≥).
+#: The swing's plant RHS and controller step carry the targets of the emitted RHS and of the controller step.
 TARGETS = {"rhs_vs_sympy_cse": 0.7, "rhs_vs_casadi": 0.4, "ctrl_vs_sympy_cse": 0.8, "ctrl_vs_casadi": None,
+           "swing_rhs_vs_sympy_cse": 0.7, "swing_rhs_vs_casadi": 0.4, "vdp_vs_sympy_cse": 0.8, "vdp_vs_casadi": None,
            "sim_speedup_vs_scipy": 1000.0, "derive_vs_lagranges": 0.5}
+#: The models of the generated-code section, with a heading for the table.
+KERNEL_MODELS = {"ball_beam": "ball–beam", "swing": "swing"}
 
 
 def _machine() -> dict[str, Any]:
@@ -62,8 +66,18 @@ def bench(*, cc: str, opt: str, tiny: bool, lagranges_timeout: float, out: Path)
     t_start = time.perf_counter()
     work = out / "work"
     b, n, rep, num = (3, 200, 3, 20) if tiny else (41, 20000, 15, 300)
-    timings, worst, ir = kernel_section("ball_beam", cc=cc, opt=opt, batches=b, calls=n, repeats=rep, number=num,
-                                    work=work / "kernels")
+    timings: list[kernels.Timing] = []
+    worst: dict[str, float] = {}
+    ir: dict[tuple[str, str], float] | None = None
+    model_of: dict[str, str] = {}
+    for m in KERNEL_MODELS:
+        ts, wm, irm = kernel_section(m, cc=cc, opt=opt, batches=b, calls=n, repeats=rep, number=num,
+                                     work=work / ("kernels" if m == "ball_beam" else f"kernels_{m}"))
+        timings += ts
+        worst |= wm
+        if irm is not None:
+            ir = (ir or {}) | irm
+        model_of |= {t.kernel: m for t in ts}
     by = {(t.kernel, t.variant): t for t in timings}
     model = load_model(ROOT / "generated" / "ball_beam" / "model.json")
     design = load_design(ROOT / "generated" / "ball_beam" / "design.json", n_x=2 * len(model.x), n_u=len(model.u),
@@ -76,8 +90,8 @@ def bench(*, cc: str, opt: str, tiny: bool, lagranges_timeout: float, out: Path)
         "versions": {"sympy": version("sympy"), "casadi": version("casadi"), "numpy": version("numpy"),
                      "scipy": version("scipy")},
         "machine": _machine(), "tiny": tiny,
-        "kernels": [asdict(t) | {"ops": t.ops, "instructions_per_call": (ir or {}).get((t.kernel, t.variant))}
-                    for t in timings],
+        "kernels": [asdict(t) | {"ops": t.ops, "instructions_per_call": (ir or {}).get((t.kernel, t.variant)),
+                                 "model": model_of[t.kernel]} for t in timings],
         "kernel_check_max_rel_dev": worst,
         "closed_loop": asdict(cl) | {"speedup": cl.speedup, "speedup_net_of_process_start": cl.speedup_net,
                                      "differences": cl.differences()},
@@ -87,11 +101,15 @@ def bench(*, cc: str, opt: str, tiny: bool, lagranges_timeout: float, out: Path)
         "rhs_vs_casadi": by["reduced_rhs", "underact"].ns_median / by["reduced_rhs", "casadi"].ns_median,
         "ctrl_vs_sympy_cse": by["ctrl_step46", "underact"].ns_median / by["ctrl_step46", "sympy_cse"].ns_median,
         "ctrl_vs_casadi": by["ctrl_step46", "underact"].ns_median / by["ctrl_step46", "casadi"].ns_median,
+        "swing_rhs_vs_sympy_cse": by["swing_rhs", "underact"].ns_median / by["swing_rhs", "sympy_cse"].ns_median,
+        "swing_rhs_vs_casadi": by["swing_rhs", "underact"].ns_median / by["swing_rhs", "casadi"].ns_median,
+        "vdp_vs_sympy_cse": by["vdp_step", "underact"].ns_median / by["vdp_step", "sympy_cse"].ns_median,
+        "vdp_vs_casadi": by["vdp_step", "underact"].ns_median / by["vdp_step", "casadi"].ns_median,
         "sim_speedup_vs_scipy": None if tiny else cl.speedup,
         "derive_vs_lagranges": None,
     }
     extra: dict[str, float] = {}
-    for k in ("reduced_rhs", "full_dynamics", "ctrl_step46"):
+    for k in ("reduced_rhs", "full_dynamics", "ctrl_step46", "swing_rhs", "vdp_step"):
         for v in ("sympy_cse", "casadi", "casadi_program", "numpy"):
             if (k, v) in by:
                 extra[f"{k}_vs_{v}"] = by[k, "underact"].ns_median / by[k, v].ns_median
@@ -126,27 +144,38 @@ def _met(key: str, value: float | None, target: float | None) -> bool | None:
     return value >= target if key == "sim_speedup_vs_scipy" else value <= target
 
 
+def _kernel_rows(ks: list[dict[str, Any]], by: dict[tuple[str, str], dict[str, Any]]) -> list[str]:
+    """Table rows of kernel variants, with underact ÷ each."""
+    rows = []
+    for k in ks:
+        u = by[(k["kernel"], "underact")]
+        ir, uir = k["instructions_per_call"], u["instructions_per_call"]
+        ir_txt = "—" if ir is None else f"{ir:.0f}"
+        ir_ratio = "" if ir is None or uir is None else f"; {uir / ir:.3g}"
+        rows.append(f"| {k['kernel']} | {k['variant']} | {k['ns_median']:.1f} [{k['ns_min']:.1f}, "
+                    f"{k['ns_max']:.1f}] | {k['ops']} ({k['add']} {k['mul']} {k['div']} {k['call']}) | {ir_txt} | "
+                    f"{u['ns_median'] / k['ns_median']:.3g}{ir_ratio} |")
+    return rows
+
+
 def table(doc: dict[str, Any]) -> str:
     """The Markdown tables of a run."""
     c = doc["compiler"]
     lines = [f"# underact benchmark\n\n{c['version']}, `{c['flags']}`; SymPy {doc['versions']['sympy']}, CasADi "
              f"{doc['versions']['casadi']}, NumPy {doc['versions']['numpy']}, SciPy {doc['versions']['scipy']}; "
-             f"{doc['machine']['cpu']}, nproc {doc['machine']['nproc']}.\n",
-             "## Generated code, ball–beam (ns per call, median [min, max]; ops = + × ÷ calls)\n",
-             "| kernel | variant | ns/call | ops (+ × ÷ calls) | instructions/call | underact ÷ this (ns; instr.) |",
-             "|---|---|---|---|---|---|"]
-    note = ("\nOps are counted from the C text (NumPy: the lambdified source), by one rule for all; underact's "
-            "ctrl_step46 is its printed law-46 sample plus the template's w update.\n")
+             f"{doc['machine']['cpu']}, nproc {doc['machine']['nproc']}.\n"]
+    note = ("\nOps are counted from the C text (NumPy: the lambdified source), by one rule for all (`->` is no "
+            "subtraction); underact's ctrl_step46 is its printed law-46 sample plus the template's w update; its "
+            "vdp_step is swing_ctrl_step with its callees (RK-Gill, four eq. 18 evaluations, eq. 31), loops counted "
+            "per iteration.\n")
     by = {(k["kernel"], k["variant"]): k for k in doc["kernels"]}
-    for k in doc["kernels"]:
-        u = by[(k["kernel"], "underact")]
-        ir, uir = k["instructions_per_call"], u["instructions_per_call"]
-        ir_txt = "—" if ir is None else f"{ir:.0f}"
-        ir_ratio = "" if ir is None or uir is None else f"; {uir / ir:.3g}"
-        lines.append(f"| {k['kernel']} | {k['variant']} | {k['ns_median']:.1f} [{k['ns_min']:.1f}, "
-                     f"{k['ns_max']:.1f}] | {k['ops']} ({k['add']} {k['mul']} {k['div']} {k['call']}) | {ir_txt} | "
-                     f"{u['ns_median'] / k['ns_median']:.3g}{ir_ratio} |")
-    lines.append(note)
+    for m, title in KERNEL_MODELS.items():
+        lines += [f"## Generated code, {title} (ns per call, median [min, max]; ops = + × ÷ calls)\n",
+                  "| kernel | variant | ns/call | ops (+ × ÷ calls) | instructions/call "
+                  "| underact ÷ this (ns; instr.) |", "|---|---|---|---|---|---|"]
+        lines += _kernel_rows([k for k in doc["kernels"] if k.get("model", "ball_beam") == m], by)
+        lines.append("")
+    lines[-1:] = [note]
     cl = doc["closed_loop"]
     d = cl["differences"] or {"c_vs_scipy": float("nan"), "c_vs_tight": float("nan"),
                                "scipy_vs_tight": float("nan")}

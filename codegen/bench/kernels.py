@@ -10,6 +10,10 @@ Variants of each kernel (issue 7, item 1):
 - ``casadi_program``: underact's own program (CSE, unrolled LDLᵀ) through CasADi (printer_bench's comparison);
 - ``numpy``: the explicit expressions lambdified (``modules="numpy"``, ``cse=True``), called with Python floats.
 
+The swing (:func:`swing_kernels`) has the plant right-hand side ``swing_plant_rhs`` (θ̈ and the servo's l̈ of
+:func:`codegen.swing_c.plant_expressions`, the function the swing's RK4 calls) and the van der Pol controller
+step ``swing_ctrl_step`` (one RK-Gill step of eq. 18 and eq. 31's clipped command, written out symbolically).
+
 All C goes into one timing program (:func:`codegen.printer_bench.bench_sources`, functions interleaved batch by
 batch) and into one shared library, through which :func:`check` evaluates every variant at seeded points against
 the NumPy one.
@@ -23,22 +27,24 @@ import re
 import shutil
 import subprocess
 import timeit
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import casadi as ca
 import numpy as np
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from codegen import casadi_backend, models, plant, printer_bench
+from codegen import casadi_backend, models, plant, printer_bench, swing_c, swing_sources
 from codegen.artefacts import ModelArtefact
 from codegen.build import compile_c
 from codegen.errors import CodegenError
 from codegen.functions import CFunction, Names, outputs
 from codegen.plant import CNames
-from codegen.program import OpCount, Program, count_ops
+from codegen.program import OpCount, Program, count_ops, cse_program
 
 VARIANTS = ("underact", "sympy_cse", "casadi", "casadi_program", "numpy")
 #: Calls per function in the program run under callgrind.
@@ -63,6 +69,16 @@ class Kernel:
     #: the template adds around them (add, mul, div, call).
     ops_of: tuple[str, ...] = ()
     ops_extra: tuple[int, int, int, int] = (0, 0, 0, 0)
+    #: Count the one-statement loops ``for (i = 0; i < N; ++i) s;`` of underact's text N times (not once).
+    ops_loops: bool = False
+    #: Sampling of the check's inputs by C expression, (mean, standard deviation), instead of 0.3·N(0, 1);
+    #: ``signs`` are drawn as ±1.
+    inputs: tuple[tuple[str, float, float], ...] = ()
+    signs: tuple[str, ...] = ()
+    #: A CasADi variant through this explicit function (``casadi_backend.wrapper`` with suffix ``_casadi``) and
+    #: the C text of ``<underact name>_casadi`` calling it, instead of the default wrappers.
+    casadi_inner: CFunction | None = None
+    casadi_outer: str = ""
 
 
 @dataclass(frozen=True)
@@ -97,6 +113,8 @@ class Layout:
     """Struct layouts of one model's C API, for the harness and the CasADi wrappers."""
 
     fields: dict[str, list[str]]
+    #: The int field that follows the reals of a struct (set by the check from the sampled values).
+    ints: dict[str, str] = field(default_factory=dict)
 
     @property
     def sizes(self) -> dict[str, int]:
@@ -106,6 +124,8 @@ class Layout:
 
 def layout(model: ModelArtefact, c: CNames) -> Layout:
     """Parameter, Baumgarte, controller config and state structs as lists of real fields."""
+    if model.name == "swing":
+        return swing_layout()
     spec = models.load(model)
     nu, nx, ny = len(model.u), 2 * len(model.x), len(model.outputs)
     ref = [s.name for s, *_ in spec.reference_parameters]
@@ -190,8 +210,135 @@ def ctrl_kernel(model: ModelArtefact, c: CNames) -> Kernel:
 
 
 def kernels(model: ModelArtefact, c: CNames) -> list[Kernel]:
-    """The kernels of issue 7, item 1, for a model with a reduced and a full plant and an LQ servo."""
+    """The kernels of issue 7, item 1, for a model with a reduced and a full plant and an LQ servo (or the swing)."""
+    if model.name == "swing":
+        return swing_kernels(model)
     return [reduced_kernel(model, c), full_kernel(model, c), ctrl_kernel(model, c)]
+
+
+# The swing ------------------------------------------------------------------------------------------------
+
+def _struct(header: str, name: str) -> tuple[list[str], list[str]]:
+    """The real fields (arrays unrolled) and the int fields of ``typedef struct {...} name;`` in ``header``."""
+    m = re.search(r"typedef struct \{([^{}]*)\}\s*" + re.escape(name) + ";", header)
+    if m is None:
+        raise CodegenError(f"no struct {name} in the swing header")
+    reals: list[str] = []
+    ints: list[str] = []
+    for typ, fname, n in re.findall(r"^\s*(\w+)\s+(\w+)(?:\[(\d+)\])?;", m.group(1), flags=re.M):
+        names = [fname] if not n else [f"{fname}[{i}]" for i in range(int(n))]
+        if typ == "int":
+            ints += names
+        elif ints:
+            raise CodegenError(f"{name}: a real field after an int one")
+        else:
+            reals += names
+    return reals, ints
+
+
+def _prototype(header: str, name: str) -> tuple[str, tuple[str, ...]]:
+    """(return type, parameters) of the declaration of ``name`` in ``header``."""
+    m = re.search(r"^(\w+) " + re.escape(name) + r"\(([^)]*)\);", header, flags=re.M)
+    if m is None:
+        raise CodegenError(f"no declaration of {name} in the swing header")
+    return m.group(1), tuple(" ".join(a.split()) for a in m.group(2).split(","))
+
+
+def swing_layout() -> Layout:
+    """The swing's plant parameters, controller parameters and controller state (its trailing int s)."""
+    fields: dict[str, list[str]] = {}
+    ints: dict[str, str] = {}
+    for header, name in ((swing_sources.PLANT_H, "swing_plant_params_t"), (swing_sources.CTRL_H, "swing_ctrl_params_t"),
+                         (swing_sources.CTRL_H, "swing_ctrl_state_t")):
+        reals, its = _struct(header, name)
+        fields[name] = reals
+        if len(its) > 1:
+            raise CodegenError(f"{name}: more than one int field")
+        if its:
+            ints[name] = its[0]
+    return Layout(fields, ints)
+
+
+def swing_rhs_kernel(model: ModelArtefact) -> Kernel:
+    """dy/dt of the swing with the servo (``swing_plant_rhs``): θ̇, θ̈ (l̈ the servo's), l̇, l̈."""
+    e = swing_c.plant_expressions(model)
+    table = swing_c._names(model)
+    outs = [("dy[0]", model.qd[0]), ("dy[1]", e["theta_ddot"].subs(e["l_ddot"], e["l_ddot_servo"])),
+            ("dy[2]", model.qd[1]), ("dy[3]", e["l_ddot_servo"])]
+    used = set().union(*(x.free_symbols for _, x in outs))
+    names = tuple(sorted(((s, cx) for s, cx in table.items() if s in used), key=lambda kv: kv[1]))
+    ret, args = _prototype(swing_sources.PLANT_H, "swing_plant_rhs")
+    # underact's program as swing_c prints it (for casadi_program).
+    fn = CFunction(name="swing_plant_rhs", args=args, doc="", program=cse_program(outs, reserved=tuple(table)),
+                   names=names, returns=ret)
+    inputs = (("y[0]", 0.0, 0.5), ("y[1]", 0.0, 2.0), ("y[2]", 0.1, 0.01), ("y[3]", 0.0, 0.2), ("r", 0.1, 0.01),
+              ("p->tan_tilt", 0.0, 0.1), ("p->servo_wn", 62.8, 5.0), ("p->servo_zeta", 1.0, 0.1))
+    return Kernel("swing_rhs", fn, tuple(outs), names, fn, inputs=inputs)
+
+
+def vdp_kernel() -> Kernel:
+    """One control period of the swing (``swing_ctrl_step``): an RK-Gill step of eq. 18, then eq. 31's command.
+
+    z' = (z₁, ε(1 − z₁²) z₁ − Ω² z₀ + K θ̇) over h with θ̇ held, Gill's coefficients as the C's
+    (:data:`codegen.swing_sources.GILL`); l = min(l_max, max(l_min, l₀ − s γ z₀ z₁)) at the new state.
+    """
+    K, eps, Om, gam, l0, lmin, lmax, h = (sp.Symbol(n, real=True) for n in
+                                         ("K", "eps", "Omega", "gamma", "l0", "l_min", "l_max", "h"))
+    z = (sp.Symbol("z0", real=True), sp.Symbol("z1", real=True))
+    u, s = sp.Symbol("theta_dot", real=True), sp.Symbol("s", real=True)
+    g = {n: sp.Float(v) for n, v in swing_sources.GILL}
+
+    def f(x: Sequence[sp.Expr]) -> list[sp.Expr]:
+        return [x[1], eps * (1 - x[1] * x[1]) * x[1] - Om * Om * x[0] + K * u]
+
+    k1 = f(z)
+    k2 = f([z[i] + h * g["A21"] * k1[i] for i in range(2)])
+    k3 = f([z[i] + h * (g["A31"] * k1[i] + g["A32"] * k2[i]) for i in range(2)])
+    k4 = f([z[i] + h * (g["A42"] * k2[i] + g["A43"] * k3[i]) for i in range(2)])
+    zn = [z[i] + h * (g["B1"] * k1[i] + g["B2"] * k2[i] + g["B3"] * k3[i] + g["B4"] * k4[i]) for i in range(2)]
+    cmd = sp.Min(lmax, sp.Max(lmin, l0 - s * gam * zn[0] * zn[1]))
+    params = {sym: f"p->{sym.name}" for sym in (K, eps, Om, gam, l0, lmin, lmax, h)}
+    state = {z[0]: "st->z[0]", z[1]: "st->z[1]", s: "st->s", u: "theta_dot"}
+    names = tuple(sorted({**params, **state}.items(), key=lambda kv: kv[1]))
+    outs = (("st->z[0]", zn[0]), ("st->z[1]", zn[1]), ("return", cmd))
+    ret, args = _prototype(swing_sources.CTRL_H, "swing_ctrl_step")
+    fn = CFunction(name="swing_ctrl_step", args=args, doc="", program=Program((), ()), names=(), returns=ret)
+    # CasADi: z and s by value (s is an int in the state struct), z_next out, the command returned.
+    inner_names = {**params, z[0]: "z[0]", z[1]: "z[1]", s: "s", u: "theta_dot"}
+    inner = CFunction(name="swing_ctrl_step_explicit", returns=ret, doc="",
+                      args=("const swing_ctrl_params_t *p", f"const {ret} z[2]", f"{ret} s", f"{ret} theta_dot",
+                            f"{ret} z_next[2]"),
+                      program=Program((), (("z_next[0]", zn[0]), ("z_next[1]", zn[1]), ("return", cmd))),
+                      names=tuple(sorted(inner_names.items(), key=lambda kv: kv[1])))
+    outer = "\n".join([
+        fn.signature().replace("swing_ctrl_step(", "swing_ctrl_step_casadi(", 1), "{", f"  {ret} zn[2];",
+        f"  const {ret} l = swing_ctrl_step_explicit_casadi(p, st->z, ({ret})st->s, theta_dot, zn);",
+        "  st->z[0] = zn[0];", "  st->z[1] = zn[1];", "  return l;", "}", ""])
+    # Timing: the design's parameters (a stable oscillator over 20 ms steps), pumping.
+    setup = ("  swing_ctrl_defaults(&v{k}_p);", "  v{k}_st.s = 1;")
+    inputs = (("p->K", 8.0, 2.0), ("p->eps", 1.3, 0.3), ("p->Omega", 9.9, 2.0), ("p->gamma", 0.03, 0.01),
+              ("p->l_min", 0.09, 0.0), ("p->l_max", 0.11, 0.0), ("p->h", 0.02, 0.005), ("st->z[0]", 0.0, 0.1),
+              ("st->z[1]", 0.0, 1.0), ("theta_dot", 0.0, 2.0))
+    return Kernel("vdp_step", fn, outs, names, None, extra_setup=setup, ops_loops=True, inputs=inputs,
+                  signs=("st->s",), casadi_inner=inner, casadi_outer=outer)
+
+
+def swing_kernels(model: ModelArtefact) -> list[Kernel]:
+    """The swing's kernels: plant right-hand side and van der Pol controller step."""
+    return [swing_rhs_kernel(model), vdp_kernel()]
+
+
+@contextmanager
+def _casadi_min_max() -> Iterator[None]:
+    """Min and Max (eq. 31's clip) translated to CasADi's fmin and fmax while the block runs."""
+    funcs = casadi_backend._FUNCS
+    new = {t: op for t, op in ((sp.Min, ca.fmin), (sp.Max, ca.fmax)) if t not in funcs}
+    funcs.update(new)
+    try:
+        yield
+    finally:
+        for t in new:
+            del funcs[t]
 
 
 # The baselines' C ------------------------------------------------------------------------------------------
@@ -213,11 +360,11 @@ def stock_c(k: Kernel, name: str) -> str:
     for s, e in repl:
         lines.append(f"  const {real} {s.name} = {pr.doprint(e)};")
     for (lhs, _), e in zip(k.explicit, red, strict=True):
-        lines.append(f"  {lhs} = {pr.doprint(e)};")
+        lines.append(f"  return {pr.doprint(e)};" if lhs == "return" else f"  {lhs} = {pr.doprint(e)};")
     args = [a for a in (_arg_name(x) for x in k.underact.args)
             if not any(_mentions(line, a) for line in lines[2:])]
     lines[2:2] = [f"  (void){a};" for a in args]
-    if k.underact.returns != "void":
+    if k.underact.returns != "void" and all(lhs != "return" for lhs, _ in k.explicit):
         lines.append("  return 0;")
     lines.append("}")
     return "\n".join(lines) + "\n"
@@ -255,6 +402,12 @@ def casadi_c(k: Kernel, lay: Layout) -> tuple[list[Any], str, dict[str, str]]:
     fns: list[Any] = []
     wrappers: list[str] = []
     names: dict[str, str] = {}
+    if k.casadi_inner is not None:
+        with _casadi_min_max():
+            g = casadi_backend.casadi_function(k.casadi_inner, lay.fields, lay.sizes)
+        names["casadi"] = g.name()
+        return [g], "\n".join(["static " + casadi_backend.wrapper(k.casadi_inner, g, lay.sizes, suffix="_casadi"),
+                               k.casadi_outer]), names
     is_ctrl = k.program is None
     ef = explicit_cfunction(k, const_state=is_ctrl)
     g = casadi_backend.casadi_function(ef, lay.fields, lay.sizes)
@@ -404,13 +557,18 @@ def underact_ops(text: str, k: Kernel, c: CNames) -> OpCount:
     Each call of a function of the same file is replaced by that function's count (a helper called twice counts
     twice); a loop body counts once.
     """
-    lit = f"{c.ctrl_macro}R" if k.key.startswith("ctrl") else f"{c.macro}R"
+    lit = f"{c.ctrl_macro}R" if any(c.ctrl_real in a for a in k.underact.args) else f"{c.macro}R"
 
     def ops(name: str, depth: int) -> OpCount:
         if depth > 8:
             raise CodegenError(f"call chain through {name} is deeper than 8")
         body = _function_body(text, name)
         own = count_ops(body, literal_macro=lit)
+        if k.ops_loops:
+            for _, n, stmt in _LOOP.findall(body):
+                o = count_ops(stmt, literal_macro=lit)
+                own = OpCount(own.add + (int(n) - 1) * o.add, own.mul + (int(n) - 1) * o.mul,
+                              own.div + (int(n) - 1) * o.div, own.call + (int(n) - 1) * o.call, own.assignments)
         subs = [ops(n, depth + 1) for n in _calls(body, c.prefix)]
         return OpCount(own.add + sum(o.add for o in subs), own.mul + sum(o.mul for o in subs),
                        own.div + sum(o.div for o in subs), own.call - len(subs) + sum(o.call for o in subs),
@@ -420,6 +578,9 @@ def underact_ops(text: str, k: Kernel, c: CNames) -> OpCount:
     a, m, d, cl = k.ops_extra
     return OpCount(a + sum(o.add for o in parts), m + sum(o.mul for o in parts), d + sum(o.div for o in parts),
                    cl + sum(o.call for o in parts), sum(o.assignments for o in parts))
+
+
+_LOOP = re.compile(r"\bfor\s*\(\s*(\w+)\s*=\s*0\s*;\s*\1\s*<\s*(\d+)\s*;\s*\+\+\1\s*\)\s*([^;{]*;)")
 
 
 def _calls(body: str, prefix: str) -> list[str]:
@@ -467,17 +628,26 @@ def _numpy_source(k: Kernel) -> str:
 
 
 def sample_values(model: ModelArtefact, ks: list[Kernel], *, seed: int, n: int = 1) -> list[dict[str, float]]:
-    """Seeded input values keyed by C expression: default parameters, states and inputs ~ 0.3·N(0, 1)."""
+    """Seeded input values keyed by C expression: default parameters, states and inputs ~ 0.3·N(0, 1).
+
+    A kernel's ``inputs`` give (mean, standard deviation) instead, its ``signs`` ±1.
+    """
     rng = np.random.default_rng(seed)
     params = {f"p->{p.name}": p.numeric for p in model.parameters}
     cexprs = sorted({c for k in ks for _, c in k.names})
+    spec = {cx: (mu, sd) for k in ks for cx, mu, sd in k.inputs}
+    signs = {cx for k in ks for cx in k.signs}
     out = []
     for _ in range(n):
         v = dict(params)
         for cx in cexprs:
             if cx in v:
                 continue
-            if cx == "cfg->Ts":
+            if cx in signs:
+                v[cx] = 1.0 if rng.random() < 0.5 else -1.0
+            elif cx in spec:
+                v[cx] = spec[cx][0] + spec[cx][1] * float(rng.standard_normal())
+            elif cx == "cfg->Ts":
                 v[cx] = 1e-3
             elif cx.startswith("cfg->ref_"):
                 v[cx] = 0.1 + 0.1 * float(rng.random())
@@ -520,16 +690,20 @@ def _call_c(lib: Any, k: Kernel, name: str, vals: dict[str, float], lay: Layout)
     call: list[Any] = []
     outs: dict[str, np.ndarray] = {}
     keep: list[Any] = []
+    st_fields: list[str] = []
     for a in args:
         if a.kind == "struct":
             fields = lay.fields[a.ctype]
             buf = np.array([vals.get(f"{a.name}->{f}", 0.0) for f in fields] + [0.0], dtype=float)
-            if a.name == "cfg":
+            if a.ctype in lay.ints:  # the trailing int field
+                buf.view(np.int32)[2 * len(fields)] = int(vals[f"{a.name}->{lay.ints[a.ctype]}"])
+            elif a.name == "cfg":
                 buf.view(np.int32)[2 * len(fields)] = 46  # the trailing int law: LAW46
             if a.name == "bg":
                 buf[:] = 0.0  # alpha = beta = 0: eq. 21 exactly, as the baselines
             if a.name == "st":
                 outs["st"] = buf
+                st_fields = fields
             keep.append(buf)
             call.append(buf.ctypes.data_as(ct.c_void_p))
         elif a.kind == "array" and a.const:
@@ -542,11 +716,16 @@ def _call_c(lib: Any, k: Kernel, name: str, vals: dict[str, float], lay: Layout)
             call.append(buf.ctypes.data_as(ct.c_void_p))
         else:
             call.append(ct.c_double(vals[a.name]))
-    getattr(lib, name)(*call)
+    f = getattr(lib, name)
+    if k.underact.returns not in ("void", "int"):
+        f.restype = ct.c_double
+    ret = f(*call)
     got = []
     for lhs, _ in k.explicit:
-        if lhs.startswith("st->w["):
-            got.append(outs["st"][int(lhs[6:-1])])
+        if lhs == "return":
+            got.append(float(ret))
+        elif lhs.startswith("st->"):
+            got.append(outs["st"][st_fields.index(lhs[4:])])
         else:
             arr, idx = lhs[:-1].split("[")
             got.append(outs[arr][int(idx)])
