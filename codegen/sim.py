@@ -48,7 +48,7 @@ def build_driver(model_name: str, build_root: Path, *, src: Path | None = None, 
     src = src or ROOT / "generated" / model_name / "c"
     if not (src / "Makefile").is_file():
         raise CodegenError(f"{src} has no generated sources; run `make codegen` first")
-    bdir = build_root / "c"
+    bdir = build_root.resolve() / "c"  # make runs in src: a relative build folder would land there
     exe = bdir / f"{model_name}_sim"
     make(src, bdir, BuildConfig(cc=cc), str(exe))
     return exe
