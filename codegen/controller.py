@@ -51,19 +51,27 @@ def output_map(model: ModelArtefact, c: CNames) -> CFunction:
     )
 
 
-def _servo_symbols(model: ModelArtefact, spec: CodegenSpec) -> tuple[Names, sp.Matrix, sp.Matrix]:
-    """Names of the law's inputs (runtime gains of the config), u of eq. 46 and r(t) − y(x) of eq. 39."""
+def integrator_symbols(ny: int) -> sp.Matrix:
+    """The servo integrator states w (eq. 39) as the law's symbols."""
+    return sp.Matrix([sp.Symbol(f"w_{j}", real=True) for j in range(ny)])
+
+
+def servo_symbols(model: ModelArtefact, spec: CodegenSpec, *, w_c: str = "w") -> tuple[Names, sp.Matrix, sp.Matrix]:
+    """Names of the law's inputs (runtime gains of the config), u of eq. 46 and r(t) − y(x) of eq. 39.
+
+    ``w_c`` is the C array that holds the integrators (:func:`integrator_symbols`).
+    """
     nu, nx, ny = len(model.u), 2 * len(model.x), len(model.outputs)
     xs = list(model.x) + list(model.xd)
     KF = sp.Matrix(nu, nx, lambda i, j: sp.Symbol(f"K_F_{i}_{j}", real=True))
     KI = sp.Matrix(nu, ny, lambda i, j: sp.Symbol(f"K_I_{i}_{j}", real=True))
     ug = sp.Matrix([sp.Symbol(f"u_g_{i}", real=True) for i in range(nu)])
-    w = sp.Matrix([sp.Symbol(f"w_{j}", real=True) for j in range(ny)])
+    w = integrator_symbols(ny)
     t = spec.time
     xd = sp.Matrix(list(spec.reference) + list(spec.reference.diff(t)))
     ys = sp.Matrix([e for _, e in model.outputs])
     r = ys.subs(dict(zip(xs, xd, strict=True)), simultaneous=True)
-    names = Names().array("x", model.x).array("x", model.xd, len(model.x)).array("w", list(w)).scalar(t, "t")
+    names = Names().array("x", model.x).array("x", model.xd, len(model.x)).array(w_c, list(w)).scalar(t, "t")
     names.fields("cfg", [s for s, *_ in spec.reference_parameters])
     for i in range(nu):
         names.scalar(ug[i], f"cfg->u_g[{i}]")
@@ -81,7 +89,7 @@ def servo_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunc
     w' = r(t) − y(x) (eq. 39) together, sharing x_d(t) and its trigonometry. Printing (rather than a loop over
     x − x_d) drops the entries of x_d(t) that are identically zero and the loop and branch overhead.
     """
-    names, u, wdot = _servo_symbols(model, spec)
+    names, u, wdot = servo_symbols(model, spec)
     nx, nu, ny = 2 * len(model.x), len(model.u), len(model.outputs)
     rt = c.ctrl_real
     args = (f"const {c.prefix}_ctrl_config_t *cfg", f"{rt} t", f"const {rt} x[{nx}]", f"const {rt} w[{ny}]",

@@ -41,6 +41,7 @@ from sympy.printing.c import C99CodePrinter
 from codegen import casadi_backend, models, plant, printer_bench, swing_c, swing_sources
 from codegen.artefacts import ModelArtefact
 from codegen.build import compile_c
+from codegen.controller import integrator_symbols, servo_symbols
 from codegen.errors import CodegenError
 from codegen.functions import CFunction, Names, outputs
 from codegen.plant import CNames
@@ -175,28 +176,10 @@ def ctrl_kernel(model: ModelArtefact, c: CNames) -> Kernel:
     """
     spec = models.load(model)
     nu, nx, ny = len(model.u), 2 * len(model.x), len(model.outputs)
-    xs = list(model.x) + list(model.xd)
-    KF = sp.Matrix(nu, nx, lambda i, j: sp.Symbol(f"K_F_{i}_{j}", real=True))
-    KI = sp.Matrix(nu, ny, lambda i, j: sp.Symbol(f"K_I_{i}_{j}", real=True))
-    ug = sp.Matrix([sp.Symbol(f"u_g_{i}", real=True) for i in range(nu)])
-    w = sp.Matrix([sp.Symbol(f"w_{j}", real=True) for j in range(ny)])
+    names, u, integrand = servo_symbols(model, spec, w_c="st->w")  # the law exactly as the controller prints it
     Ts = sp.Symbol("Ts", positive=True)
-    t = spec.time
-    xd = sp.Matrix(list(spec.reference) + list(spec.reference.diff(t)))
-    ys = sp.Matrix([e for _, e in model.outputs])
-    r = ys.subs(dict(zip(xs, xd, strict=True)), simultaneous=True)
-    u = ug - KF * (sp.Matrix(xs) - xd) - KI * w
-    wn = w + Ts * (r - ys)
-    names = Names().array("x", model.x).array("x", model.xd, len(model.x)).scalar(t, "t").scalar(Ts, "cfg->Ts")
-    names.fields("cfg", [s for s, *_ in spec.reference_parameters])
-    for i in range(nu):
-        names.scalar(ug[i], f"cfg->u_g[{i}]")
-        for j in range(nx):
-            names.scalar(KF[i, j], f"cfg->K_F[{i}][{j}]")
-        for j in range(ny):
-            names.scalar(KI[i, j], f"cfg->K_I[{i}][{j}]")
-    for j in range(ny):
-        names.scalar(w[j], f"st->w[{j}]")
+    names.scalar(Ts, "cfg->Ts")
+    wn = integrator_symbols(ny) + Ts * integrand
     outs = outputs("u", list(u)) + [(f"st->w[{j}]", wn[j]) for j in range(ny)]
     rt = c.ctrl_real
     fn = CFunction(name=f"{c.prefix}_ctrl_step", doc="", program=Program((), ()), names=(), returns="int",
