@@ -32,7 +32,9 @@ class Library:
         self.nl = model.matrix("A").rows
         self.ny = len(model.outputs)
         real = self._real
-        self._Params = type("Params", (ct.Structure,), {"_fields_": [(p.name, real) for p in model.parameters]})
+        ncache = max(self._cache_size(), 1)
+        self._Params = type("Params", (ct.Structure,), {"_fields_": [(p.name, real) for p in model.parameters]
+                                                         + [("cache", real * ncache)]})
         self._Baum = type("Baumgarte", (ct.Structure,), {"_fields_": [("alpha", real), ("beta", real)]})
         ny, nu, nxx = self.ny, self.nu, 2 * self.nx
         self._ref_names = self._reference_fields()
@@ -40,13 +42,26 @@ class Library:
                                              ("Ts", real)]
         cfg_fields += [(n, real) for n in self._ref_names] + [("law", ct.c_int)]
         self._Config = type("CtrlConfig", (ct.Structure,), {"_fields_": cfg_fields})
-        self._State = type("CtrlState", (ct.Structure,), {"_fields_": [("w", real * ny)]})
+        nk = max(len(self._reference_angles()), 1)
+        self._State = type("CtrlState", (ct.Structure,), {"_fields_": [
+            ("w", real * ny), ("ref_angle", real * nk), ("ref_sin", real * nk), ("ref_cos", real * nk),
+            ("ref_age", ct.c_int)]})
         self.prefix = model.name
 
     def _reference_fields(self) -> list[str]:
         from codegen import models
 
         return [s.name for s, *_ in models.load(self.model).reference_parameters]
+
+    def _cache_size(self) -> int:
+        from codegen import models, plant
+
+        return len(plant.plant_program(self.model, models.load(self.model), plant.CNames(self.model.name))[1].constants)
+
+    def _reference_angles(self) -> tuple[Any, ...]:
+        from codegen import controller, models
+
+        return controller.reference_trig(self.model, models.load(self.model)).angles
 
     def _fn(self, name: str) -> Any:
         return getattr(self._lib, f"{self.prefix}_{name}")
@@ -66,11 +81,12 @@ class Library:
 
     # Parameters -------------------------------------------------------------------------------------------
     def params(self, overrides: Mapping[str, float] | None = None) -> Any:
-        """The model's default parameters, with ``overrides`` applied (no derived update)."""
+        """The model's default parameters, with ``overrides`` applied (no derived update; the cache refilled)."""
         p = self._Params()
         self._fn("params_default")(ct.byref(p))
         for k, v in (overrides or {}).items():
             setattr(p, k, v)
+        self._fn("params_update_cache")(ct.byref(p))
         return p
 
     def update_derived(self, p: Any) -> None:
@@ -190,6 +206,13 @@ class Library:
         """r − y."""
         return self._call("ctrl_integrand", [ct.byref(cfg), self._real(t), self._p(self._buf(x, 2 * self.nx))],
                           self.ny)
+
+    def ctrl_eval(self, cfg: Any, st: Any, t: float, x: Any, w: Any) -> tuple[_Arr, _Arr]:
+        """(u, w') at (t, x, w), the reference's trigonometry advanced in ``st``."""
+        u, wd = self._out(self.nu), self._out(self.ny)
+        self._fn("ctrl_eval")(ct.byref(cfg), ct.byref(st), self._real(t), self._p(self._buf(x, 2 * self.nx)),
+                              self._p(self._buf(w, self.ny)), self._p(u), self._p(wd))
+        return u.astype(float), wd.astype(float)
 
     def ctrl_step(self, cfg: Any, st: Any, t: float, x: Any) -> _Arr:
         """One sample: u, and the state advanced in place; raises when cfg.Ts <= 0 (nothing to advance)."""

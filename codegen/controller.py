@@ -7,6 +7,8 @@ reference x_d(t) = [r(t); ṙ(t)] of §4.1 and the outputs y(x) of eq. 38, in th
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import sympy as sp
 
 from codegen.artefacts import DesignArtefact, ModelArtefact
@@ -82,29 +84,93 @@ def servo_symbols(model: ModelArtefact, spec: CodegenSpec, *, w_c: str = "w") ->
     return names, ug - KF * (sp.Matrix(xs) - xd) - KI * w, r - ys
 
 
-def servo_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunction]:
-    """Law 46 printed as straight-line code over the config's runtime gains (static helpers of ctrl.c).
+@dataclass(frozen=True)
+class ReferenceTrig:
+    """The sines and cosines of the servo law whose argument is a function of time alone (the reference's phases).
 
-    ``<p>_ctrl_law46``: u = u_g − K_F (x − x_d(t)) − K_I w (eq. 46 with K_I); ``<p>_ctrl_step46``: u and
-    w' = r(t) − y(x) (eq. 39) together, sharing x_d(t) and its trigonometry. Printing (rather than a loop over
-    x − x_d) drops the entries of x_d(t) that are identically zero and the loop and branch overhead.
+    ``angles`` are the distinct arguments θ_i(t), in SymPy's canonical order; ``symbols`` are S_0, C_0, S_1, …
+    (bound to the C array ``sc``: ``sc[2i] = sin θ_i``, ``sc[2i + 1] = cos θ_i``); :meth:`substitute` puts them
+    in place of the calls. The controller keeps the last values in its state and advances them by the angle
+    addition formula (``<p>_ctrl_ref_advance`` in ctrl.c.in) instead of calling sin and cos every sample.
+    """
+
+    angles: tuple[sp.Expr, ...]
+    symbols: tuple[sp.Symbol, ...]
+
+    @property
+    def size(self) -> int:
+        """The number of angles (at least one C array slot is always declared)."""
+        return len(self.angles)
+
+    def substitute(self, m: sp.Matrix) -> sp.Matrix:
+        """``m`` with sin θ_i, cos θ_i replaced by the symbols."""
+        rep: dict[sp.Basic, sp.Basic] = {}
+        for i, a in enumerate(self.angles):
+            rep[sp.sin(a)] = self.symbols[2 * i]
+            rep[sp.cos(a)] = self.symbols[2 * i + 1]
+        return m.xreplace(rep)
+
+
+def reference_trig(model: ModelArtefact, spec: CodegenSpec) -> ReferenceTrig:
+    """The time-only trigonometric arguments of the law and the integrand (see :class:`ReferenceTrig`)."""
+    _, u, wdot = servo_symbols(model, spec)
+    t = spec.time
+    allowed = {t} | {s for s, *_ in spec.reference_parameters}
+    found: set[sp.Expr] = set()
+    for e in list(u) + list(wdot):
+        for f in e.atoms(sp.sin, sp.cos):
+            arg = f.args[0]
+            if t in arg.free_symbols and arg.free_symbols <= allowed:
+                found.add(arg)
+    angles = tuple(sorted(found, key=sp.default_sort_key))
+    syms = tuple(sp.Symbol(f"ref_{k}{i}", real=True) for i in range(len(angles)) for k in ("sin", "cos"))
+    return ReferenceTrig(angles, syms)
+
+
+def servo_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunction]:
+    """Law 46 and the integrand printed as straight-line code over the config's runtime gains (static helpers).
+
+    The reference's sines and cosines are inputs ``sc`` of these functions (:class:`ReferenceTrig`):
+    ``<p>_ctrl_ref_angles`` prints the angles θ_i(t), ``<p>_ctrl_ref_trig`` their sines and cosines by direct
+    calls (for the pure ``<p>_ctrl_law`` and ``<p>_ctrl_integrand``); ``<p>_ctrl_step46_sc``: u = u_g − K_F (x −
+    x_d(t)) − K_I w (eq. 46 with K_I) and w' = r(t) − y(x) (eq. 39) together; ``<p>_ctrl_integrand_sc``: w'
+    alone (for law 44). Printing (rather than a loop over x − x_d) drops the entries
+    of x_d(t) that are identically zero and the loop and branch overhead.
     """
     names, u, wdot = servo_symbols(model, spec)
+    trig = reference_trig(model, spec)
+    u, wdot = trig.substitute(u), trig.substitute(wdot)
+    names.array("sc", list(trig.symbols))
     nx, nu, ny = 2 * len(model.x), len(model.u), len(model.outputs)
+    nsc = max(2 * trig.size, 1)
     rt = c.ctrl_real
-    args = (f"const {c.prefix}_ctrl_config_t *cfg", f"{rt} t", f"const {rt} x[{nx}]", f"const {rt} w[{ny}]",
-            f"{rt} u[{nu}]")
-    law = CFunction(
-        name=f"{c.prefix}_ctrl_law46", args=args, static=True, names=names.table(),
-        doc="u = u_g - K_F (x - x_d(t)) - K_I w (seed 001 eq. 46 with K_I), printed over the runtime gains.",
-        program=cse_program(outputs("u", list(u)), reserved=names.symbols),
+    cfg, t_arg, sc_arg = f"const {c.prefix}_ctrl_config_t *cfg", f"{rt} t", f"const {rt} sc[{nsc}]"
+    x_arg, w_arg = f"const {rt} x[{nx}]", f"const {rt} w[{ny}]"
+    tn = Names().fields("cfg", [s for s, *_ in spec.reference_parameters]).scalar(spec.time, "t")
+    angles = CFunction(
+        name=f"{c.prefix}_ctrl_ref_angles", args=(cfg, t_arg, f"{rt} th[{max(trig.size, 1)}]"), static=True,
+        names=tn.table(), doc="The arguments th_i(t) of the reference's sines and cosines.",
+        program=cse_program(outputs("th", list(trig.angles)), reserved=tn.symbols),
+    )
+    direct = [e for a in trig.angles for e in (sp.sin(a), sp.cos(a))]
+    sincos = CFunction(
+        name=f"{c.prefix}_ctrl_ref_trig", args=(cfg, t_arg, f"{rt} sc[{nsc}]"), static=True, names=tn.table(),
+        doc="sc = [sin th_0, cos th_0, ...] of the reference's angles at t, by direct calls.",
+        program=cse_program(outputs("sc", direct), reserved=tn.symbols),
     )
     step = CFunction(
-        name=f"{c.prefix}_ctrl_step46", args=(*args, f"{rt} wdot[{ny}]"), static=True, names=names.table(),
-        doc="u of eq. 46 and the integrand w' = r(t) - y(x) of eq. 39, sharing x_d(t).",
+        name=f"{c.prefix}_ctrl_step46_sc", args=(cfg, t_arg, sc_arg, x_arg, w_arg, f"{rt} u[{nu}]", f"{rt} wdot[{ny}]"),
+        static=True, names=names.table(),
+        doc="u = u_g - K_F (x - x_d(t)) - K_I w (seed 001 eq. 46 with K_I) and the integrand w' = r(t) - y(x) of\n"
+            "eq. 39, sharing x_d(t); printed over the runtime gains; sc: the reference's sines and cosines at t.",
         program=cse_program(outputs("u", list(u)) + outputs("wdot", list(wdot)), reserved=names.symbols),
     )
-    return [law, step]
+    integrand = CFunction(
+        name=f"{c.prefix}_ctrl_integrand_sc", args=(cfg, t_arg, sc_arg, x_arg, f"{rt} wdot[{ny}]"), static=True,
+        names=names.table(), doc="The integrand w' = r(t) - y(x) of eq. 39.",
+        program=cse_program(outputs("wdot", list(wdot)), reserved=names.symbols),
+    )
+    return [angles, sincos, step, integrand]
 
 
 def _lit(c: CNames, v: float) -> str:

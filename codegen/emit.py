@@ -99,7 +99,8 @@ def generate(inp: Inputs) -> dict[str, str]:
         ctrl_float_macros=_math_macros(c.ctrl_macro, "f"), ctrl_double_macros=_math_macros(c.ctrl_macro, ""),
     )
 
-    fns = plant.plant_functions(m, spec, c)
+    fns, inv = plant.plant_program(m, spec, c)
+    ncache = len(inv.constants)
     fields, defaults, derived, derived_names = _param_lines(m, c)
     sizes = "\n".join([
         f"#define {P}_NQ {nq}      /* generalised coordinates q */",
@@ -114,6 +115,7 @@ def generate(inp: Inputs) -> dict[str, str]:
     files[f"{p}_plant.h"] = template("plant.h.in").substitute(
         common, provenance=prov("codegen.plant", "plant.h.in"), sizes=sizes, param_fields=fields,
         derived_names=", ".join(derived_names) or "none", baumgarte_doc=repr(spec.baumgarte_per_step),
+        NCACHE=max(ncache, 1), ncache_doc=f"{ncache} parameter-only subexpressions: {p}_params_update_cache",
         baumgarte_tau=f"{1 / spec.baumgarte_per_step:g}",
         prototypes="\n".join(prototype(f) for f in fns),
     )
@@ -132,7 +134,10 @@ def generate(inp: Inputs) -> dict[str, str]:
                            for s, _, unit, meaning in spec.reference_parameters)
     ref_defaults = "\n".join(f"  cfg->{s.name} = {c.ctrl_macro}R({real_literal(v)});"
                              for s, v, *_ in spec.reference_parameters)
-    cc = dict(prefix=p, PREFIX=P, NX=2 * nx, NU=nu, NY=ny, NV=len(variants))
+    trig = controller.reference_trig(m, spec)
+    cc = dict(prefix=p, PREFIX=P, NX=2 * nx, NU=nu, NY=ny, NV=len(variants), NANGLES=trig.size,
+              NK=max(trig.size, 1), NSC=max(2 * trig.size, 1),
+              **{f"c{k}": real_literal(1.0 / k) for k in (6, 24, 120, 720, 5040, 40320, 362880)})
     files[f"{p}_ctrl.h"] = template("ctrl.h.in").substitute(
         cc, provenance=prov("codegen.controller", "ctrl.h.in"), variant_defines=variant_defines,
         ref_fields=ref_fields, integrator_doc="w_{k+1} = w_k + Ts (r(t_k) - y(x_k)) (eq. 39, forward Euler)",

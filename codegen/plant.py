@@ -16,14 +16,14 @@ is solved by an unrolled LDLᵀ too; M is solved by division when it is diagonal
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import sympy as sp
 
 from codegen.artefacts import ModelArtefact
 from codegen.errors import ArtefactError
 from codegen.functions import CFunction, Names, outputs
-from codegen.program import Builder, cse_program
+from codegen.program import Builder, Invariants, cse_program, hoist
 from codegen.spec import CodegenSpec
 
 ALPHA = sp.Symbol("baumgarte_alpha", real=True)
@@ -260,11 +260,50 @@ def full_residuals(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> CFunct
     )
 
 
-def plant_functions(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunction]:
-    """Every printed plant function, in the order they appear in the C file."""
+CACHE_STEM = "cache_"
+
+
+def hoisted(fn: CFunction, inv: Invariants) -> CFunction:
+    """``fn`` with its parameter-only subexpressions read from ``p->cache`` (:func:`codegen.program.hoist`)."""
+    prog = hoist(fn.program, inv)
+    names = dict(fn.names) | {k: f"p->cache[{i}]" for i, (k, _) in enumerate(inv.constants)}
+    return replace(fn, program=prog, names=tuple(sorted(names.items(), key=lambda kv: kv[1])))
+
+
+def cache_function(model: ModelArtefact, inv: Invariants, c: CNames) -> CFunction:
+    """``<p>_params_update_cache``: every hoisted constant from the current parameters, in order."""
+    names = Names().fields("p", model.parameter_symbols)
+    for i, (k, _) in enumerate(inv.constants):
+        names.scalar(k, f"p->cache[{i}]")
+    n = len(inv.constants)
+    return CFunction(
+        name=f"{c.prefix}_params_update_cache", args=(f"{c.params} *p",), names=names.table(),
+        doc=f"Refill p->cache, the {n} parameter-only subexpressions the plant functions read instead of\n"
+            "recomputing them at every call (1/(m_F + m_O) and the like). Call it after setting a field of p.",
+        program=inv.program(lambda i: f"p->cache[{i}]"),
+    )
+
+
+def plant_program(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> tuple[list[CFunction], Invariants]:
+    """Every printed plant function, in the order they appear in the C file, with the cache they share.
+
+    The first function is ``<p>_params_update_cache``; the others read their parameter-only subexpressions
+    from the cache it fills.
+    """
     check_spec(model, spec)
+    clash = sorted(s.name for s in model.parameter_symbols if s.name.startswith(CACHE_STEM))
+    if clash:
+        raise ArtefactError(f"parameters {', '.join(clash)} start with {CACHE_STEM!r}, the stem of the cached "
+                            "constants; rename them in the model file")
     fns = [reduced_rhs(model, c), reduced_to_full(model, c), reduced_energy(model, c),
            full_dynamics(model, spec, c), full_to_reduced(model, spec, c), full_energy(model, c),
            full_residuals(model, spec, c)]
     fns += [frame_force(model, c, name) for name, _ in model.constraint_frames]
-    return fns
+    inv = Invariants(model.parameter_symbols, stem=CACHE_STEM)
+    fns = [hoisted(f, inv) for f in fns]
+    return [cache_function(model, inv, c), *fns], inv
+
+
+def plant_functions(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunction]:
+    """:func:`plant_program`'s functions."""
+    return plant_program(model, spec, c)[0]

@@ -197,6 +197,87 @@ class Builder:
         return Program(tuple(kept), outs, comments)
 
 
+class Invariants:
+    """Subexpressions over the parameters alone, hoisted out of the programs that use them.
+
+    Loop-invariant code motion, "the loop" being every call between two parameter changes.
+    :func:`hoist` replaces each maximal parameter-only subexpression of a program (a pivot 1/(m_F + m_O), a
+    product m_F r_O, a sin of a constant angle) by a constant (``<stem><i>``), shared by every program that needs the
+    same expression; :meth:`program` computes them all, in order (a constant may use earlier ones), for the
+    function that refreshes them after a parameter change.
+    """
+
+    def __init__(self, parameters: Iterable[sp.Symbol], *, stem: str = "k") -> None:
+        self.parameters = frozenset(parameters)
+        self._stem = stem
+        self._defs: list[tuple[sp.Symbol, sp.Expr]] = []
+        self._known: dict[sp.Expr, sp.Symbol] = {}
+
+    @property
+    def constants(self) -> tuple[tuple[sp.Symbol, sp.Expr], ...]:
+        """(k_i, its expression over the parameters and earlier constants), in order."""
+        return tuple(self._defs)
+
+    @property
+    def symbols(self) -> frozenset[sp.Symbol]:
+        """The constants' symbols."""
+        return frozenset(s for s, _ in self._defs)
+
+    def constant(self, e: sp.Expr) -> sp.Symbol:
+        """The constant for ``e`` (a new one unless ``e`` was hoisted before)."""
+        if e not in self._known:
+            k = sp.Symbol(f"{self._stem}{len(self._defs)}", real=True)
+            self._defs.append((k, e))
+            self._known[e] = k
+        return self._known[e]
+
+    def invariant(self, e: sp.Basic) -> bool:
+        """``e`` depends on parameters and constants only, and on at least one of them."""
+        fs = e.free_symbols
+        return bool(fs) and fs <= self.parameters | self.symbols
+
+    def rewrite(self, e: sp.Expr) -> sp.Expr:
+        """``e`` with its maximal non-trivial invariant subexpressions replaced by constants."""
+        if not e.args:
+            return e
+        if self.invariant(e):
+            return e if _is_atom(e) else self.constant(e)
+        if isinstance(e, (sp.Add, sp.Mul)):
+            inv = [a for a in e.args if self.invariant(a)]
+            if len(inv) >= 2 or (len(inv) == 1 and not _is_atom(inv[0])):
+                nums = [a for a in e.args if a.is_Number]
+                rest = [self.rewrite(a) for a in e.args if not a.is_Number and not self.invariant(a)]
+                return e.func(self.constant(e.func(*nums, *inv)), *rest)
+        return e.func(*(self.rewrite(a) for a in e.args))
+
+    def program(self, lvalue: Callable[[int], str]) -> Program:
+        """The constants as outputs ``lvalue(i) = expression`` in order."""
+        return Program((), tuple((lvalue(i), e) for i, (_, e) in enumerate(self._defs)))
+
+
+def hoist(prog: Program, inv: Invariants) -> Program:
+    """``prog`` with its parameter-only temporaries and subexpressions taken out as constants of ``inv``.
+
+    A temporary whose expression is invariant becomes a constant itself (and is dropped); the others, and the
+    outputs, are rewritten by :meth:`Invariants.rewrite`. The program computes the same values as long as the
+    constants are those of the current parameters.
+    """
+    rep: dict[sp.Symbol, sp.Expr] = {}
+    temps: list[tuple[sp.Symbol, sp.Expr]] = []
+    index: dict[int, int] = {}
+    for i, (s, e) in enumerate(prog.temps):
+        index[i] = len(temps)
+        e = e.xreplace(rep)
+        if inv.invariant(e):
+            rep[s] = e if _is_atom(e) else inv.constant(e)
+            continue
+        temps.append((s, inv.rewrite(e)))
+    index[len(prog.temps)] = len(temps)
+    outs = tuple((k, inv.rewrite(e.xreplace(rep))) for k, e in prog.outputs)
+    comments = tuple((index[i], text) for i, text in prog.comments)
+    return Program(tuple(temps), outs, comments)
+
+
 def cse_program(outputs: Sequence[tuple[str, sp.Expr]], *, reserved: Iterable[sp.Symbol] = ()) -> Program:
     """The simplest program: CSE over the output expressions."""
     b = Builder(reserved=reserved)

@@ -55,14 +55,15 @@ def build_driver(model_name: str, build_root: Path, *, src: Path | None = None, 
 
 
 def execute(exe: Path, run: Run, csv: Path | None, *, log_every: int = 1,
-            disturbance: tuple[float, ...] = (), sample_time: float = 0.0) -> dict[str, Any]:
+            disturbance: tuple[float, ...] = (), sample_time: float = 0.0, monitor_every: int = 1) -> dict[str, Any]:
     """Run the driver once; its JSON status line (the CSV goes to ``csv``, or nowhere).
 
     ``disturbance`` is added to the controller's input; ``sample_time`` > 0 runs the variant's gains sampled at
-    that period instead of their own.
+    that period instead of their own; ``monitor_every`` = 0 evaluates the contact force and the residuals only
+    at the logged rows and the last step (for timing the integration alone).
     """
     args = [str(exe), run.plant, str(run.law), run.variant, str(csv) if csv else "-", str(log_every),
-            ",".join(repr(float(d)) for d in disturbance) or "0", repr(float(sample_time))]
+            ",".join(repr(float(d)) for d in disturbance) or "0", repr(float(sample_time)), str(int(monitor_every))]
     res = subprocess.run(args, capture_output=True, text=True, check=True)
     status: dict[str, Any] = json.loads(res.stdout.strip().splitlines()[-1])
     return status

@@ -181,6 +181,43 @@ def test_ctrl_step_is_sample_and_forward_euler(setup: dict[str, Any]) -> None:
         np.testing.assert_allclose(np.array(list(st.w)), w, rtol=1e-14, atol=1e-15)
 
 
+@pytest.mark.parametrize("fl", [False, True], ids=["double", "float"])
+def test_incremental_reference_trigonometry(setup: dict[str, Any], fl: bool) -> None:
+    """ctrl_eval at the stages of 4000 RK4 steps (t, t + h/2, t + h/2, t + h) and ctrl_step every Ts advance the
+    reference's sine and cosine by angle addition; both stay on the pure functions' direct sin/cos.
+
+    Double: ≤ 1e-13 relative (256 incremental calls between direct ones; worst seen 2.7e-15). Float: ≤ 2e-6
+    (16; worst seen 6.5e-7, about 11 float ulps of the command), the bound the firmware replay holds it to.
+    """
+    lib, S = setup["libs"][fl], setup["states"]
+    tol = 2e-6 if fl else 1e-13
+    resync = 16 if fl else 256
+    cfg = lib.ctrl_config(0, 46)
+    st = lib.ctrl_state(cfg)
+    assert st.ref_age == resync  # the first call evaluates directly
+    h, worst, ages = 1e-3, 0.0, set()
+    for k in range(4000):
+        x, w = S["x"][:, k % N], S["x"][:3, (k + 1) % N]
+        for t in (k * h, k * h + h / 2, k * h + h / 2, (k + 1) * h):
+            u, wd = lib.ctrl_eval(cfg, st, t, x, w)
+            u_ref, wd_ref = lib.ctrl_law(cfg, t, x, w), lib.ctrl_integrand(cfg, t, x)
+            worst = max(worst, float(testing.rel_err(u[:, None], u_ref[:, None]).max()),
+                        float(np.abs(wd - wd_ref).max()) / max(1.0, float(np.abs(wd_ref).max())))
+            ages.add(st.ref_age)
+    assert worst <= tol
+    assert ages == set(range(resync + 1))  # `resync` incremental calls after each direct one
+    lib.ctrl_eval(cfg, st, 1234.5, S["x"][:, 0], np.zeros(3))  # a jump: evaluated directly
+    assert st.ref_age == 0
+    for law in (44, 46):
+        cfg = lib.ctrl_config(1, law)
+        st = lib.ctrl_state(cfg)
+        for k in range(3000):
+            t, x = k * float(cfg.Ts), S["x"][:, k % N]
+            w = np.array(list(st.w), dtype=float)
+            u = lib.ctrl_step(cfg, st, t, x)
+            assert float(testing.rel_err(u[:, None], lib.ctrl_law(cfg, t, x, w)[:, None]).max()) <= tol
+
+
 def test_ctrl_step_of_the_continuous_design_needs_a_period(setup: dict[str, Any]) -> None:
     lib = setup["libs"][False]
     cfg = lib.ctrl_config(0, 44)

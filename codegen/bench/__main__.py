@@ -93,8 +93,12 @@ def bench(*, cc: str, opt: str, tiny: bool, lagranges_timeout: float, out: Path)
         "kernels": [asdict(t) | {"ops": t.ops, "instructions_per_call": (ir or {}).get((t.kernel, t.variant)),
                                  "model": model_of[t.kernel]} for t in timings],
         "kernel_check_max_rel_dev": worst,
-        "closed_loop": asdict(cl) | {"speedup": cl.speedup, "speedup_net_of_process_start": cl.speedup_net,
-                                     "differences": cl.differences()},
+        "closed_loop": asdict(cl) | {
+            "speedup": cl.speedup, "speedup_monitored": cl.speedup_monitored, "speedup_process": cl.speedup_process,
+            "differences": cl.differences(),
+            # four reduced-RHS evaluations per RK4 step at the kernel section's median: no driver goes below it
+            "floor_s": 4 * cl.steps_c * by["reduced_rhs", "underact"].ns_median * 1e-9,
+            "speedup_bound": cl.scipy_s / (4 * cl.steps_c * by["reduced_rhs", "underact"].ns_median * 1e-9)},
     }
     ratios: dict[str, float | None] = {
         "rhs_vs_sympy_cse": by["reduced_rhs", "underact"].ns_median / by["reduced_rhs", "sympy_cse"].ns_median,
@@ -181,15 +185,20 @@ def table(doc: dict[str, Any]) -> str:
                                "scipy_vs_tight": float("nan")}
     lines += ["", f"## Closed loop, {cl['duration_s']:g} s of §4.1, law 46 continuous, reduced plant\n",
               "| integration | seconds | final-state max difference |", "|---|---|---|",
-              f"| underact C, RK4 h = 1 ms ({cl['steps_c']} steps; process wall time, of which start "
-              f"{cl['c_start_s'] * 1e3:.1f} ms) | {cl['c_s']:.4f} | "
-              f"vs RK45 {d['c_vs_scipy']:.2e}, vs DOP853 {d['c_vs_tight']:.2e} |",
+              f"| underact C, RK4 h = 1 ms, {cl['steps_c']} steps: stepping loop (processor time) | "
+              f"{cl['c_loop_s']:.4f} | vs RK45 {d['c_vs_scipy']:.2e}, vs DOP853 {d['c_vs_tight']:.2e} |",
+              f"| the same loop with contact force and residuals at every step (`make sim`'s default) | "
+              f"{cl['c_loop_monitored_s']:.4f} | same |",
+              f"| the same, whole process wall time (start {cl['c_start_s'] * 1e3:.1f} ms) | "
+              f"{cl['c_process_s']:.4f} | same |",
               f"| SciPy solve_ivp RK45 rtol 1e-9 atol 1e-12 ({cl['scipy_nfev']} evaluations; lambdify "
               f"{cl['scipy_setup_s']:.2f} s not counted) | {cl['scipy_s']:.3f} | "
               f"vs DOP853 {d['scipy_vs_tight']:.2e} |",
               f"| SciPy solve_ivp DOP853 rtol 1e-12 atol 1e-14 (reference) | {cl['tight_s']:.3f} | — |",
-              f"\nSpeed-up (SciPy RK45 ÷ underact C): {cl['speedup']:.0f}× on the process wall time, "
-              f"{cl['speedup_net_of_process_start']:.0f}× net of the process start."]
+              f"\nSpeed-up (SciPy RK45 ÷ underact C): {cl['speedup']:.0f}× on the loop, "
+              f"{cl['speedup_monitored']:.0f}× monitoring every step, {cl['speedup_process']:.0f}× on the process "
+              f"wall time. Floor: 4 reduced-RHS calls per step at the kernel median cost {cl['floor_s'] * 1e3:.2f} ms, "
+              f"so no RK4 driver at 1 kHz gets past {cl['speedup_bound']:.0f}× on this machine."]
     if "derive" in doc:
         dv = doc["derive"]
         lines += ["", "## Derivation and generation\n", "| step | seconds |", "|---|---|"]

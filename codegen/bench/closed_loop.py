@@ -1,12 +1,17 @@
 """Closed-loop speed: the 20 s §4.1 scenario, underact's compiled simulation against SciPy (issue 7, item 2).
 
-underact: the generated driver (``codegen.sim``), reduced plant, continuous law 46, RK4 at 1 kHz, timed as the
-wall time of its process (process start included, CSV reduced to the last row; the start alone is reported
-too). SciPy: ``solve_ivp`` (RK45, rtol 1e-9, atol 1e-12) on model.json's lambdified explicit ODE with the same
-continuous law in Python (:func:`codegen.reference.closed_loop_reference`), its lambdification timed apart and
-left out, so the speed-up is the conservative one. A tighter DOP853 run (rtol 1e-12, atol 1e-14) says which of the
-two is nearer the exact solution: fixed-step RK4 at h = 1 ms and adaptive RK45 at 1e-9 both carry their own
-truncation error, so their final states differ by the larger of the two, not by 1e-9.
+underact: the generated driver (``codegen.sim``), reduced plant, continuous law 46 (``<p>_ctrl_eval`` at every
+Runge–Kutta stage), RK4 at 1 kHz. Its time is the processor time of the stepping loop, which the driver measures
+itself (``loop_cpu_s``, by ``clock()``), best of ``repeats`` runs, in two configurations: ``lean`` (contact force
+and residuals only at the last step: the same computation as SciPy's, the integration of the closed loop) and
+``monitored`` (the driver's default, which ``make sim`` runs: contact force, friction ratio and constraint
+residuals at every step). The process wall time, start included, is recorded too. SciPy: ``solve_ivp`` (RK45,
+rtol 1e-9, atol 1e-12) on model.json's lambdified explicit ODE with the same continuous law in Python
+(:func:`codegen.reference.closed_loop_reference`), best of two runs, its lambdification timed apart and left out.
+A tighter DOP853 run (rtol 1e-12, atol 1e-14) says which of the two is nearer the exact solution: fixed-step RK4
+at h = 1 ms and adaptive RK45 at 1e-9 both carry their own truncation error, so their final states differ by the
+larger of the two. The benchmark's ``floor_s`` is what 4 evaluations of the reduced RHS per step cost at the
+kernel section's ns/call: no RK4 driver at 1 kHz goes below it, so SciPy's time over it bounds the speed-up.
 """
 
 from __future__ import annotations
@@ -30,7 +35,9 @@ class ClosedLoop:
 
     duration_s: float
     steps_c: int
-    c_s: float
+    c_loop_s: float
+    c_loop_monitored_s: float
+    c_process_s: float
     c_start_s: float
     scipy_s: float
     scipy_setup_s: float
@@ -43,13 +50,18 @@ class ClosedLoop:
 
     @property
     def speedup(self) -> float:
-        """SciPy's integration time over the C simulation's process wall time."""
-        return self.scipy_s / self.c_s
+        """SciPy's integration time over the C loop's (lean: the same computation)."""
+        return self.scipy_s / max(self.c_loop_s, 1e-9)
 
     @property
-    def speedup_net(self) -> float:
-        """The same with the C process's start subtracted."""
-        return self.scipy_s / max(self.c_s - self.c_start_s, 1e-9)
+    def speedup_monitored(self) -> float:
+        """The same against the driver's default loop (contact force and residuals at every step)."""
+        return self.scipy_s / max(self.c_loop_monitored_s, 1e-9)
+
+    @property
+    def speedup_process(self) -> float:
+        """SciPy's integration time over the C process's whole wall time (start, parsing, output)."""
+        return self.scipy_s / self.c_process_s
 
     def differences(self) -> dict[str, float] | None:
         """Max-norm differences of the final states (None when SciPy ran a shorter horizon than the C)."""
@@ -60,28 +72,44 @@ class ClosedLoop:
                 "scipy_vs_tight": float(np.max(np.abs(s - t)))}
 
 
-def c_run(model: ModelArtefact, src: Path, work: Path, *,
-          repeats: int) -> tuple[float, float, int, tuple[float, ...]]:
-    """Best wall seconds of ``repeats`` runs, of a run that only starts (usage error), steps, final [x; ẋ; w]."""
+@dataclass(frozen=True)
+class CRun:
+    """Best loop processor seconds (lean, monitored), best process wall seconds, process start, steps, final."""
+
+    loop_s: float
+    loop_monitored_s: float
+    process_s: float
+    start_s: float
+    steps: int
+    final: tuple[float, ...]
+
+
+def c_run(model: ModelArtefact, src: Path, work: Path, *, repeats: int) -> CRun:
+    """Run the driver ``repeats`` times in each configuration, and once more writing the final row."""
     exe = sim.build_driver(model.name, work.resolve(), src=src)
     run = sim.Run("bench_law46_continuous", 46, "continuous", "reduced")
     csv = work / "closed_loop.csv"
-    best = float("inf")
+    best = {0: float("inf"), 1: float("inf")}
+    wall = float("inf")
     status: dict[str, Any] = {}
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        status = sim.execute(exe, run, csv, log_every=10**9)
-        best = min(best, time.perf_counter() - t0)
+        for monitor in (0, 1):
+            t0 = time.perf_counter()
+            status = sim.execute(exe, run, None, log_every=10**9, monitor_every=monitor)
+            if monitor == 0:
+                wall = min(wall, time.perf_counter() - t0)
+            best[monitor] = min(best[monitor], float(status["loop_cpu_s"]))
     start = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()
         subprocess.run([str(exe)], capture_output=True, check=False)
         start = min(start, time.perf_counter() - t0)
+    status = sim.execute(exe, run, csv, log_every=10**9, monitor_every=0)  # the last row only
     cols = sim_metrics.load_csv(csv)
     names = [f"x.{s.name}" for s in model.x] + [f"xd.{s.name}" for s in model.x] + \
         [f"w.{k}" for k, _ in model.outputs]
     final = tuple(float(np.asarray(cols[n])[-1]) for n in names)
-    return best, start, int(status["steps"]), final
+    return CRun(best[0], best[1], wall, start, int(status["steps"]), final)
 
 
 def run(model: ModelArtefact, design: DesignArtefact, src: Path, work: Path, *, duration: float | None = None,
@@ -89,7 +117,7 @@ def run(model: ModelArtefact, design: DesignArtefact, src: Path, work: Path, *, 
     """Both integrations of the first scenario (``duration`` shortens the SciPy runs only, for tests)."""
     spec = models.load(model)
     sc = spec.scenarios[0]
-    c_s, start_s, steps, final_c = c_run(model, src, work, repeats=repeats)
+    cr = c_run(model, src, work, repeats=repeats)
     T = sc.duration if duration is None else duration
     ref = SymbolicModel(model, spec)
     x0 = np.concatenate([np.array(sc.x0, dtype=float), np.zeros(len(sc.x0))])
@@ -98,13 +126,15 @@ def run(model: ModelArtefact, design: DesignArtefact, src: Path, work: Path, *, 
         t0 = time.perf_counter()
         closed_loop_reference(ref, design, 46, x0, 1e-6, rtol=rtol, atol=atol, method="RK45")
         setup_s = min(setup_s, time.perf_counter() - t0)
-    t0 = time.perf_counter()
-    sol = closed_loop_reference(ref, design, 46, x0, T, rtol=rtol, atol=atol, method="RK45")
-    scipy_s = time.perf_counter() - t0 - setup_s
+    scipy_s = float("inf")
+    for _ in range(2 if repeats > 1 else 1):  # best of two, as the C is best of `repeats`
+        t0 = time.perf_counter()
+        sol = closed_loop_reference(ref, design, 46, x0, T, rtol=rtol, atol=atol, method="RK45")
+        scipy_s = min(scipy_s, time.perf_counter() - t0 - setup_s)
     t0 = time.perf_counter()
     tight = closed_loop_reference(ref, design, 46, x0, T, rtol=1e-12, atol=1e-14, method="DOP853")
     tight_s = time.perf_counter() - t0
     tight_s = tight_s - setup_s
-    return ClosedLoop(T, steps, c_s, start_s, scipy_s, setup_s, int(sol.nfev), tight_s, final_c,
-                      tuple(float(v) for v in sol.y[:, -1]), tuple(float(v) for v in tight.y[:, -1]),
-                      steps * sc.step)
+    return ClosedLoop(T, cr.steps, cr.loop_s, cr.loop_monitored_s, cr.process_s, cr.start_s, scipy_s, setup_s,
+                      int(sol.nfev), tight_s, cr.final, tuple(float(v) for v in sol.y[:, -1]),
+                      tuple(float(v) for v in tight.y[:, -1]), cr.steps * sc.step)

@@ -41,7 +41,7 @@ from sympy.printing.c import C99CodePrinter
 from codegen import casadi_backend, models, plant, printer_bench, swing_c, swing_sources
 from codegen.artefacts import ModelArtefact
 from codegen.build import compile_c
-from codegen.controller import integrator_symbols, servo_symbols
+from codegen.controller import integrator_symbols, reference_trig, servo_symbols
 from codegen.errors import CodegenError
 from codegen.functions import CFunction, Names, outputs
 from codegen.plant import CNames
@@ -130,14 +130,25 @@ def layout(model: ModelArtefact, c: CNames) -> Layout:
     spec = models.load(model)
     nu, nx, ny = len(model.u), 2 * len(model.x), len(model.outputs)
     ref = [s.name for s, *_ in spec.reference_parameters]
-    return Layout({c.params: [p.name for p in model.parameters], c.baumgarte: ["alpha", "beta"],
+    nk = max(reference_trig(model, spec).size, 1)
+    ncache = max(len(plant.plant_program(model, spec, c)[1].constants), 1)
+    return Layout({c.params: [p.name for p in model.parameters] + [f"cache[{i}]" for i in range(ncache)],
+                   c.baumgarte: ["alpha", "beta"],
                    f"{c.prefix}_ctrl_config_t": _ctrl_fields(nu, nx, ny, ref),
-                   f"{c.prefix}_ctrl_state_t": [f"w[{j}]" for j in range(ny)]})
+                   f"{c.prefix}_ctrl_state_t": [f"w[{j}]" for j in range(ny)]
+                   + [f"ref_{k}[{i}]" for k in ("angle", "sin", "cos") for i in range(nk)]},
+                  ints={f"{c.prefix}_ctrl_state_t": "ref_age"})
+
+
+def _emitted(model: ModelArtefact, c: CNames, name: str) -> CFunction:
+    """The plant function ``name`` as ``make codegen`` prints it (parameter-only subexpressions from the cache)."""
+    fns, _ = plant.plant_program(model, models.load(model), c)
+    return next(f for f in fns if f.name == name)
 
 
 def reduced_kernel(model: ModelArtefact, c: CNames) -> Kernel:
     """ẋ = [ẋ_c; ẍ_c] (seed 001 eq. 30); baselines print model.json's explicit xc_ddot."""
-    fn = plant.reduced_rhs(model, c)
+    fn = _emitted(model, c, f"{c.prefix}_reduced_rhs")
     n = len(model.x)
     names = Names().fields("p", model.parameter_symbols).array("x", model.x).array("x", model.xd, n) \
         .array("u", model.u)
@@ -151,8 +162,7 @@ def full_kernel(model: ModelArtefact, c: CNames) -> Kernel:
     The baselines have no Baumgarte terms; the check runs underact's function with α = β = 0 (eq. 21 exactly),
     the timing with the harness's values (the same arithmetic either way).
     """
-    spec = models.load(model)
-    fn = plant.full_dynamics(model, spec, c)
+    fn = _emitted(model, c, f"{c.prefix}_full_dynamics")
     nq = len(model.q)
     names = Names().fields("p", model.parameter_symbols).array("z", model.q).array("z", model.qd, nq) \
         .array("u", model.u)
@@ -187,9 +197,14 @@ def ctrl_kernel(model: ModelArtefact, c: CNames) -> Kernel:
                          f"const {rt} x[{nx}]", f"{rt} u[{nu}]"))
     setup = (f"  v{{k}}_cfg.law = {c.macro}LAW46;", "  v{k}_cfg.Ts = 0.001;", "  v{k}_cfg.ref_amplitude = 0.1;",
              "  v{k}_cfg.ref_frequency = 0.2;")
-    # Ops: the printed law-46 sample, plus the template's w += Ts * w' (ny additions and multiplications).
+    # Ops: the printed law-46 sample and the reference's angle, plus the template's incremental sine and cosine
+    # (per angle 12 additions and 14 multiplications: the increment and its test, the two polynomials, the
+    # rotation) and w += Ts * w' (ny additions and multiplications). The direct sin/cos that one call in
+    # RESYNC + 1 makes instead is left out.
+    na = reference_trig(model, spec).size
     return Kernel("ctrl_step46", fn, tuple(outs), names.table(), None, extra_setup=setup,
-                  ops_of=(f"{c.prefix}_ctrl_step46",), ops_extra=(ny, ny, 0, 0))
+                  ops_of=(f"{c.prefix}_ctrl_step46_sc", f"{c.prefix}_ctrl_ref_angles"),
+                  ops_extra=(ny + 12 * na, ny + 14 * na, 0, 0))
 
 
 def kernels(model: ModelArtefact, c: CNames) -> list[Kernel]:
@@ -668,7 +683,10 @@ def check(built: Built, ks: list[Kernel], model: ModelArtefact, *, points: int =
 
 
 def _call_c(lib: Any, k: Kernel, name: str, vals: dict[str, float], lay: Layout) -> np.ndarray:
-    """Call one compiled variant with ctypes; its outputs in the order of ``k.explicit``."""
+    """Call one compiled variant with ctypes; its outputs in the order of ``k.explicit``.
+
+    A parameter struct's cache is refilled by the library's ``<p>_params_update_cache`` before the call.
+    """
     args = casadi_backend.parse_args(k.underact, lay.sizes)
     call: list[Any] = []
     outs: dict[str, np.ndarray] = {}
@@ -678,12 +696,15 @@ def _call_c(lib: Any, k: Kernel, name: str, vals: dict[str, float], lay: Layout)
         if a.kind == "struct":
             fields = lay.fields[a.ctype]
             buf = np.array([vals.get(f"{a.name}->{f}", 0.0) for f in fields] + [0.0], dtype=float)
-            if a.ctype in lay.ints:  # the trailing int field
-                buf.view(np.int32)[2 * len(fields)] = int(vals[f"{a.name}->{lay.ints[a.ctype]}"])
+            if a.ctype in lay.ints:  # the trailing int field (a controller state's ref_age: evaluate directly)
+                buf.view(np.int32)[2 * len(fields)] = int(vals.get(f"{a.name}->{lay.ints[a.ctype]}", 1 << 20))
             elif a.name == "cfg":
                 buf.view(np.int32)[2 * len(fields)] = 46  # the trailing int law: LAW46
             if a.name == "bg":
                 buf[:] = 0.0  # alpha = beta = 0: eq. 21 exactly, as the baselines
+            refill = f"{a.ctype.removesuffix('_params_t')}_params_update_cache"
+            if a.name == "p" and hasattr(lib, refill):
+                getattr(lib, refill)(buf.ctypes.data_as(ct.c_void_p))
             if a.name == "st":
                 outs["st"] = buf
                 st_fields = fields

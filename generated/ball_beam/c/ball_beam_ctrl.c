@@ -83,6 +83,12 @@ void ball_beam_ctrl_init(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_stat
   for (i = 0; i < 3; ++i) {
     st->w[i] = BALL_BEAM_CTRL_R(0.0);
   }
+  for (i = 0; i < 1; ++i) {
+    st->ref_angle[i] = BALL_BEAM_CTRL_R(0.0);
+    st->ref_sin[i] = BALL_BEAM_CTRL_R(0.0);
+    st->ref_cos[i] = BALL_BEAM_CTRL_R(1.0);
+  }
+  st->ref_age = BALL_BEAM_CTRL_REF_RESYNC; /* the first call evaluates directly */
 }
 
 /*
@@ -113,34 +119,49 @@ void ball_beam_ctrl_outputs(const ball_beam_ctrl_real_t x[8], ball_beam_ctrl_rea
 }
 
 /*
- * u = u_g - K_F (x - x_d(t)) - K_I w (seed 001 eq. 46 with K_I), printed over the runtime gains.
+ * The arguments th_i(t) of the reference's sines and cosines.
  */
-static void ball_beam_ctrl_law46(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3])
+static void ball_beam_ctrl_ref_angles(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t th[1])
 {
-  const ball_beam_ctrl_real_t t0 = BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_frequency;
-  const ball_beam_ctrl_real_t t1 = t*t0;
-  const ball_beam_ctrl_real_t t2 = x[2] + cfg->ref_amplitude*BALL_BEAM_CTRL_COS(t1);
-  const ball_beam_ctrl_real_t t3 = x[6] - cfg->ref_amplitude*t0*BALL_BEAM_CTRL_SIN(t1);
-  u[0] = -cfg->K_F[0][0]*x[0] - cfg->K_F[0][1]*x[1] - cfg->K_F[0][2]*t2 - cfg->K_F[0][3]*x[3] - cfg->K_F[0][4]*x[4] - cfg->K_F[0][5]*x[5] - cfg->K_F[0][6]*t3 - cfg->K_F[0][7]*x[7] - cfg->K_I[0][0]*w[0] - cfg->K_I[0][1]*w[1] - cfg->K_I[0][2]*w[2] + cfg->u_g[0];
-  u[1] = -cfg->K_F[1][0]*x[0] - cfg->K_F[1][1]*x[1] - cfg->K_F[1][2]*t2 - cfg->K_F[1][3]*x[3] - cfg->K_F[1][4]*x[4] - cfg->K_F[1][5]*x[5] - cfg->K_F[1][6]*t3 - cfg->K_F[1][7]*x[7] - cfg->K_I[1][0]*w[0] - cfg->K_I[1][1]*w[1] - cfg->K_I[1][2]*w[2] + cfg->u_g[1];
-  u[2] = -cfg->K_F[2][0]*x[0] - cfg->K_F[2][1]*x[1] - cfg->K_F[2][2]*t2 - cfg->K_F[2][3]*x[3] - cfg->K_F[2][4]*x[4] - cfg->K_F[2][5]*x[5] - cfg->K_F[2][6]*t3 - cfg->K_F[2][7]*x[7] - cfg->K_I[2][0]*w[0] - cfg->K_I[2][1]*w[1] - cfg->K_I[2][2]*w[2] + cfg->u_g[2];
+  th[0] = BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_frequency*t;
 }
 
 /*
- * u of eq. 46 and the integrand w' = r(t) - y(x) of eq. 39, sharing x_d(t).
+ * sc = [sin th_0, cos th_0, ...] of the reference's angles at t, by direct calls.
  */
-static void ball_beam_ctrl_step46(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3], ball_beam_ctrl_real_t wdot[3])
+static void ball_beam_ctrl_ref_trig(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t sc[2])
 {
-  const ball_beam_ctrl_real_t t0 = BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_frequency;
-  const ball_beam_ctrl_real_t t1 = t*t0;
-  const ball_beam_ctrl_real_t t2 = x[2] + cfg->ref_amplitude*BALL_BEAM_CTRL_COS(t1);
-  const ball_beam_ctrl_real_t t3 = x[6] - cfg->ref_amplitude*t0*BALL_BEAM_CTRL_SIN(t1);
-  u[0] = -cfg->K_F[0][0]*x[0] - cfg->K_F[0][1]*x[1] - cfg->K_F[0][2]*t2 - cfg->K_F[0][3]*x[3] - cfg->K_F[0][4]*x[4] - cfg->K_F[0][5]*x[5] - cfg->K_F[0][6]*t3 - cfg->K_F[0][7]*x[7] - cfg->K_I[0][0]*w[0] - cfg->K_I[0][1]*w[1] - cfg->K_I[0][2]*w[2] + cfg->u_g[0];
-  u[1] = -cfg->K_F[1][0]*x[0] - cfg->K_F[1][1]*x[1] - cfg->K_F[1][2]*t2 - cfg->K_F[1][3]*x[3] - cfg->K_F[1][4]*x[4] - cfg->K_F[1][5]*x[5] - cfg->K_F[1][6]*t3 - cfg->K_F[1][7]*x[7] - cfg->K_I[1][0]*w[0] - cfg->K_I[1][1]*w[1] - cfg->K_I[1][2]*w[2] + cfg->u_g[1];
-  u[2] = -cfg->K_F[2][0]*x[0] - cfg->K_F[2][1]*x[1] - cfg->K_F[2][2]*t2 - cfg->K_F[2][3]*x[3] - cfg->K_F[2][4]*x[4] - cfg->K_F[2][5]*x[5] - cfg->K_F[2][6]*t3 - cfg->K_F[2][7]*x[7] - cfg->K_I[2][0]*w[0] - cfg->K_I[2][1]*w[1] - cfg->K_I[2][2]*w[2] + cfg->u_g[2];
+  const ball_beam_ctrl_real_t t0 = BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_frequency*t;
+  sc[0] = BALL_BEAM_CTRL_SIN(t0);
+  sc[1] = BALL_BEAM_CTRL_COS(t0);
+}
+
+/*
+ * u = u_g - K_F (x - x_d(t)) - K_I w (seed 001 eq. 46 with K_I) and the integrand w' = r(t) - y(x) of
+ * eq. 39, sharing x_d(t); printed over the runtime gains; sc: the reference's sines and cosines at t.
+ */
+static void ball_beam_ctrl_step46_sc(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t sc[2], const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3], ball_beam_ctrl_real_t wdot[3])
+{
+  (void)t;
+  const ball_beam_ctrl_real_t t0 = x[2] + cfg->ref_amplitude*sc[1];
+  const ball_beam_ctrl_real_t t1 = x[6] - BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_amplitude*cfg->ref_frequency*sc[0];
+  u[0] = -cfg->K_F[0][0]*x[0] - cfg->K_F[0][1]*x[1] - cfg->K_F[0][2]*t0 - cfg->K_F[0][3]*x[3] - cfg->K_F[0][4]*x[4] - cfg->K_F[0][5]*x[5] - cfg->K_F[0][6]*t1 - cfg->K_F[0][7]*x[7] - cfg->K_I[0][0]*w[0] - cfg->K_I[0][1]*w[1] - cfg->K_I[0][2]*w[2] + cfg->u_g[0];
+  u[1] = -cfg->K_F[1][0]*x[0] - cfg->K_F[1][1]*x[1] - cfg->K_F[1][2]*t0 - cfg->K_F[1][3]*x[3] - cfg->K_F[1][4]*x[4] - cfg->K_F[1][5]*x[5] - cfg->K_F[1][6]*t1 - cfg->K_F[1][7]*x[7] - cfg->K_I[1][0]*w[0] - cfg->K_I[1][1]*w[1] - cfg->K_I[1][2]*w[2] + cfg->u_g[1];
+  u[2] = -cfg->K_F[2][0]*x[0] - cfg->K_F[2][1]*x[1] - cfg->K_F[2][2]*t0 - cfg->K_F[2][3]*x[3] - cfg->K_F[2][4]*x[4] - cfg->K_F[2][5]*x[5] - cfg->K_F[2][6]*t1 - cfg->K_F[2][7]*x[7] - cfg->K_I[2][0]*w[0] - cfg->K_I[2][1]*w[1] - cfg->K_I[2][2]*w[2] + cfg->u_g[2];
   wdot[0] = -x[0];
   wdot[1] = -x[1];
-  wdot[2] = -t2;
+  wdot[2] = -t0;
+}
+
+/*
+ * The integrand w' = r(t) - y(x) of eq. 39.
+ */
+static void ball_beam_ctrl_integrand_sc(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t sc[2], const ball_beam_ctrl_real_t x[8], ball_beam_ctrl_real_t wdot[3])
+{
+  (void)t;
+  wdot[0] = -x[0];
+  wdot[1] = -x[1];
+  wdot[2] = -x[2] - cfg->ref_amplitude*sc[1];
 }
 
 /* u of eq. 44: u = u_g - K_F x - K_I w. */
@@ -160,11 +181,56 @@ static void ball_beam_ctrl_law44(const ball_beam_ctrl_config_t *cfg, const ball_
   }
 }
 
+/* sc = [sin th_i, cos th_i] at t, advanced from the previous call's values in st (see ball_beam_ctrl_state_t):
+ * sin(a + d) = sin a cos d + cos a sin d, cos(a + d) = cos a cos d - sin a sin d, with cos d and sin d by their
+ * Taylor polynomials to d^8 and d^9 (truncation below 3e-19 for |d| <= 1/16). */
+static void ball_beam_ctrl_ref_advance(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state_t *st,
+    ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t sc[2])
+{
+  ball_beam_ctrl_real_t th[1];
+  int i, incremental = st->ref_age < BALL_BEAM_CTRL_REF_RESYNC;
+  ball_beam_ctrl_ref_angles(cfg, t, th);
+  for (i = 0; i < 1; ++i) {
+    if (!(BALL_BEAM_CTRL_FABS(th[i] - st->ref_angle[i]) <= BALL_BEAM_CTRL_R(0.0625))) {
+      incremental = 0;
+    }
+  }
+  if (incremental) {
+    for (i = 0; i < 1; ++i) {
+      const ball_beam_ctrl_real_t d = th[i] - st->ref_angle[i], d2 = d * d;
+      const ball_beam_ctrl_real_t cd = BALL_BEAM_CTRL_R(1.0) - d2 * (BALL_BEAM_CTRL_R(0.5) - d2 * (BALL_BEAM_CTRL_R(0.041666666666666664)
+          - d2 * (BALL_BEAM_CTRL_R(0.0013888888888888889) - d2 * BALL_BEAM_CTRL_R(2.4801587301587302e-05))));
+      const ball_beam_ctrl_real_t sd = d * (BALL_BEAM_CTRL_R(1.0) - d2 * (BALL_BEAM_CTRL_R(0.16666666666666666) - d2 * (BALL_BEAM_CTRL_R(0.0083333333333333332)
+          - d2 * (BALL_BEAM_CTRL_R(0.00019841269841269841) - d2 * BALL_BEAM_CTRL_R(2.7557319223985893e-06)))));
+      const ball_beam_ctrl_real_t s = st->ref_sin[i] * cd + st->ref_cos[i] * sd;
+      const ball_beam_ctrl_real_t c = st->ref_cos[i] * cd - st->ref_sin[i] * sd;
+      st->ref_sin[i] = s;
+      st->ref_cos[i] = c;
+      st->ref_angle[i] = th[i];
+    }
+    st->ref_age += 1;
+  } else {
+    ball_beam_ctrl_ref_trig(cfg, t, sc);
+    for (i = 0; i < 1; ++i) {
+      st->ref_sin[i] = sc[2 * i];
+      st->ref_cos[i] = sc[2 * i + 1];
+      st->ref_angle[i] = th[i];
+    }
+    st->ref_age = 0;
+  }
+  for (i = 0; i < 1; ++i) {
+    sc[2 * i] = st->ref_sin[i];
+    sc[2 * i + 1] = st->ref_cos[i];
+  }
+}
+
 void ball_beam_ctrl_law(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t,
     const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3])
 {
   if (cfg->law == BALL_BEAM_LAW46) {
-    ball_beam_ctrl_law46(cfg, t, x, w, u);
+    ball_beam_ctrl_real_t sc[2], wdot[3];
+    ball_beam_ctrl_ref_trig(cfg, t, sc);
+    ball_beam_ctrl_step46_sc(cfg, t, sc, x, w, u, wdot); /* w' unused */
   } else {
     ball_beam_ctrl_law44(cfg, x, w, u);
   }
@@ -173,13 +239,22 @@ void ball_beam_ctrl_law(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_
 void ball_beam_ctrl_integrand(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t,
     const ball_beam_ctrl_real_t x[8], ball_beam_ctrl_real_t wdot[3])
 {
-  ball_beam_ctrl_real_t xd[8], r[3], y[3];
-  int i;
-  ball_beam_ctrl_reference(cfg, t, xd);
-  ball_beam_ctrl_outputs(xd, r);
-  ball_beam_ctrl_outputs(x, y);
-  for (i = 0; i < 3; ++i) {
-    wdot[i] = r[i] - y[i];
+  ball_beam_ctrl_real_t sc[2];
+  ball_beam_ctrl_ref_trig(cfg, t, sc);
+  ball_beam_ctrl_integrand_sc(cfg, t, sc, x, wdot);
+}
+
+void ball_beam_ctrl_eval(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state_t *st, ball_beam_ctrl_real_t t,
+    const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3],
+    ball_beam_ctrl_real_t wdot[3])
+{
+  ball_beam_ctrl_real_t sc[2];
+  ball_beam_ctrl_ref_advance(cfg, st, t, sc);
+  if (cfg->law == BALL_BEAM_LAW46) {
+    ball_beam_ctrl_step46_sc(cfg, t, sc, x, w, u, wdot); /* u and w' share x_d(t) */
+  } else {
+    ball_beam_ctrl_law44(cfg, x, w, u);
+    ball_beam_ctrl_integrand_sc(cfg, t, sc, x, wdot);
   }
 }
 
@@ -188,12 +263,7 @@ int ball_beam_ctrl_step(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state
 {
   ball_beam_ctrl_real_t wdot[3];
   int i;
-  if (cfg->law == BALL_BEAM_LAW46) {
-    ball_beam_ctrl_step46(cfg, t, x, st->w, u, wdot); /* u and w' share x_d(t) and its sine and cosine */
-  } else {
-    ball_beam_ctrl_law44(cfg, x, st->w, u);
-    ball_beam_ctrl_integrand(cfg, t, x, wdot);
-  }
+  ball_beam_ctrl_eval(cfg, st, t, x, st->w, u, wdot);
   if (!(cfg->Ts > BALL_BEAM_CTRL_R(0.0))) {
     return -1;
   }

@@ -40,16 +40,25 @@ typedef struct {
   int law;                              /* BALL_BEAM_LAW44 or BALL_BEAM_LAW46 */
 } ball_beam_ctrl_config_t;
 
-/* The controller's state: the servo integrators w = int (r - y) dt (eq. 39). */
+/* The controller's state: the servo integrators w = int (r - y) dt (eq. 39), and the sines and cosines of the
+ * reference's 1 angle(s) th_i(t) at the previous call. ball_beam_ctrl_step and ball_beam_ctrl_eval
+ * advance them from there by the angle-addition formula (the increment's sine and cosine by short polynomials,
+ * exact to rounding for |increment| <= 1/16 rad) instead of calling sin and cos, and recompute them by direct
+ * calls on the first call, every BALL_BEAM_CTRL_REF_RESYNC calls (so rounding cannot accumulate) and whenever an
+ * angle moved by more than 1/16 rad (a jump in t, a changed reference). ball_beam_ctrl_init sets all of it. */
 typedef struct {
   ball_beam_ctrl_real_t w[3];
+  ball_beam_ctrl_real_t ref_angle[1];
+  ball_beam_ctrl_real_t ref_sin[1];
+  ball_beam_ctrl_real_t ref_cos[1];
+  int ref_age;                          /* calls since the last direct evaluation */
 } ball_beam_ctrl_state_t;
 
 /* Gains and sample time of design `variant`, feedback law `law`, reference of §4.1. Returns 0, or -1 (and
  * leaves cfg untouched) for an unknown variant or law. */
 int ball_beam_ctrl_config_init(ball_beam_ctrl_config_t *cfg, int variant, int law);
 
-/* Zero integrators. */
+/* Zero integrators; the next call evaluates the reference's trigonometry directly. */
 void ball_beam_ctrl_init(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state_t *st);
 
 /* The feedback law at time t, state x and integrator state w (pure; for a continuous-time simulation). */
@@ -59,6 +68,14 @@ void ball_beam_ctrl_law(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_
 /* The integrand r(t) - y(x) of eq. 39. */
 void ball_beam_ctrl_integrand(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t,
     const ball_beam_ctrl_real_t x[8], ball_beam_ctrl_real_t wdot[3]);
+
+/* u = law(t, x, w) and w' = r(t) - y(x) together, for a simulator that integrates w itself: what
+ * ball_beam_ctrl_law and ball_beam_ctrl_integrand compute, with the reference's sines and cosines advanced in st
+ * (see ball_beam_ctrl_state_t; st->w is not read). Pass the same st at successive times, e.g. at the stages of
+ * a Runge-Kutta step. */
+void ball_beam_ctrl_eval(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state_t *st, ball_beam_ctrl_real_t t,
+    const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3],
+    ball_beam_ctrl_real_t wdot[3]);
 
 /* One sample at t_k: u_k = law(t_k, x_k, w_k), then w_{k+1} = w_k + Ts (r(t_k) - y(x_k)) (eq. 39, forward Euler).
  * Call it every cfg->Ts seconds and hold u until the next call. The continuous design has Ts = 0 (the

@@ -19,12 +19,14 @@ void ball_beam_params_default(ball_beam_params_t *p)
   p->m_F = BALL_BEAM_R(0.5);
   p->m_O = BALL_BEAM_R(0.10000000000000001);
   p->r_O = BALL_BEAM_R(0.050000000000000003);
+  ball_beam_params_update_cache(p);
 }
 
 void ball_beam_params_update_derived(ball_beam_params_t *p)
 {
   p->J_F = BALL_BEAM_R(0.083333333333333329)*p->l_F*p->l_F*p->m_F;
   p->J_O = BALL_BEAM_R(0.5)*p->m_O*p->r_O*p->r_O;
+  ball_beam_params_update_cache(p);
 }
 
 void ball_beam_baumgarte_for_step(ball_beam_real_t h, ball_beam_baumgarte_t *bg)
@@ -34,12 +36,47 @@ void ball_beam_baumgarte_for_step(ball_beam_real_t h, ball_beam_baumgarte_t *bg)
 }
 
 /*
+ * Refill p->cache, the 28 parameter-only subexpressions the plant functions read instead of
+ * recomputing them at every call (1/(m_F + m_O) and the like). Call it after setting a field of p.
+ */
+void ball_beam_params_update_cache(ball_beam_params_t *p)
+{
+  p->cache[0] = p->m_F + p->m_O;
+  p->cache[1] = -p->cache[0]*p->g;
+  p->cache[2] = BALL_BEAM_R(1.0)/p->cache[0];
+  p->cache[3] = (p->m_F*p->r_O*p->r_O + p->m_O*p->r_O*p->r_O)/(p->J_O*p->m_F + p->J_O*p->m_O + p->m_F*p->m_O*p->r_O*p->r_O);
+  p->cache[4] = p->m_F*p->m_O;
+  p->cache[5] = p->J_F*p->m_F + p->J_F*p->m_O;
+  p->cache[6] = BALL_BEAM_R(1.0)/p->r_O;
+  p->cache[7] = p->alpha_F0*p->cache[6] - p->alpha_O0;
+  p->cache[8] = p->r_O*p->r_O;
+  p->cache[9] = p->cache[8]*p->m_F;
+  p->cache[10] = p->cache[8]*p->m_O;
+  p->cache[11] = p->m_F*p->r_O*p->r_O*p->r_O;
+  p->cache[12] = BALL_BEAM_R(2.0)*p->g;
+  p->cache[13] = p->m_F*p->r_O*p->r_O*p->r_O*p->r_O;
+  p->cache[14] = -p->J_O*p->r_O;
+  p->cache[15] = BALL_BEAM_R(0.5)*BALL_BEAM_R(1.0)/p->cache[8];
+  p->cache[16] = -p->alpha_F0*p->cache[6] + p->alpha_O0;
+  p->cache[17] = BALL_BEAM_R(1.0)/p->m_F;
+  p->cache[18] = BALL_BEAM_R(1.0)/p->J_F;
+  p->cache[19] = BALL_BEAM_R(1.0)/p->m_O;
+  p->cache[20] = BALL_BEAM_R(1.0)/p->J_O;
+  p->cache[21] = -p->g*p->m_F;
+  p->cache[22] = -p->cache[19]*p->g*p->m_O;
+  p->cache[23] = p->cache[17] + p->cache[19];
+  p->cache[24] = BALL_BEAM_R(0.5)*p->m_F;
+  p->cache[25] = BALL_BEAM_R(0.5)*p->m_O;
+  p->cache[26] = p->g*p->m_F;
+  p->cache[27] = p->g*p->m_O;
+}
+
+/*
  * Reduced model (seed 001 eq. 30), x = [x_c; x_c'], xdot = [x_c'; x_c''].
  * x_c'' by an unrolled LDL^T solve of M_c x_c'' = B_c u + Q_c - C_c x_c' - F_gc.
  */
 void ball_beam_reduced_rhs(const ball_beam_params_t *p, const ball_beam_real_t x[8], const ball_beam_real_t u[3], ball_beam_real_t xdot[8])
 {
-  const ball_beam_real_t t0 = p->m_F + p->m_O;
   const ball_beam_real_t t1 = BALL_BEAM_COS(x[3]);
   const ball_beam_real_t t2 = p->m_F*t1;
   const ball_beam_real_t t3 = -t2;
@@ -56,24 +93,22 @@ void ball_beam_reduced_rhs(const ball_beam_params_t *p, const ball_beam_real_t x
   const ball_beam_real_t t17 = x[6]*x[7];
   const ball_beam_real_t t18 = p->m_F*x[7];
   const ball_beam_real_t rc0 = u[0] - t17*t9 - t18*(x[6]*t4 - x[7]*p->r_O*t4 + x[7]*t11);
-  const ball_beam_real_t rc1 = u[1] - p->g*t0 + t17*t2 - t18*(-x[6]*t1 + x[7]*t5 + x[7]*t6);
+  const ball_beam_real_t rc1 = p->cache[1] + u[1] + t17*t2 - t18*(-x[6]*t1 + x[7]*t5 + x[7]*t6);
   const ball_beam_real_t rc2 = x[2]*p->m_F*x[7]*x[7] - u[0]*t1 - u[1]*t4 + p->g*t9;
   const ball_beam_real_t rc3 = -BALL_BEAM_R(2.0)*x[2]*x[6]*t18 + u[0]*t7 + u[1]*t12 - p->g*t13 + u[2];
   /* LDL^T factorisation of the symmetric 4x4 matrix, unrolled */
-  const ball_beam_real_t sid0 = BALL_BEAM_R(1.0)/t0;
-  const ball_beam_real_t sl20 = sid0*t3;
-  const ball_beam_real_t sl30 = sid0*t8;
-  const ball_beam_real_t sl21 = sid0*t10;
-  const ball_beam_real_t sl31 = sid0*t13;
-  const ball_beam_real_t sid2 = (p->m_F*p->r_O*p->r_O + p->m_O*p->r_O*p->r_O)/(p->J_O*p->m_F + p->J_O*p->m_O + p->m_F*p->m_O*p->r_O*p->r_O);
-  const ball_beam_real_t sid3 = (p->m_F + p->m_O)/(p->J_F*p->m_F + p->J_F*p->m_O + x[2]*x[2]*p->m_F*p->m_O);
+  const ball_beam_real_t sl20 = p->cache[2]*t3;
+  const ball_beam_real_t sl30 = p->cache[2]*t8;
+  const ball_beam_real_t sl21 = p->cache[2]*t10;
+  const ball_beam_real_t sl31 = p->cache[2]*t13;
+  const ball_beam_real_t sid3 = p->cache[0]/(x[2]*x[2]*p->cache[4] + p->cache[5]);
   /* forward, diagonal and backward sweeps */
   const ball_beam_real_t sz2 = -rc0*sl20 - rc1*sl21 + rc2;
   const ball_beam_real_t sz3 = p->r_O*sz2 - rc0*sl30 - rc1*sl31 + rc3;
   const ball_beam_real_t sx3 = sid3*sz3;
-  const ball_beam_real_t sx2 = p->r_O*sx3 + sid2*sz2;
-  const ball_beam_real_t sx1 = rc1*sid0 - sl21*sx2 - sl31*sx3;
-  const ball_beam_real_t sx0 = rc0*sid0 - sl20*sx2 - sl30*sx3;
+  const ball_beam_real_t sx2 = p->cache[3]*sz2 + p->r_O*sx3;
+  const ball_beam_real_t sx1 = p->cache[2]*rc1 - sl21*sx2 - sl31*sx3;
+  const ball_beam_real_t sx0 = p->cache[2]*rc0 - sl20*sx2 - sl30*sx3;
   xdot[0] = x[4];
   xdot[1] = x[5];
   xdot[2] = x[6];
@@ -93,19 +128,18 @@ void ball_beam_reduced_to_full(const ball_beam_params_t *p, const ball_beam_real
   const ball_beam_real_t t1 = BALL_BEAM_COS(x[3]);
   const ball_beam_real_t t2 = x[2]*t1;
   const ball_beam_real_t t3 = x[2]*t0 + p->r_O*t1;
-  const ball_beam_real_t t4 = BALL_BEAM_R(1.0)/p->r_O;
   z[0] = x[0] + p->r_O*t0 - t2;
   z[1] = x[1] - t3;
   z[2] = x[3];
   z[3] = x[0];
   z[4] = x[1];
-  z[5] = -x[2]*t4 + p->alpha_F0*t4 - p->alpha_O0 + x[3] - BALL_BEAM_R(1.5707963267948966);
+  z[5] = -x[2]*p->cache[6] + p->cache[7] + x[3] - BALL_BEAM_R(1.5707963267948966);
   z[6] = -x[6]*t1 + x[4] + x[7]*t3;
   z[7] = -x[6]*t0 + x[5] + x[7]*(p->r_O*t0 - t2);
   z[8] = x[7];
   z[9] = x[4];
   z[10] = x[5];
-  z[11] = -x[6]*t4 + x[7];
+  z[11] = -x[6]*p->cache[6] + x[7];
 }
 
 /*
@@ -113,29 +147,24 @@ void ball_beam_reduced_to_full(const ball_beam_params_t *p, const ball_beam_real
  */
 ball_beam_real_t ball_beam_reduced_energy(const ball_beam_params_t *p, const ball_beam_real_t x[8])
 {
-  const ball_beam_real_t t0 = p->r_O*p->r_O;
   const ball_beam_real_t t1 = x[6]*x[6];
   const ball_beam_real_t t2 = BALL_BEAM_R(2.0)*x[6];
   const ball_beam_real_t t3 = x[7]*t2;
   const ball_beam_real_t t4 = x[7]*x[7];
-  const ball_beam_real_t t5 = t0*t4;
-  const ball_beam_real_t t6 = p->m_F*t0;
+  const ball_beam_real_t t5 = p->cache[8]*t4;
   const ball_beam_real_t t7 = x[4]*x[4];
   const ball_beam_real_t t8 = x[5]*x[5];
-  const ball_beam_real_t t9 = p->m_O*t0;
-  const ball_beam_real_t t10 = p->m_F*p->r_O*p->r_O*p->r_O;
-  const ball_beam_real_t t11 = BALL_BEAM_R(2.0)*p->g;
-  const ball_beam_real_t t12 = x[1]*t11;
+  const ball_beam_real_t t12 = p->cache[12]*x[1];
   const ball_beam_real_t t13 = BALL_BEAM_COS(x[3]);
-  const ball_beam_real_t t14 = t10*t13;
+  const ball_beam_real_t t14 = p->cache[11]*t13;
   const ball_beam_real_t t15 = BALL_BEAM_SIN(x[3]);
-  const ball_beam_real_t t16 = t15*t6;
+  const ball_beam_real_t t16 = p->cache[9]*t15;
   const ball_beam_real_t t17 = x[2]*t16;
-  const ball_beam_real_t t18 = t13*t6;
+  const ball_beam_real_t t18 = p->cache[9]*t13;
   const ball_beam_real_t t19 = BALL_BEAM_R(2.0)*x[7];
   const ball_beam_real_t t20 = x[4]*t19;
   const ball_beam_real_t t21 = x[5]*t19;
-  return BALL_BEAM_R(0.5)*(p->J_F*t5 - p->J_O*p->r_O*t3 + p->J_O*t1 + p->J_O*t5 + x[2]*x[2]*p->m_F*t5 - x[2]*t18*t21 + p->m_F*p->r_O*p->r_O*p->r_O*p->r_O*t4 - x[4]*t18*t2 - x[5]*t16*t2 + t1*t6 + t10*t15*t21 - t10*t3 - t11*t14 - t11*t17 + t12*t6 + t12*t9 + t14*t20 + t17*t20 + t6*t7 + t6*t8 + t7*t9 + t8*t9)/t0;
+  return p->cache[15]*(p->J_F*t5 + p->J_O*t1 + p->J_O*t5 + x[2]*x[2]*p->m_F*t5 - x[2]*t18*t21 + p->cache[10]*t12 + p->cache[10]*t7 + p->cache[10]*t8 + p->cache[11]*t15*t21 - p->cache[11]*t3 - p->cache[12]*t14 - p->cache[12]*t17 + p->cache[13]*t4 + p->cache[14]*t3 + p->cache[9]*t1 + p->cache[9]*t12 + p->cache[9]*t7 + p->cache[9]*t8 - x[4]*t18*t2 - x[5]*t16*t2 + t14*t20 + t17*t20);
 }
 
 /*
@@ -163,27 +192,21 @@ void ball_beam_full_dynamics(const ball_beam_params_t *p, const ball_beam_baumga
   const ball_beam_real_t t14 = z[8]*t3;
   const ball_beam_real_t t15 = z[1] - z[4];
   const ball_beam_real_t t16 = -t0*t15 + t5*(-z[0] + z[3]);
-  const ball_beam_real_t t17 = BALL_BEAM_R(1.0)/p->r_O;
-  const ball_beam_real_t t18 = -p->alpha_F0*t17 + p->alpha_O0 - z[2] + z[5] + t16*t17 + BALL_BEAM_R(1.5707963267948966);
+  const ball_beam_real_t t18 = p->cache[16] + p->cache[6]*t16 - z[2] + z[5] + BALL_BEAM_R(1.5707963267948966);
   const ball_beam_real_t a02 = z[0]*t4 + z[1]*t1 - z[3]*t4 - z[4]*t1;
   const ball_beam_real_t a12 = -z[0]*t7 - z[1]*t4 + z[3]*t7 + BALL_BEAM_R(0.5)*z[4]*t3;
-  const ball_beam_real_t minvi0 = BALL_BEAM_R(1.0)/p->m_F;
-  const ball_beam_real_t minvi2 = BALL_BEAM_R(1.0)/p->J_F;
-  const ball_beam_real_t minvi3 = BALL_BEAM_R(1.0)/p->m_O;
-  const ball_beam_real_t minvi5 = BALL_BEAM_R(1.0)/p->J_O;
-  const ball_beam_real_t y02 = u[0]*minvi0;
-  const ball_beam_real_t y12 = minvi0*(u[1] - p->g*p->m_F);
-  const ball_beam_real_t y20 = a02*minvi2;
-  const ball_beam_real_t y21 = a12*minvi2;
-  const ball_beam_real_t y22 = minvi2*u[2];
-  const ball_beam_real_t y42 = -p->g*p->m_O*minvi3;
-  const ball_beam_real_t y50 = -minvi5*t6;
-  const ball_beam_real_t y51 = -minvi5*t8;
-  const ball_beam_real_t g00 = a02*y20 + minvi0 + minvi3 - t6*y50;
+  const ball_beam_real_t y02 = p->cache[17]*u[0];
+  const ball_beam_real_t y12 = p->cache[17]*(p->cache[21] + u[1]);
+  const ball_beam_real_t y20 = a02*p->cache[18];
+  const ball_beam_real_t y21 = a12*p->cache[18];
+  const ball_beam_real_t y22 = p->cache[18]*u[2];
+  const ball_beam_real_t y50 = -p->cache[20]*t6;
+  const ball_beam_real_t y51 = -p->cache[20]*t8;
+  const ball_beam_real_t g00 = a02*y20 + p->cache[23] - t6*y50;
   const ball_beam_real_t g10 = a12*y20 - t8*y50;
-  const ball_beam_real_t g11 = a12*y21 + minvi0 + minvi3 - t8*y51;
+  const ball_beam_real_t g11 = a12*y21 + p->cache[23] - t8*y51;
   const ball_beam_real_t c0 = a02*y22 + BALL_BEAM_R(2.0)*bg->alpha*(a02*z[8] + z[6] - z[9] - z[11]*t6) + bg->beta*bg->beta*(z[0] - z[3] + t16*t5 - t18*t6 - t8) + z[8]*(z[0]*t13 + z[1]*t14 - z[3]*t13 - BALL_BEAM_R(0.5)*z[9]*t3 - z[4]*t14 + z[11]*t8 + t10*t12 - t10 + t11*t3 - t12*t9 + t9) + y02;
-  const ball_beam_real_t c1 = a12*y22 + BALL_BEAM_R(2.0)*bg->alpha*(a12*z[8] + z[7] - z[10] - z[11]*t8) + bg->beta*bg->beta*(t0*t16 + t15 - t18*t8 + t6) + z[8]*(z[0]*z[8]*t3 - z[1]*t13 - z[3]*t14 + BALL_BEAM_R(0.5)*z[9]*t12 + BALL_BEAM_R(0.5)*z[9] + z[4]*z[8]*t12 + BALL_BEAM_R(0.5)*z[10]*t3 - z[11]*t6 - t11*t12 - t11 - t3*t9) + y12 - y42;
+  const ball_beam_real_t c1 = a12*y22 + BALL_BEAM_R(2.0)*bg->alpha*(a12*z[8] + z[7] - z[10] - z[11]*t8) + bg->beta*bg->beta*(t0*t16 + t15 - t18*t8 + t6) - p->cache[22] + z[8]*(z[0]*z[8]*t3 - z[1]*t13 - z[3]*t14 + BALL_BEAM_R(0.5)*z[9]*t12 + BALL_BEAM_R(0.5)*z[9] + z[4]*z[8]*t12 + BALL_BEAM_R(0.5)*z[10]*t3 - z[11]*t6 - t11*t12 - t11 - t3*t9) + y12;
   /* LDL^T factorisation of the symmetric 2x2 matrix, unrolled */
   const ball_beam_real_t lid0 = BALL_BEAM_R(1.0)/g00;
   const ball_beam_real_t ll10 = g10*lid0;
@@ -199,11 +222,11 @@ void ball_beam_full_dynamics(const ball_beam_params_t *p, const ball_beam_baumga
   zdot[3] = z[9];
   zdot[4] = z[10];
   zdot[5] = z[11];
-  zdot[6] = -lx0*minvi0 + y02;
-  zdot[7] = -lx1*minvi0 + y12;
+  zdot[6] = -p->cache[17]*lx0 + y02;
+  zdot[7] = -p->cache[17]*lx1 + y12;
   zdot[8] = -lx0*y20 - lx1*y21 + y22;
-  zdot[9] = lx0*minvi3;
-  zdot[10] = lx1*minvi3 + y42;
+  zdot[9] = p->cache[19]*lx0;
+  zdot[10] = p->cache[19]*lx1 + p->cache[22];
   zdot[11] = -lx0*y50 - lx1*y51;
   lambda[0] = lx0;
   lambda[1] = lx1;
@@ -234,9 +257,7 @@ void ball_beam_full_to_reduced(const ball_beam_params_t *p, const ball_beam_real
  */
 ball_beam_real_t ball_beam_full_energy(const ball_beam_params_t *p, const ball_beam_real_t z[12])
 {
-  const ball_beam_real_t t0 = BALL_BEAM_R(0.5)*p->m_F;
-  const ball_beam_real_t t1 = BALL_BEAM_R(0.5)*p->m_O;
-  return BALL_BEAM_R(0.5)*p->J_F*z[8]*z[8] + BALL_BEAM_R(0.5)*p->J_O*z[11]*z[11] + p->g*p->m_F*z[1] + p->g*p->m_O*z[4] + z[6]*z[6]*t0 + z[7]*z[7]*t0 + z[9]*z[9]*t1 + z[10]*z[10]*t1;
+  return BALL_BEAM_R(0.5)*p->J_F*z[8]*z[8] + BALL_BEAM_R(0.5)*p->J_O*z[11]*z[11] + p->cache[24]*z[6]*z[6] + p->cache[24]*z[7]*z[7] + p->cache[25]*z[9]*z[9] + p->cache[25]*z[10]*z[10] + p->cache[26]*z[1] + p->cache[27]*z[4];
 }
 
 /*
@@ -250,8 +271,7 @@ void ball_beam_full_residuals(const ball_beam_params_t *p, const ball_beam_real_
   const ball_beam_real_t t2 = BALL_BEAM_COS(z[2]);
   const ball_beam_real_t t3 = z[1] - z[4];
   const ball_beam_real_t t4 = -t0*t3 + t2*(-z[0] + z[3]);
-  const ball_beam_real_t t5 = BALL_BEAM_R(1.0)/p->r_O;
-  const ball_beam_real_t t6 = -p->alpha_F0*t5 + p->alpha_O0 - z[2] + z[5] + t4*t5 + BALL_BEAM_R(1.5707963267948966);
+  const ball_beam_real_t t6 = p->cache[16] + p->cache[6]*t4 - z[2] + z[5] + BALL_BEAM_R(1.5707963267948966);
   const ball_beam_real_t t7 = p->r_O*t2;
   const ball_beam_real_t t8 = t0*t0;
   const ball_beam_real_t t9 = BALL_BEAM_SIN(BALL_BEAM_R(2.0)*z[2]);

@@ -23,7 +23,9 @@ extern "C" {
 #define BALL_BEAM_NX 8      /* reduced state x = [x_c; x_c'] */
 #define BALL_BEAM_NRES 4    /* constraint residuals [position; velocity] */
 
-/* Physical parameters (runtime values; ball_beam_params_default gives the model's). */
+/* Physical parameters (runtime values; ball_beam_params_default gives the model's). After setting a field
+ * directly, call ball_beam_params_update_derived (or, to keep the derived ones as set, _params_update_cache):
+ * the plant functions read the parameter-only subexpressions they need from `cache`. */
 typedef struct {
   ball_beam_real_t J_F; /* kg m^2: beam inertia about its centre, m_F l_F²/12 */
   ball_beam_real_t J_O; /* kg m^2: ball inertia about its centre, m_O r_O²/2 */
@@ -34,6 +36,7 @@ typedef struct {
   ball_beam_real_t m_F; /* kg: beam mass */
   ball_beam_real_t m_O; /* kg: ball mass */
   ball_beam_real_t r_O; /* m: ball radius */
+  ball_beam_real_t cache[28]; /* 28 parameter-only subexpressions: ball_beam_params_update_cache */
 } ball_beam_params_t;
 
 /* Baumgarte gains of the full model: the constraint error e obeys e'' + 2 alpha e' + beta^2 e = 0. */
@@ -45,13 +48,19 @@ typedef struct {
 /* The model's parameter values. */
 void ball_beam_params_default(ball_beam_params_t *p);
 
-/* Recompute the parameters defined by others (J_F, J_O) after changing those. */
+/* Recompute the parameters defined by others (J_F, J_O) after changing those, then the cache. */
 void ball_beam_params_update_derived(ball_beam_params_t *p);
 
 /* The documented Baumgarte choice for a fixed step h: alpha = beta = 0.1 / h (critically damped
  * constraint error with time constant 10 h: fast against the closed loop, alpha h = 0.1 well inside
  * RK4's stability interval). */
 void ball_beam_baumgarte_for_step(ball_beam_real_t h, ball_beam_baumgarte_t *bg);
+
+/*
+ * Refill p->cache, the 28 parameter-only subexpressions the plant functions read instead of
+ * recomputing them at every call (1/(m_F + m_O) and the like). Call it after setting a field of p.
+ */
+void ball_beam_params_update_cache(ball_beam_params_t *p);
 
 /*
  * Reduced model (seed 001 eq. 30), x = [x_c; x_c'], xdot = [x_c'; x_c''].

@@ -54,6 +54,9 @@ typedef double ball_beam_real_t;
 #if defined(BALL_BEAM_FLOAT) || defined(BALL_BEAM_CTRL_FLOAT)
 typedef float ball_beam_ctrl_real_t;
 #define BALL_BEAM_CTRL_R(x) x##f
+/* Incremental updates of the reference's sines and cosines between direct evaluations (see _ctrl_state_t):
+ * each costs about an ulp, so float recomputes often. */
+#define BALL_BEAM_CTRL_REF_RESYNC 16
 #define BALL_BEAM_CTRL_ACOS acosf
 #define BALL_BEAM_CTRL_ASIN asinf
 #define BALL_BEAM_CTRL_ATAN atanf
@@ -72,6 +75,7 @@ typedef float ball_beam_ctrl_real_t;
 #else
 typedef double ball_beam_ctrl_real_t;
 #define BALL_BEAM_CTRL_R(x) x
+#define BALL_BEAM_CTRL_REF_RESYNC 256
 #define BALL_BEAM_CTRL_ACOS acos
 #define BALL_BEAM_CTRL_ASIN asin
 #define BALL_BEAM_CTRL_ATAN atan

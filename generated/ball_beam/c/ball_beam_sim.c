@@ -8,7 +8,7 @@
  */
 /* Closed-loop simulation driver: plant (full or reduced) + controller (law 44/46, continuous or sampled).
  *
- *   ball_beam_sim PLANT LAW VARIANT OUT.csv [LOG_EVERY [DISTURBANCE [SAMPLE_TIME]]]
+ *   ball_beam_sim PLANT LAW VARIANT OUT.csv [LOG_EVERY [DISTURBANCE [SAMPLE_TIME [MONITOR_EVERY]]]]
  *     PLANT    full | reduced
  *     LAW      44 | 46
  *     VARIANT  continuous | Ts0.001 | Ts0.02
@@ -17,17 +17,23 @@
  *              CSV's u columns are the input the plant receives, u + d
  *     SAMPLE_TIME  run the variant's gains sampled at this period instead of its own (0: as designed), for
  *              example the continuous gains under sample-and-hold
+ *     MONITOR_EVERY  evaluate the contact force and the constraint residuals (status, extremes) every this many
+ *              steps (default 1), and at the last; 0: at the last step and the logged rows only (for timing
+ *              the integration alone)
  *
  * Scenario: seed 001 §4.1: p_F(0) = 0, φ_F(0) = −5°, α_F(0) = 0.1 m, α_O(0) = −90°, at rest, 20 s
- * The continuous design is integrated with the plant (u and w' evaluated at every Runge-Kutta stage); a
- * sampled design runs ball_beam_ctrl_step every Ts and holds u in between. The run stops when the normal contact
+ * The continuous design is integrated with the plant (u and w' evaluated at every Runge-Kutta stage by
+ * ball_beam_ctrl_eval, whose state carries the reference's trigonometry from stage to stage); a sampled design
+ * runs ball_beam_ctrl_step every Ts and holds u in between. The run stops when the normal contact
  * force is <= 0 (status contact_lost) or the state leaves |x_c| < 10.0 (status diverged). One JSON line on stdout
- * reports the status and the extremes seen at every step.
+ * reports the status, the extremes seen at every monitored step and the processor time of the stepping loop
+ * (loop_cpu_s, by clock(); file output included when there is any).
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "ball_beam_plant.h"
 #include "ball_beam_ctrl.h"
@@ -68,19 +74,6 @@ static void to_reduced(const sim_t *s, const real *state, real x[NX])
   }
 }
 
-/* Continuous law at one Runge-Kutta stage. */
-static void law(const sim_t *s, real t, const real *state, const real *w, real u[NU])
-{
-  real x[NX];
-  creal xc[NX], wc[NY], uc[NU];
-  int i;
-  to_reduced(s, state, x);
-  for (i = 0; i < NX; ++i) xc[i] = (creal)x[i];
-  for (i = 0; i < NY; ++i) wc[i] = (creal)w[i];
-  ball_beam_ctrl_law(&s->cfg, (creal)t, xc, wc, uc);
-  for (i = 0; i < NU; ++i) u[i] = (real)uc[i];
-}
-
 static void plant_rhs(const sim_t *s, const real *state, const real u[NU], real *d)
 {
   if (s->full) {
@@ -90,32 +83,34 @@ static void plant_rhs(const sim_t *s, const real *state, const real u[NU], real 
   }
 }
 
-/* d/dt [plant; w] under the continuous law. */
-static void closed_loop_rhs(const sim_t *s, real t, const real *y, real *dy)
+/* d/dt [plant; w] under the continuous law, and the plant's input u (disturbance included). */
+static void closed_loop_rhs(const sim_t *s, ball_beam_ctrl_state_t *cst, real t, const real *y, real *dy,
+    real u[NU])
 {
-  real u[NU], x[NX];
-  creal xc[NX], wd[NY];
+  real x[NX];
+  creal xc[NX], wc[NY], uc[NU], wd[NY];
   int i, n = n_plant(s);
-  law(s, t, y, y + n, u);
-  for (i = 0; i < NU; ++i) u[i] += s->dist[i];
-  plant_rhs(s, y, u, dy);
   to_reduced(s, y, x);
   for (i = 0; i < NX; ++i) xc[i] = (creal)x[i];
-  ball_beam_ctrl_integrand(&s->cfg, (creal)t, xc, wd);
+  for (i = 0; i < NY; ++i) wc[i] = (creal)y[n + i];
+  ball_beam_ctrl_eval(&s->cfg, cst, (creal)t, xc, wc, uc, wd);
+  for (i = 0; i < NU; ++i) u[i] = (real)uc[i] + s->dist[i];
+  plant_rhs(s, y, u, dy);
   for (i = 0; i < NY; ++i) dy[n + i] = (real)wd[i];
 }
 
-static void closed_loop_rk4(const sim_t *s, real t, real h, real *y)
+/* One RK4 step of [plant; w] from (t, y), whose derivative k1 the caller has evaluated already. */
+static void closed_loop_rk4(const sim_t *s, ball_beam_ctrl_state_t *cst, real t, real h, const real k1[NMAX],
+    real *y)
 {
-  real k1[NMAX], k2[NMAX], k3[NMAX], k4[NMAX], tmp[NMAX];
+  real k2[NMAX], k3[NMAX], k4[NMAX], tmp[NMAX], u[NU];
   int i, n = n_plant(s) + NY;
-  closed_loop_rhs(s, t, y, k1);
   for (i = 0; i < n; ++i) tmp[i] = y[i] + BALL_BEAM_R(0.5) * h * k1[i];
-  closed_loop_rhs(s, t + BALL_BEAM_R(0.5) * h, tmp, k2);
+  closed_loop_rhs(s, cst, t + BALL_BEAM_R(0.5) * h, tmp, k2, u);
   for (i = 0; i < n; ++i) tmp[i] = y[i] + BALL_BEAM_R(0.5) * h * k2[i];
-  closed_loop_rhs(s, t + BALL_BEAM_R(0.5) * h, tmp, k3);
+  closed_loop_rhs(s, cst, t + BALL_BEAM_R(0.5) * h, tmp, k3, u);
   for (i = 0; i < n; ++i) tmp[i] = y[i] + h * k3[i];
-  closed_loop_rhs(s, t + h, tmp, k4);
+  closed_loop_rhs(s, cst, t + h, tmp, k4, u);
   for (i = 0; i < n; ++i) y[i] += h / BALL_BEAM_R(6.0) * (k1[i] + BALL_BEAM_R(2.0) * (k2[i] + k3[i]) + k4[i]);
 }
 
@@ -161,18 +156,20 @@ int main(int argc, char **argv)
 {
   sim_t s;
   ball_beam_ctrl_state_t cst;
-  real y[NMAX], u[NU], force[NL], res[NRES], x[NX], w[NY];
+  real y[NMAX], k1[NMAX], u[NU], force[NL], res[NRES], x[NX], w[NY];
   creal xc[NX], uc[NU];
   const char *status = "ok";
   FILE *out = NULL;
-  long k, n_steps, ratio = 1, log_every = 1;
+  long k, n_steps, ratio = 1, log_every = 1, monitor_every = 1;
+  clock_t c0;
   int i, variant = -1, lawno, n;
   double fn_min = HUGE_VAL, mu = 0.0, res_max = 0.0, vres_max = 0.0, t_end = 0.0;
   double u_min[NU], u_max[NU];
   real h, t = BALL_BEAM_R(0.0);
 
   if (argc < 5) {
-    fprintf(stderr, "usage: %s full|reduced 44|46 VARIANT OUT.csv [LOG_EVERY]\n", argv[0]);
+    fprintf(stderr, "usage: %s full|reduced 44|46 VARIANT OUT.csv [LOG_EVERY [DISTURBANCE [SAMPLE_TIME "
+            "[MONITOR_EVERY]]]]\n", argv[0]);
     return 2;
   }
   s.full = strcmp(argv[1], "full") == 0;
@@ -202,6 +199,11 @@ int main(int argc, char **argv)
     return 2;
   }
   if (argc > 7 && atof(argv[7]) > 0) s.cfg.Ts = (creal)atof(argv[7]);
+  if (argc > 8) monitor_every = atol(argv[8]);
+  if (monitor_every < 0) {
+    fprintf(stderr, "MONITOR_EVERY must be >= 0, got %ld\n", monitor_every);
+    return 2;
+  }
   ball_beam_ctrl_init(&s.cfg, &cst);
   if (s.cfg.Ts > 0) {
     ratio = (long)((double)s.cfg.Ts / (double)h + 0.5);
@@ -231,8 +233,9 @@ int main(int argc, char **argv)
     u_max[i] = -HUGE_VAL;
   }
   n_steps = (long)((double)scenario_duration / (double)h + 0.5);
+  c0 = clock();
   for (k = 0; k <= n_steps; ++k) {
-    int bad = 0;
+    int bad = 0, logged, monitored;
     t = (real)((double)k * (double)h);
     to_reduced(&s, y, x);
     if (s.cfg.Ts > 0) {
@@ -244,39 +247,44 @@ int main(int argc, char **argv)
       }
     } else {
       for (i = 0; i < NY; ++i) w[i] = y[n + i];
-      law(&s, t, y, w, u);
-      for (i = 0; i < NU; ++i) u[i] += s.dist[i];
-    }
-    if (s.full) {
-      ball_beam_full_contact_force(&s.p, &s.bg, y, u, force);
-      ball_beam_full_residuals(&s.p, y, res);
-    } else {
-      ball_beam_reduced_contact_force(&s.p, y, u, force);
-      ball_beam_reduced_residuals(&s.p, y, res);
+      closed_loop_rhs(&s, &cst, t, y, k1, u); /* u for the record; k1 for the step */
     }
     for (i = 0; i < NX; ++i) {
       if (!(fabs((double)x[i]) < 10.0)) bad = 1;
     }
+    logged = out != NULL && (k % log_every == 0 || k == n_steps || bad);
+    monitored = logged || k == n_steps || (monitor_every > 0 && k % monitor_every == 0);
+    if (monitored) {
+      if (s.full) {
+        ball_beam_full_contact_force(&s.p, &s.bg, y, u, force);
+        ball_beam_full_residuals(&s.p, y, res);
+      } else {
+        ball_beam_reduced_contact_force(&s.p, y, u, force);
+        ball_beam_reduced_residuals(&s.p, y, res);
+      }
+    }
     if (bad) {
       status = "diverged";
-    } else if (!(force[1] > 0)) {
+    } else if (monitored && !(force[1] > 0)) {
       status = "contact_lost";
     }
-    if (out != NULL && (k % log_every == 0 || k == n_steps || status[0] != 'o')) {
+    if (out != NULL && (logged || status[0] != 'o')) {
       write_row(out, &s, t, y, w, u, force, res);
     }
     t_end = (double)t;
     if (status[0] != 'o') break;
-    if ((double)force[1] < fn_min) fn_min = (double)force[1];
-    if (fabs((double)force[0]) / (double)force[1] > mu) {
-      mu = fabs((double)force[0]) / (double)force[1];
-    }
     for (i = 0; i < NU; ++i) {
       if ((double)u[i] < u_min[i]) u_min[i] = (double)u[i];
       if ((double)u[i] > u_max[i]) u_max[i] = (double)u[i];
     }
-    if (norm2(res, NRES / 2) > res_max) res_max = norm2(res, NRES / 2);
-    if (norm2(res + NRES / 2, NRES / 2) > vres_max) vres_max = norm2(res + NRES / 2, NRES / 2);
+    if (monitored) {
+      if ((double)force[1] < fn_min) fn_min = (double)force[1];
+      if (fabs((double)force[0]) / (double)force[1] > mu) {
+        mu = fabs((double)force[0]) / (double)force[1];
+      }
+      if (norm2(res, NRES / 2) > res_max) res_max = norm2(res, NRES / 2);
+      if (norm2(res + NRES / 2, NRES / 2) > vres_max) vres_max = norm2(res + NRES / 2, NRES / 2);
+    }
     if (k == n_steps) break;
     if (s.cfg.Ts > 0) {
       if (s.full) {
@@ -285,13 +293,14 @@ int main(int argc, char **argv)
         ball_beam_reduced_rk4_step(&s.p, y, u, h, y);
       }
     } else {
-      closed_loop_rk4(&s, t, h, y);
+      closed_loop_rk4(&s, &cst, t, h, k1, y);
     }
   }
+  c0 = clock() - c0;
   if (out != NULL) fclose(out);
   printf("{\"status\": \"%s\", \"t_end\": %.17g, \"steps\": %ld, \"fn_min\": %.17g, \"mu_required\": %.17g, "
-         "\"residual_max\": %.17g, \"velocity_residual_max\": %.17g, \"u_min\": [",
-         status, t_end, k, fn_min, mu, res_max, vres_max);
+         "\"residual_max\": %.17g, \"velocity_residual_max\": %.17g, \"loop_cpu_s\": %.9g, \"u_min\": [",
+         status, t_end, k, fn_min, mu, res_max, vres_max, (double)c0 / (double)CLOCKS_PER_SEC);
   for (i = 0; i < NU; ++i) printf("%s%.17g", i ? ", " : "", u_min[i]);
   printf("], \"u_max\": [");
   for (i = 0; i < NU; ++i) printf("%s%.17g", i ? ", " : "", u_max[i]);
