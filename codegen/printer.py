@@ -19,6 +19,8 @@ from sympy.printing.precedence import PRECEDENCE, precedence
 from codegen.errors import UnboundSymbolError, UnsupportedOperationError
 
 #: Integer exponents up to this are printed as repeated products (x*x*x), beyond it through the pow macro.
+#: Sums of this many terms or more print as balanced trees (:meth:`RealCPrinter._balanced`).
+BALANCE_MIN_TERMS = 4
 MAX_PRODUCT_POWER = 4
 
 #: The math functions the generated code may call, SymPy name → macro suffix (``<P>SIN`` → sin or sinf).
@@ -94,7 +96,25 @@ class RealCPrinter(C99CodePrinter):
     def _print_Add(self, expr: sp.Add, order: Any = None) -> str:
         if not expr.free_symbols:
             return self._print_Float(sp.Float(expr.evalf(20), 20))
-        return str(super()._print_Add(expr, order=order))
+        terms = list(self._as_ordered_terms(expr, order=order))
+        if len(terms) < BALANCE_MIN_TERMS:
+            return str(super()._print_Add(expr, order=order))
+        return self._balanced(terms)
+
+    def _balanced(self, terms: list[sp.Expr]) -> str:
+        """A sum as a balanced tree, ``(a + b) + (c - d)``.
+
+        C evaluates a + b + c + d left to right, one chain of n − 1 dependent additions that the compiler may not
+        reassociate without -ffast-math; the tree has about log₂ n levels, so its halves run in parallel.
+        """
+        if len(terms) < BALANCE_MIN_TERMS:
+            return str(super()._print_Add(sp.Add(*terms, evaluate=False), order="none"))
+        mid = (len(terms) + 1) // 2
+        left = self._balanced(terms[:mid])
+        rest = terms[mid:]
+        if rest[0].could_extract_minus_sign():
+            return f"({left}) - ({self._balanced([-t for t in rest])})"
+        return f"({left}) + ({self._balanced(rest)})"
 
     def _print_Pow(self, expr: sp.Pow) -> str:
         base, e = expr.base, expr.exp

@@ -50,6 +50,19 @@ def test_math_goes_through_macros() -> None:
     assert pr(sp.Abs(x)) == "M_FABS(x[0])"
 
 
+def test_long_sums_print_as_balanced_trees() -> None:
+    a = sp.symbols("a0:9", real=True)
+    names = {s: f"v[{i}]" for i, s in enumerate(a)}
+    printer = RealCPrinter(names=names, macro_prefix="M_")
+    assert printer.doprint(a[0] + a[1] - a[2]) == "v[0] + v[1] - v[2]"  # three terms: as SymPy prints them
+    e = a[0] + a[1] + a[2] - a[3] - a[4] + 2 * a[5] - a[6] + a[7] + a[8]
+    text = printer.doprint(e).replace("M_R(2.0)", "2.0")
+    assert text == "((v[0] + v[1] + v[2]) - (v[3] + v[4])) + ((2.0*v[5] - v[6]) + (v[7] + v[8]))"
+    vals = np.random.default_rng(3).normal(size=9)
+    got = eval(text, {"v": vals})  # the printed text is also a Python expression
+    assert got == pytest.approx(float(e.subs(dict(zip(a, vals, strict=True)))), rel=1e-15)
+
+
 def test_unbound_symbols_and_unknown_functions_are_refused_by_name() -> None:
     w = sp.Symbol("w_unbound")
     with pytest.raises(UnboundSymbolError, match="w_unbound"):
