@@ -1,7 +1,7 @@
 """The plant programs: the reduced model (seed 001 eq. 30) and the full constrained model (eqs 20–21).
 
 Reduced, state x = [x_c; ẋ_c]: ẍ_c solves M_c ẍ_c = B_c u + Q_c − C_c ẋ_c − F_gc by an unrolled LDLᵀ of the 4×4
-M_c (not the explicit inverse that model.json's ``xc_ddot`` spells out, 2412 operations before CSE).
+M_c (not the explicit inverse that model.json's ``xc_ddot`` spells out, 732 operations before CSE).
 
 Full, state z = [q; q̇]: M q̈ = g − Aᵀλ with g = B u + Q − h − F_g, and λ from the constraint at the acceleration
 level with Baumgarte stabilisation,
@@ -25,6 +25,7 @@ from codegen.errors import ArtefactError
 from codegen.functions import CFunction, Names, outputs
 from codegen.program import Builder, Invariants, cse_program, hoist
 from codegen.spec import CodegenSpec
+from derive.trig import canonical
 
 ALPHA = sp.Symbol("baumgarte_alpha", real=True)
 BETA = sp.Symbol("baumgarte_beta", real=True)
@@ -86,8 +87,11 @@ def position_residual(model: ModelArtefact, spec: CodegenSpec) -> sp.Matrix:
 
 
 def simplify_pivot(e: sp.Expr) -> sp.Expr:
-    """The simplification :meth:`Builder.solve_ldlt` applies to M_c's factorisation: trigsimp, then cancel."""
-    return sp.cancel(sp.trigsimp(sp.factor_terms(sp.expand(e))))
+    """The simplification :meth:`Builder.solve_ldlt` applies to M_c's factorisation.
+
+    The engine's canonical trigonometric form (:func:`derive.trig.canonical`), then cancel.
+    """
+    return sp.cancel(canonical(sp.factor_terms(sp.expand(e))))
 
 
 def _params_arg(c: CNames) -> str:

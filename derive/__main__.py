@@ -11,12 +11,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from derive import audit, golden, registry, report, serialise
-from derive.engine import derive
-
 
 def write_model(name: str, out: Path) -> float:
     """Derive one model into ``out/<name>/``; return the seconds it took."""
+    from derive import audit, registry, report, serialise  # here, so that the re-exec in main() imports no SymPy
+    from derive.engine import derive
+
     t0 = time.perf_counter()
     model = registry.load(name)
     derived = derive(model)
@@ -36,6 +36,8 @@ def write_model(name: str, out: Path) -> float:
 
 def check(names: list[str], committed: Path) -> int:
     """Regenerate into a temporary folder and diff against ``committed``; 0 when byte-identical."""
+    from derive import golden
+
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
             write_model(name, Path(tmp))
@@ -50,6 +52,8 @@ def main(argv: list[str] | None = None) -> int:
         env = {**os.environ, "PYTHONHASHSEED": "0"}
         return subprocess.run([sys.executable, "-m", "derive", *(argv or sys.argv[1:])], env=env,
                               check=False).returncode
+    from derive import registry
+
     ap = argparse.ArgumentParser(prog="python -m derive", description=__doc__)
     ap.add_argument("models", nargs="*", help=f"models to derive (default: all of {registry.available()})")
     g = ap.add_mutually_exclusive_group(required=True)

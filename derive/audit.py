@@ -1,7 +1,8 @@
 """The paper audit: each printed equation a model lists, checked against the derivation.
 
-The verdict is computed, never declared: an entry agrees when ``derived − printed`` simplifies to zero (or when
-the entry's own ``compare`` says so). A discrepancy without a note is refused, so the report always says why.
+The verdict is computed, never declared: an entry agrees when ``derived − printed`` is proved zero by
+:func:`derive.trig.is_zero` (or when the entry's own ``compare`` says so). A discrepancy without a note is refused,
+so the report always says why.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from derive.engine import DerivedModel
 from derive.errors import AuditError
 from derive.latex import tex
 from derive.model import PaperEquation
+from derive.trig import is_zero
 
 
 @dataclass(frozen=True)
@@ -32,15 +34,6 @@ class AuditRow:
         return "agrees" if self.agrees else "differs"
 
 
-def _is_zero(e: sp.Basic) -> bool:
-    if isinstance(e, sp.MatrixBase):
-        return all(_is_zero(x) for x in e)
-    e = sp.expand(sp.sympify(e))
-    if e == 0:
-        return True
-    return bool(sp.simplify(sp.trigsimp(e)) == 0)
-
-
 def check(entry: PaperEquation, derived: DerivedModel) -> AuditRow:
     """Evaluate one audit entry."""
     value = entry.derived(derived)
@@ -53,7 +46,7 @@ def check(entry: PaperEquation, derived: DerivedModel) -> AuditRow:
     if entry.compare is not None:
         agrees = bool(entry.compare(derived, value, printed))
     else:
-        agrees = _is_zero(value - printed)
+        agrees = is_zero(value - printed)
     if not agrees and not entry.note:
         raise AuditError(f"audit entry {entry.label!r} differs from the derivation but has no note; say why it "
                          "differs and what it changes")

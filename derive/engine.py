@@ -7,9 +7,11 @@ M_c ẍ_c + C_c ẋ_c + F_gc = B_c u (eq. 30).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import sympy as sp
+from sympy.matrices import dotprodsimp
 
 from derive.errors import (
     ConstraintNullSpaceError,
@@ -20,31 +22,41 @@ from derive.errors import (
     UnboundSymbolError,
 )
 from derive.model import MechanicalModel, acceleration_of, velocity_of
+from derive.trig import canonical, is_zero, reduce_poly
 
-
-def _poly_simp(e: sp.Expr) -> sp.Expr:
-    e = sp.expand(e)
-    return sp.trigsimp(e) if e.has(sp.sin, sp.cos) else e
-
-
-#: Expressions with more operations than this are kept as they are: trigonometric simplification of large
-#: rational expressions costs minutes and rarely shrinks them; the C printer's CSE handles their repetition.
+#: Expressions with more operations than this are kept as they are: expanding a large rational expression (λ, or a
+#: product of unsimplified inverses) multiplies its terms and rarely shrinks it; the C printer's CSE handles it.
 SIMPLIFY_OPS_LIMIT = 400
+
+
+#: The determinant an adjugate solve divides by is simplified up to this size: it is one scalar, a polynomial in
+#: the entries, and its simplified form (often trigonometry-free) is what keeps the solution small.
+DET_OPS_LIMIT = 2000
 
 
 def simp(e: sp.Expr) -> sp.Expr:
     """The engine's canonical simplification of one scalar expression (deterministic for a given SymPy).
 
-    Numerator and denominator are simplified apart: expanding a nested fraction whole is what makes SymPy slow.
+    Over one denominator, numerator and denominator are each brought to their canonical trigonometric polynomial
+    (:func:`derive.trig.reduce_poly`: sines and cosines of single arguments, no sine squared), then common factors
+    are cancelled and the numeric and monomial content pulled out. A zero numerator gives exactly 0.
     """
-    e = sp.sympify(e)
+    return _simp(sp.sympify(e))
+
+
+@functools.lru_cache(maxsize=4096)
+def _simp(e: sp.Expr) -> sp.Expr:
+    """:func:`simp` of a SymPy expression; a pure function, so an entry met twice is simplified once."""
     if sp.count_ops(e) > SIMPLIFY_OPS_LIMIT:
         return e
-    e = sp.together(e)
-    num, den = sp.fraction(e)
-    num, den = _poly_simp(num), _poly_simp(den)
+    if any(p.exp.is_negative for p in e.atoms(sp.Pow)):
+        num, den = sp.fraction(sp.together(e))
+    else:  # no denominator: the reduction expands the numerator anyway
+        num, den = e, sp.Integer(1)
+    num = reduce_poly(num)
     if num == 0:
         return sp.Integer(0)
+    den = reduce_poly(den)
     return sp.factor_terms(sp.cancel(num / den)) if den != 1 else sp.factor_terms(num)
 
 
@@ -53,19 +65,50 @@ def simp_matrix(m: sp.Matrix) -> sp.Matrix:
     return m.applyfunc(simp)
 
 
+def _det(M: sp.Matrix) -> sp.Expr:
+    """det M by Berkowitz, unsimplified (SymPy would otherwise run ``dotprodsimp`` on every 2×2 and 3×3 minor)."""
+    with dotprodsimp(False):
+        return M.det(method="berkowitz")
+
+
+def _adjugate(M: sp.Matrix) -> sp.Matrix:
+    """adj M by Berkowitz cofactors, unsimplified (see :func:`_det`)."""
+    with dotprodsimp(False):
+        return M.adjugate(method="berkowitz")
+
+
+def _simplified_adjugate(M: sp.Matrix) -> sp.Matrix:
+    """adj M with every cofactor simplified; for a symmetric M only the upper triangle is computed."""
+    n = M.rows
+    if not M.is_symmetric(simplify=False):
+        return simp_matrix(_adjugate(M))
+    adj = sp.zeros(n, n)
+    for i in range(n):
+        for j in range(i, n):
+            minor = M.copy()
+            minor.row_del(j)
+            minor.col_del(i)
+            adj[i, j] = adj[j, i] = simp((-1) ** (i + j) * _det(minor))
+    return adj
+
+
 def solve_linear(M: sp.Matrix, b: sp.Matrix, *, simplify: bool = True) -> sp.Matrix:
     """M⁻¹b by the adjugate over a once-simplified determinant (small dense symbolic M).
 
     With ``simplify=False`` nothing is simplified: for systems whose solution is too large to be worth it (the
-    C printer's CSE and a numeric solve handle those), and which would only cost minutes of trigonometry.
+    C printer's CSE and a numeric solve handle those). Otherwise the cofactors are simplified, the determinant is
+    expanded from them along the first row, reduced and factored once (up to :data:`DET_OPS_LIMIT` operations),
+    and every entry of adj(M)·b / det is simplified.
     """
     if M.is_diagonal():
         out = sp.Matrix(b.rows, b.cols, lambda i, j: b[i, j] / M[i, i])
         return simp_matrix(out) if simplify else out
     if not simplify:
-        return M.adjugate(method="berkowitz") * b / M.det(method="berkowitz")
-    det = simp(M.det(method="berkowitz"))
-    adj = simp_matrix(M.adjugate(method="berkowitz"))
+        return _adjugate(M) * b / _det(M)
+    adj = _simplified_adjugate(M)
+    det = (M[0, :] * adj[:, 0])[0, 0]  # Laplace expansion along the first row, from the simplified cofactors
+    if sp.count_ops(det) <= DET_OPS_LIMIT:
+        det = sp.factor(canonical(det))
     return (adj * b).applyfunc(lambda e: simp(e / det))
 
 
@@ -253,10 +296,11 @@ def _require_nonsingular(what: str, M: sp.Matrix, where: str, model: MechanicalM
 
     values = model.parameter_values()
     syms = sorted(M.free_symbols - set(values), key=sp.default_sort_key)
-    f = sp.lambdify(syms, M.subs(values), modules="numpy")
+    Mp = M.subs(values)
     rng = np.random.default_rng(20261213)
     for _ in range(3):
-        Mn = np.array(f(*rng.uniform(-1.0, 1.0, len(syms))), dtype=float)
+        at = {s: sp.Float(v) for s, v in zip(syms, rng.uniform(-1.0, 1.0, len(syms)), strict=True)}
+        Mn = np.array(Mp.xreplace(at).evalf(), dtype=float)  # a few small matrices: cheaper than lambdify
         sv = np.linalg.svd(Mn, compute_uv=False)
         if sv[-1] > 1e-12 * max(sv[0], 1e-300):
             return
@@ -276,10 +320,11 @@ def _linearise(model: MechanicalModel, x: tuple[sp.Symbol, ...], xd: tuple[sp.Sy
     if op is None:
         return None
     subs = {s: sp.sympify(v) for s, v in [*op.state.items(), *op.inputs.items()]}
-    at_eq = residual.subs(subs).applyfunc(sp.simplify)
-    vel_nonzero = [s for s in xd if sp.simplify(sp.sympify(op.state[s])) != 0]
-    if vel_nonzero or any(e != 0 for e in at_eq):
-        res = [(f"{acceleration_of(s).name} (M_c·ẍ_c)", str(e)) for s, e in zip(x, at_eq, strict=True) if e != 0]
+    at_eq = [canonical(e) for e in residual.subs(subs)]
+    vel_nonzero = [s for s in xd if not is_zero(sp.sympify(op.state[s]))]
+    unbalanced = [(s, e) for s, e in zip(x, at_eq, strict=True) if not is_zero(e)]
+    if vel_nonzero or unbalanced:
+        res = [(f"{acceleration_of(s).name} (M_c·ẍ_c)", str(e)) for s, e in unbalanced]
         res += [(f"{s.name}", "nonzero velocity") for s in vel_nonzero]
         raise NotAnEquilibriumError(res)
     n = len(x)
@@ -319,7 +364,7 @@ def derive(model: MechanicalModel) -> DerivedModel:
 
     # Full model, eq. 20: M q̈ + C q̇ + F_g = −Aᵀλ + B u + Q.
     M = simp_matrix(sp.hessian(T, qd))
-    if simp(T - (qdv.T * M * qdv)[0] / 2) != 0:
+    if not is_zero(T - (qdv.T * M * qdv)[0] / 2):
         raise ModelError("the kinetic energy is not a quadratic form in the velocities; write T = ½ q̇ᵀM(q)q̇")
     _require_nonsingular("mass matrix M(q)", M, "for all q", model)
     coriolis = _christoffel_coriolis(M, q, qd)
@@ -368,7 +413,7 @@ def derive(model: MechanicalModel) -> DerivedModel:
     S_dot = simp_matrix(_time_derivative(S, x, xd))
     to_x = {**dict(zip(q, q_of_x, strict=True)), **dict(zip(qd, S * xdv, strict=True))}
     AS = simp_matrix(A.subs(to_x) * S) if m else sp.zeros(0, len(x))
-    nonzero = [(i, j, str(AS[i, j])) for i in range(AS.rows) for j in range(AS.cols) if AS[i, j] != 0]
+    nonzero = [(i, j, str(AS[i, j])) for i in range(AS.rows) for j in range(AS.cols) if not is_zero(AS[i, j])]
     if nonzero:
         raise ConstraintNullSpaceError(nonzero)
     Mx = M.subs(to_x)

@@ -21,7 +21,7 @@ def sha256_file(path: Path) -> str:
 
 
 #: The modules whose code determines model.json and equations.md (not the CLI, discovery or check helpers).
-ENGINE_MODULES = ("audit.py", "engine.py", "latex.py", "model.py", "report.py", "serialise.py")
+ENGINE_MODULES = ("audit.py", "engine.py", "latex.py", "model.py", "report.py", "serialise.py", "trig.py")
 
 
 def engine_sha256() -> str:

@@ -8,6 +8,7 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 
 from derive.engine import DerivedModel
+from derive.trig import canonical, is_zero
 
 RNG_SEED = 20261213
 
@@ -152,3 +153,11 @@ def test_paper_stiffness_differs_from_the_exact_one(ball_beam: DerivedModel) -> 
 ])
 def test_audit_verdicts(ball_beam_audit: dict[str, str], label: str, verdict: str) -> None:
     assert ball_beam_audit[label] == verdict
+
+
+def test_explicit_solutions_are_compact_and_solve_the_reduced_equations(ball_beam: DerivedModel) -> None:
+    """ẍ_c and λ stay small (the reduced determinant of M_c is trigonometry-free), and M_c ẍ_c = r exactly."""
+    d = ball_beam
+    assert sp.count_ops(d.xc_ddot) < 1000 and sp.count_ops(d.lam) < 1000  # were 2412 and 2532 with trigsimp
+    assert not canonical(d.M_c.det()).has(sp.sin, sp.cos)
+    assert is_zero(d.M_c * d.xc_ddot - d.reduced_residual())

@@ -16,8 +16,9 @@ from derive.model import MechanicalModel, PaperEquation, rotation
 def _numerically_equal(a: sp.Matrix, b: sp.Matrix, values: dict[sp.Symbol, float]) -> bool:
     """a = b at 20 seeded random states and the default parameters (for expressions too large to simplify)."""
     syms = sorted((a.free_symbols | b.free_symbols) - set(values), key=sp.default_sort_key)
-    fa = sp.lambdify(syms, a.subs(values), "numpy")
-    fb = sp.lambdify(syms, b.subs(values), "numpy")
+    vals = {s: sp.Float(v) for s, v in values.items()}  # xreplace: a large λ substitutes 20× faster than by subs
+    fa = sp.lambdify(syms, a.xreplace(vals), "numpy")
+    fb = sp.lambdify(syms, b.xreplace(vals), "numpy")
     rng = np.random.default_rng(1)
     for _ in range(20):
         z = rng.uniform(-1, 1, len(syms))
@@ -101,10 +102,13 @@ def entries(model: MechanicalModel) -> tuple[PaperEquation, ...]:
     M_printed = sp.diag(m_F, m_F, J_F, m_O, m_O, J_O)
     qdv = sp.Matrix(model.qd)
     Adot_printed = sum((A_printed.diff(c) * v for c, v in zip(model.q, model.qd, strict=True)), sp.zeros(2, 6))
-    G = A_printed * M_printed.inv() * A_printed.T
-    G_inv = G.adjugate() / G.det(method="berkowitz")  # no simplification: it is compared numerically
-    lam_printed = G_inv * (
-        A_printed * M_printed.inv() * (model.B * sp.Matrix(model.inputs) - g * F_g_printed) + Adot_printed * qdv)
+    # No simplification: it is compared numerically. dotprodsimp off, or SymPy simplifies every product of the
+    # adjugate and the determinant as it forms them (0.7 s, and a 14 times larger λ).
+    with sp.matrices.dotprodsimp(False):
+        G = A_printed * M_printed.inv() * A_printed.T
+        G_inv = G.adjugate() / G.det(method="berkowitz")
+        lam_printed = G_inv * (
+            A_printed * M_printed.inv() * (model.B * sp.Matrix(model.inputs) - g * F_g_printed) + Adot_printed * qdv)
 
     return (
         PaperEquation(
