@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from derive.engine import DerivedModel
+from derive.engine import DerivedModel, simp
 from derive.model import MechanicalModel, PaperEquation, rotation
+from derive.trig import is_zero
 
 
 def _numerically_equal(a: sp.Matrix, b: sp.Matrix, values: dict[sp.Symbol, float]) -> bool:
@@ -52,7 +53,7 @@ def entries(model: MechanicalModel) -> tuple[PaperEquation, ...]:
         return sum((sp.diff(ex, x) * v for x, v in zip(d.x, d.xd, strict=True)), sp.Integer(0))
 
     def same_on_x(d: DerivedModel, derived: sp.Basic, printed: sp.Basic) -> bool:
-        return bool(sp.simplify(on_x(d, printed) - derived) == 0)
+        return is_zero(on_x(d, printed) - derived)
 
     def at_zero(d: DerivedModel, e: sp.Matrix) -> sp.Matrix:
         return e.subs({x: 0 for x in (*d.x, *d.xd)})
@@ -60,7 +61,7 @@ def entries(model: MechanicalModel) -> tuple[PaperEquation, ...]:
     def first_order(d: DerivedModel, e: sp.Matrix) -> sp.Matrix:
         """First-order Taylor polynomial about x_c = 0 (the paper's eq. 31 approximation, done exactly)."""
         z = {x: 0 for x in d.x}
-        return (e.subs(z) + e.jacobian(sp.Matrix(d.x)).subs(z) * sp.Matrix(d.x)).applyfunc(sp.simplify)
+        return (e.subs(z) + e.jacobian(sp.Matrix(d.x)).subs(z) * sp.Matrix(d.x)).applyfunc(simp)
 
     alpha_F_of_q = (e_x.T * R_F.T * (p_O - p_F))[0]  # eq. 10 as printed
     contact_residual = p_F + R_F * sp.Matrix([a_F, 0]) - (p_O - r_O * R_F * e_y)  # eq. 7 with (8), (9), (5)
@@ -71,7 +72,7 @@ def entries(model: MechanicalModel) -> tuple[PaperEquation, ...]:
         R_O = rotation(phi_O)
         resid = p_F + R_F * sp.Matrix([aF, 0]) - p_O - R_O * r_O * sp.Matrix([sp.cos(aO), sp.sin(aO)])
         J = resid.jacobian(sp.Matrix(d.q))
-        return J.subs({aF: alpha_F_of_q, aO: phi_F - phi_O - sp.pi / 2}).applyfunc(sp.simplify)
+        return J.subs({aF: alpha_F_of_q, aO: phi_F - phi_O - sp.pi / 2}).applyfunc(simp)
 
     S_printed = sp.Matrix.vstack(
         sp.Matrix.hstack(sp.eye(2), -R_F * e_x, -R90 * R_F * Fp_O),
@@ -124,7 +125,7 @@ def entries(model: MechanicalModel) -> tuple[PaperEquation, ...]:
         ),
         PaperEquation(
             "eqs 12–13 (rolling: α̇_F = r_O α̇_O)", sp.Integer(0),
-            lambda d: sp.simplify(ddt_on_x(d, alpha_F_of_q) - r_O * ddt_on_x(d, phi_F - phi_O - sp.pi / 2)),
+            lambda d: simp(ddt_on_x(d, alpha_F_of_q) - r_O * ddt_on_x(d, phi_F - phi_O - sp.pi / 2)),
             note="The residual α̇_F − r_O α̇_O along q̇ = S ẋ_c, with α_F, α_O from eqs 10–11; zero.",
         ),
         PaperEquation(
@@ -154,7 +155,7 @@ def entries(model: MechanicalModel) -> tuple[PaperEquation, ...]:
         ),
         PaperEquation(
             "eq. 23 satisfies eq. 7", sp.zeros(2, 1),
-            lambda d: on_x(d, contact_residual).applyfunc(sp.simplify),
+            lambda d: on_x(d, contact_residual).applyfunc(simp),
         ),
         PaperEquation(
             "eq. 24 (φ_O from x_c)", phi_F - a_F / r_O + a_F0 / r_O - a_O0 - sp.pi / 2,
