@@ -99,22 +99,33 @@ class RealCPrinter(C99CodePrinter):
         terms = list(self._as_ordered_terms(expr, order=order))
         if len(terms) < BALANCE_MIN_TERMS:
             return str(super()._print_Add(expr, order=order))
-        return self._balanced(terms)
+        # P − N with both sums balanced: one subtraction instead of a negation per negative term.
+        pos = [t for t in terms if not t.could_extract_minus_sign()]
+        neg = [-t for t in terms if t.could_extract_minus_sign()]
+        if not neg:
+            return self._balanced(pos)
+        if not pos:
+            return f"-({self._balanced(neg)})"
+        p_text = self._balanced(pos)
+        n_text = self._balanced(neg)
+        if len(pos) > 1:
+            p_text = f"({p_text})"
+        if len(neg) == 1:
+            return f"{p_text} - {self.parenthesize(neg[0], PRECEDENCE['Add'])}"
+        return f"{p_text} - ({n_text})"
 
     def _balanced(self, terms: list[sp.Expr]) -> str:
-        """A sum as a balanced tree, ``(a + b) + (c - d)``.
+        """A sum of terms as a balanced tree, ``(a + b) + (c + d)``.
 
         C evaluates a + b + c + d left to right, one chain of n − 1 dependent additions that the compiler may not
         reassociate without -ffast-math; the tree has about log₂ n levels, so its halves run in parallel.
         """
+        if len(terms) == 1:
+            return str(self._print(terms[0]))
         if len(terms) < BALANCE_MIN_TERMS:
             return str(super()._print_Add(sp.Add(*terms, evaluate=False), order="none"))
         mid = (len(terms) + 1) // 2
-        left = self._balanced(terms[:mid])
-        rest = terms[mid:]
-        if rest[0].could_extract_minus_sign():
-            return f"({left}) - ({self._balanced([-t for t in rest])})"
-        return f"({left}) + ({self._balanced(rest)})"
+        return f"({self._balanced(terms[:mid])}) + ({self._balanced(terms[mid:])})"
 
     def _print_Pow(self, expr: sp.Pow) -> str:
         base, e = expr.base, expr.exp

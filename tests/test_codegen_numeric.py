@@ -187,7 +187,7 @@ def test_incremental_reference_trigonometry(setup: dict[str, Any], fl: bool) -> 
     reference's sine and cosine by angle addition; both stay on the pure functions' direct sin/cos.
 
     Double: ≤ 1e-13 relative (256 incremental calls between direct ones; worst seen 2.7e-15). Float: ≤ 2e-6
-    (16; worst seen 6.5e-7, about 11 float ulps of the command), the bound the firmware replay holds it to.
+    (16; worst seen 3.5e-7, about 6 float ulps of the command), the bound the firmware replay holds it to.
     """
     lib, S = setup["libs"][fl], setup["states"]
     tol = 2e-6 if fl else 1e-13

@@ -57,7 +57,9 @@ def test_long_sums_print_as_balanced_trees() -> None:
     assert printer.doprint(a[0] + a[1] - a[2]) == "v[0] + v[1] - v[2]"  # three terms: as SymPy prints them
     e = a[0] + a[1] + a[2] - a[3] - a[4] + 2 * a[5] - a[6] + a[7] + a[8]
     text = printer.doprint(e).replace("M_R(2.0)", "2.0")
-    assert text == "((v[0] + v[1] + v[2]) - (v[3] + v[4])) + ((2.0*v[5] - v[6]) + (v[7] + v[8]))"
+    # positive terms minus negative terms, each half a balanced tree: one subtraction, no negations
+    assert text == "((v[0] + v[1] + v[2]) + (2.0*v[5] + v[7] + v[8])) - (v[3] + v[4] + v[6])"
+    assert printer.doprint(-a[0] - a[1] - a[2] - a[3]) == "-((v[0] + v[1]) + (v[2] + v[3]))"
     vals = np.random.default_rng(3).normal(size=9)
     got = eval(text, {"v": vals})  # the printed text is also a Python expression
     assert got == pytest.approx(float(e.subs(dict(zip(a, vals, strict=True)))), rel=1e-15)

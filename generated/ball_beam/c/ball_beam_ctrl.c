@@ -145,9 +145,9 @@ static void ball_beam_ctrl_step46_sc(const ball_beam_ctrl_config_t *cfg, ball_be
   (void)t;
   const ball_beam_ctrl_real_t t0 = x[2] + cfg->ref_amplitude*sc[1];
   const ball_beam_ctrl_real_t t1 = x[6] - BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_amplitude*cfg->ref_frequency*sc[0];
-  u[0] = ((-cfg->K_F[0][0]*x[0] - cfg->K_F[0][1]*x[1] - cfg->K_F[0][2]*t0) - (cfg->K_F[0][3]*x[3] + cfg->K_F[0][4]*x[4] + cfg->K_F[0][5]*x[5])) - ((cfg->K_F[0][6]*t1 + cfg->K_F[0][7]*x[7] + cfg->K_I[0][0]*w[0]) + (cfg->K_I[0][1]*w[1] + cfg->K_I[0][2]*w[2] - cfg->u_g[0]));
-  u[1] = ((-cfg->K_F[1][0]*x[0] - cfg->K_F[1][1]*x[1] - cfg->K_F[1][2]*t0) - (cfg->K_F[1][3]*x[3] + cfg->K_F[1][4]*x[4] + cfg->K_F[1][5]*x[5])) - ((cfg->K_F[1][6]*t1 + cfg->K_F[1][7]*x[7] + cfg->K_I[1][0]*w[0]) + (cfg->K_I[1][1]*w[1] + cfg->K_I[1][2]*w[2] - cfg->u_g[1]));
-  u[2] = ((-cfg->K_F[2][0]*x[0] - cfg->K_F[2][1]*x[1] - cfg->K_F[2][2]*t0) - (cfg->K_F[2][3]*x[3] + cfg->K_F[2][4]*x[4] + cfg->K_F[2][5]*x[5])) - ((cfg->K_F[2][6]*t1 + cfg->K_F[2][7]*x[7] + cfg->K_I[2][0]*w[0]) + (cfg->K_I[2][1]*w[1] + cfg->K_I[2][2]*w[2] - cfg->u_g[2]));
+  u[0] = cfg->u_g[0] - (((cfg->K_F[0][0]*x[0] + cfg->K_F[0][1]*x[1] + cfg->K_F[0][2]*t0) + (cfg->K_F[0][3]*x[3] + cfg->K_F[0][4]*x[4] + cfg->K_F[0][5]*x[5])) + ((cfg->K_F[0][6]*t1 + cfg->K_F[0][7]*x[7] + cfg->K_I[0][0]*w[0]) + (cfg->K_I[0][1]*w[1] + cfg->K_I[0][2]*w[2])));
+  u[1] = cfg->u_g[1] - (((cfg->K_F[1][0]*x[0] + cfg->K_F[1][1]*x[1] + cfg->K_F[1][2]*t0) + (cfg->K_F[1][3]*x[3] + cfg->K_F[1][4]*x[4] + cfg->K_F[1][5]*x[5])) + ((cfg->K_F[1][6]*t1 + cfg->K_F[1][7]*x[7] + cfg->K_I[1][0]*w[0]) + (cfg->K_I[1][1]*w[1] + cfg->K_I[1][2]*w[2])));
+  u[2] = cfg->u_g[2] - (((cfg->K_F[2][0]*x[0] + cfg->K_F[2][1]*x[1] + cfg->K_F[2][2]*t0) + (cfg->K_F[2][3]*x[3] + cfg->K_F[2][4]*x[4] + cfg->K_F[2][5]*x[5])) + ((cfg->K_F[2][6]*t1 + cfg->K_F[2][7]*x[7] + cfg->K_I[2][0]*w[0]) + (cfg->K_I[2][1]*w[1] + cfg->K_I[2][2]*w[2])));
   wdot[0] = -x[0];
   wdot[1] = -x[1];
   wdot[2] = -t0;
@@ -183,7 +183,8 @@ static void ball_beam_ctrl_law44(const ball_beam_ctrl_config_t *cfg, const ball_
 
 /* sc = [sin th_i, cos th_i] at t, advanced from the previous call's values in st (see ball_beam_ctrl_state_t):
  * sin(a + d) = sin a cos d + cos a sin d, cos(a + d) = cos a cos d - sin a sin d, with cos d and sin d by their
- * Taylor polynomials to d^8 and d^9 (truncation below 3e-19 for |d| <= 1/16). */
+ * Taylor polynomials: to d^4 and d^5 for |d| <= 1/256 (truncation below 5e-18, the common case of a sample
+ * period short against the reference's), to d^8 and d^9 up to |d| <= 1/16 (below 3e-19). */
 static void ball_beam_ctrl_ref_advance(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state_t *st,
     ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t sc[2])
 {
@@ -195,21 +196,7 @@ static void ball_beam_ctrl_ref_advance(const ball_beam_ctrl_config_t *cfg, ball_
       incremental = 0;
     }
   }
-  if (incremental) {
-    for (i = 0; i < 1; ++i) {
-      const ball_beam_ctrl_real_t d = th[i] - st->ref_angle[i], d2 = d * d;
-      const ball_beam_ctrl_real_t cd = BALL_BEAM_CTRL_R(1.0) - d2 * (BALL_BEAM_CTRL_R(0.5) - d2 * (BALL_BEAM_CTRL_R(0.041666666666666664)
-          - d2 * (BALL_BEAM_CTRL_R(0.0013888888888888889) - d2 * BALL_BEAM_CTRL_R(2.4801587301587302e-05))));
-      const ball_beam_ctrl_real_t sd = d * (BALL_BEAM_CTRL_R(1.0) - d2 * (BALL_BEAM_CTRL_R(0.16666666666666666) - d2 * (BALL_BEAM_CTRL_R(0.0083333333333333332)
-          - d2 * (BALL_BEAM_CTRL_R(0.00019841269841269841) - d2 * BALL_BEAM_CTRL_R(2.7557319223985893e-06)))));
-      const ball_beam_ctrl_real_t s = st->ref_sin[i] * cd + st->ref_cos[i] * sd;
-      const ball_beam_ctrl_real_t c = st->ref_cos[i] * cd - st->ref_sin[i] * sd;
-      st->ref_sin[i] = s;
-      st->ref_cos[i] = c;
-      st->ref_angle[i] = th[i];
-    }
-    st->ref_age += 1;
-  } else {
+  if (!incremental) {
     ball_beam_ctrl_ref_trig(cfg, t, sc);
     for (i = 0; i < 1; ++i) {
       st->ref_sin[i] = sc[2 * i];
@@ -217,10 +204,41 @@ static void ball_beam_ctrl_ref_advance(const ball_beam_ctrl_config_t *cfg, ball_
       st->ref_angle[i] = th[i];
     }
     st->ref_age = 0;
+    return;
   }
   for (i = 0; i < 1; ++i) {
-    sc[2 * i] = st->ref_sin[i];
-    sc[2 * i + 1] = st->ref_cos[i];
+    const ball_beam_ctrl_real_t d = th[i] - st->ref_angle[i], d2 = d * d;
+    ball_beam_ctrl_real_t cd, sd;
+    if (BALL_BEAM_CTRL_FABS(d) <= BALL_BEAM_CTRL_R(0.00390625)) {
+      cd = BALL_BEAM_CTRL_R(1.0) - d2 * (BALL_BEAM_CTRL_R(0.5) - d2 * BALL_BEAM_CTRL_R(0.041666666666666664));
+      sd = d * (BALL_BEAM_CTRL_R(1.0) - d2 * (BALL_BEAM_CTRL_R(0.16666666666666666) - d2 * BALL_BEAM_CTRL_R(0.0083333333333333332)));
+    } else {
+      cd = BALL_BEAM_CTRL_R(1.0) - d2 * (BALL_BEAM_CTRL_R(0.5) - d2 * (BALL_BEAM_CTRL_R(0.041666666666666664)
+          - d2 * (BALL_BEAM_CTRL_R(0.0013888888888888889) - d2 * BALL_BEAM_CTRL_R(2.4801587301587302e-05))));
+      sd = d * (BALL_BEAM_CTRL_R(1.0) - d2 * (BALL_BEAM_CTRL_R(0.16666666666666666) - d2 * (BALL_BEAM_CTRL_R(0.0083333333333333332)
+          - d2 * (BALL_BEAM_CTRL_R(0.00019841269841269841) - d2 * BALL_BEAM_CTRL_R(2.7557319223985893e-06)))));
+    }
+    sc[2 * i] = st->ref_sin[i] * cd + st->ref_cos[i] * sd;
+    sc[2 * i + 1] = st->ref_cos[i] * cd - st->ref_sin[i] * sd;
+    st->ref_sin[i] = sc[2 * i];
+    st->ref_cos[i] = sc[2 * i + 1];
+    st->ref_angle[i] = th[i];
+  }
+  st->ref_age += 1;
+}
+
+/* u and w' at (t, x, w), the reference's trigonometry advanced in st (ctrl_eval and ctrl_step inline it). */
+static void ball_beam_ctrl_eval_in(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state_t *st,
+    ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3],
+    ball_beam_ctrl_real_t u[3], ball_beam_ctrl_real_t wdot[3])
+{
+  ball_beam_ctrl_real_t sc[2];
+  ball_beam_ctrl_ref_advance(cfg, st, t, sc);
+  if (cfg->law == BALL_BEAM_LAW46) {
+    ball_beam_ctrl_step46_sc(cfg, t, sc, x, w, u, wdot); /* u and w' share x_d(t) */
+  } else {
+    ball_beam_ctrl_law44(cfg, x, w, u);
+    ball_beam_ctrl_integrand_sc(cfg, t, sc, x, wdot);
   }
 }
 
@@ -248,14 +266,7 @@ void ball_beam_ctrl_eval(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_stat
     const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3],
     ball_beam_ctrl_real_t wdot[3])
 {
-  ball_beam_ctrl_real_t sc[2];
-  ball_beam_ctrl_ref_advance(cfg, st, t, sc);
-  if (cfg->law == BALL_BEAM_LAW46) {
-    ball_beam_ctrl_step46_sc(cfg, t, sc, x, w, u, wdot); /* u and w' share x_d(t) */
-  } else {
-    ball_beam_ctrl_law44(cfg, x, w, u);
-    ball_beam_ctrl_integrand_sc(cfg, t, sc, x, wdot);
-  }
+  ball_beam_ctrl_eval_in(cfg, st, t, x, w, u, wdot);
 }
 
 int ball_beam_ctrl_step(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state_t *st, ball_beam_ctrl_real_t t,
@@ -263,7 +274,7 @@ int ball_beam_ctrl_step(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state
 {
   ball_beam_ctrl_real_t wdot[3];
   int i;
-  ball_beam_ctrl_eval(cfg, st, t, x, st->w, u, wdot);
+  ball_beam_ctrl_eval_in(cfg, st, t, x, st->w, u, wdot);
   if (!(cfg->Ts > BALL_BEAM_CTRL_R(0.0))) {
     return -1;
   }

@@ -93,9 +93,9 @@ void ball_beam_reduced_rhs(const ball_beam_params_t *p, const ball_beam_real_t x
   const ball_beam_real_t t17 = x[6]*x[7];
   const ball_beam_real_t t18 = p->m_F*x[7];
   const ball_beam_real_t rc0 = u[0] - t17*t9 - t18*(x[6]*t4 - x[7]*p->r_O*t4 + x[7]*t11);
-  const ball_beam_real_t rc1 = (p->cache[1] + u[1]) + (t17*t2 - t18*(-x[6]*t1 + x[7]*t5 + x[7]*t6));
-  const ball_beam_real_t rc2 = (x[2]*p->m_F*x[7]*x[7] - u[0]*t1) - (u[1]*t4 - p->g*t9);
-  const ball_beam_real_t rc3 = (-BALL_BEAM_R(2.0)*x[2]*x[6]*t18 + u[0]*t7 + u[1]*t12) - (p->g*t13 - u[2]);
+  const ball_beam_real_t rc1 = (p->cache[1] + u[1] + t17*t2) - t18*(-x[6]*t1 + x[7]*t5 + x[7]*t6);
+  const ball_beam_real_t rc2 = (x[2]*p->m_F*x[7]*x[7] + p->g*t9) - (u[0]*t1 + u[1]*t4);
+  const ball_beam_real_t rc3 = (u[0]*t7 + u[1]*t12 + u[2]) - (BALL_BEAM_R(2.0)*x[2]*x[6]*t18 + p->g*t13);
   /* LDL^T factorisation of the symmetric 4x4 matrix, unrolled */
   const ball_beam_real_t sl20 = p->cache[2]*t3;
   const ball_beam_real_t sl30 = p->cache[2]*t8;
@@ -104,7 +104,7 @@ void ball_beam_reduced_rhs(const ball_beam_params_t *p, const ball_beam_real_t x
   const ball_beam_real_t sid3 = p->cache[0]/(x[2]*x[2]*p->cache[4] + p->cache[5]);
   /* forward, diagonal and backward sweeps */
   const ball_beam_real_t sz2 = -rc0*sl20 - rc1*sl21 + rc2;
-  const ball_beam_real_t sz3 = (p->r_O*sz2 - rc0*sl30) - (rc1*sl31 - rc3);
+  const ball_beam_real_t sz3 = (p->r_O*sz2 + rc3) - (rc0*sl30 + rc1*sl31);
   const ball_beam_real_t sx3 = sid3*sz3;
   const ball_beam_real_t sx2 = p->cache[3]*sz2 + p->r_O*sx3;
   const ball_beam_real_t sx1 = p->cache[2]*rc1 - sl21*sx2 - sl31*sx3;
@@ -133,7 +133,7 @@ void ball_beam_reduced_to_full(const ball_beam_params_t *p, const ball_beam_real
   z[2] = x[3];
   z[3] = x[0];
   z[4] = x[1];
-  z[5] = (-x[2]*p->cache[6] + p->cache[7]) + (x[3] - BALL_BEAM_R(1.5707963267948966));
+  z[5] = (p->cache[7] + x[3]) - (x[2]*p->cache[6] + BALL_BEAM_R(1.5707963267948966));
   z[6] = -x[6]*t1 + x[4] + x[7]*t3;
   z[7] = -x[6]*t0 + x[5] + x[7]*(p->r_O*t0 - t2);
   z[8] = x[7];
@@ -164,7 +164,7 @@ ball_beam_real_t ball_beam_reduced_energy(const ball_beam_params_t *p, const bal
   const ball_beam_real_t t19 = BALL_BEAM_R(2.0)*x[7];
   const ball_beam_real_t t20 = x[4]*t19;
   const ball_beam_real_t t21 = x[5]*t19;
-  return p->cache[15]*((((p->J_F*t5 + p->J_O*t1 + p->J_O*t5) + (x[2]*x[2]*p->m_F*t5 - x[2]*t18*t21 + p->cache[10]*t12)) + ((p->cache[10]*t7 + p->cache[10]*t8 + p->cache[11]*t15*t21) - (p->cache[11]*t3 + p->cache[12]*t14))) - (((p->cache[12]*t17 - p->cache[13]*t4 - p->cache[14]*t3) - (p->cache[9]*t1 + p->cache[9]*t12 + p->cache[9]*t7)) - ((p->cache[9]*t8 - x[4]*t18*t2 - x[5]*t16*t2) + (t14*t20 + t17*t20))));
+  return p->cache[15]*(((((p->J_F*t5 + p->J_O*t1) + (p->J_O*t5 + x[2]*x[2]*p->m_F*t5)) + ((p->cache[10]*t12 + p->cache[10]*t7) + (p->cache[10]*t8 + p->cache[11]*t15*t21))) + (((p->cache[13]*t4 + p->cache[14]*t3) + (p->cache[9]*t1 + p->cache[9]*t12)) + ((p->cache[9]*t7 + p->cache[9]*t8) + (t14*t20 + t17*t20)))) - ((x[2]*t18*t21 + p->cache[11]*t3 + p->cache[12]*t14) + (p->cache[12]*t17 + x[4]*t18*t2 + x[5]*t16*t2)));
 }
 
 /*
@@ -192,8 +192,8 @@ void ball_beam_full_dynamics(const ball_beam_params_t *p, const ball_beam_baumga
   const ball_beam_real_t t14 = BALL_BEAM_R(2.0)*z[8];
   const ball_beam_real_t t15 = t0*t14;
   const ball_beam_real_t t16 = t0*(-z[0] + z[3]) - t3*t6;
-  const ball_beam_real_t t18 = (p->cache[16] + p->cache[6]*t16 - z[2]) + (z[5] + BALL_BEAM_R(1.5707963267948966));
-  const ball_beam_real_t a02 = (z[4]*t1 - t2 + t3*t4) - (t5 - t6);
+  const ball_beam_real_t t18 = ((p->cache[16] + p->cache[6]*t16) + (z[5] + BALL_BEAM_R(1.5707963267948966))) - z[2];
+  const ball_beam_real_t a02 = (z[4]*t1 + t3*t4 + t6) - (t2 + t5);
   const ball_beam_real_t a12 = t0*((z[3]*t0 + z[4]*t3) - (t4 + t8));
   const ball_beam_real_t y02 = p->cache[17]*u[0];
   const ball_beam_real_t y12 = p->cache[17]*(p->cache[21] + u[1]);
@@ -205,8 +205,8 @@ void ball_beam_full_dynamics(const ball_beam_params_t *p, const ball_beam_baumga
   const ball_beam_real_t g00 = a02*y20 + p->cache[23] - t7*y50;
   const ball_beam_real_t g10 = a12*y20 - t9*y50;
   const ball_beam_real_t g11 = a12*y21 + p->cache[23] - t9*y51;
-  const ball_beam_real_t c0 = (a02*y22 + BALL_BEAM_R(2.0)*bg->alpha*((a02*z[8] + z[6]) - (z[9] + z[11]*t7)) + bg->beta*bg->beta*((z[0] - z[3] + t0*t16) - (t18*t7 + t9))) + (z[8]*((((z[6]*t12 - z[7]*t1) + (z[7] - z[9]*t12)) - (z[4]*t15*t3 - z[10]*t1 + z[10])) + ((z[11]*t9 - t10*t13 + t10) + (t11*t13 - t11 + t15*t8))) + y02);
-  const ball_beam_real_t c1 = (a12*y22 + BALL_BEAM_R(2.0)*bg->alpha*((a12*z[8] + z[7]) - (z[10] + z[11]*t9)) + bg->beta*bg->beta*((t16*t3 - t18*t9) + (t6 + t7))) - (p->cache[22] - z[8]*(((BALL_BEAM_R(2.0)*z[0]*z[8]*t0*t3 - z[6]*t1 + z[1]*z[8]) - (z[7]*t12 - z[9]*t1 - BALL_BEAM_R(2.0)*z[4]*z[8]*t1)) - ((z[4]*z[8] - z[10]*t0*t3 + z[11]*t7) + (t14*t2 + t14*t5))) - y12);
+  const ball_beam_real_t c0 = (a02*y22 + BALL_BEAM_R(2.0)*bg->alpha*((a02*z[8] + z[6]) - (z[9] + z[11]*t7)) + bg->beta*bg->beta*((z[0] + t0*t16) - (z[3] + t18*t7 + t9))) + (z[8]*((((z[6]*t12 + z[7]) + (z[10]*t1 + z[11]*t9)) + (t10 + t11*t13 + t15*t8)) - ((z[7]*t1 + z[9]*t12 + z[4]*t15*t3) + (z[10] + t10*t13 + t11))) + y02);
+  const ball_beam_real_t c1 = ((a12*y22 + BALL_BEAM_R(2.0)*bg->alpha*((a12*z[8] + z[7]) - (z[10] + z[11]*t9)) + bg->beta*bg->beta*((t16*t3 + t6 + t7) - t18*t9)) + (z[8]*(((BALL_BEAM_R(2.0)*z[0]*z[8]*t0*t3 + z[1]*z[8] + z[9]*t1) + (BALL_BEAM_R(2.0)*z[4]*z[8]*t1 + z[10]*t0*t3)) - ((z[6]*t1 + z[7]*t12 + z[4]*z[8]) + (z[11]*t7 + t14*t2 + t14*t5))) + y12)) - p->cache[22];
   /* LDL^T factorisation of the symmetric 2x2 matrix, unrolled */
   const ball_beam_real_t lid0 = BALL_BEAM_R(1.0)/g00;
   const ball_beam_real_t ll10 = g10*lid0;
@@ -248,7 +248,7 @@ void ball_beam_full_to_reduced(const ball_beam_params_t *p, const ball_beam_real
   x[3] = z[2];
   x[4] = z[9];
   x[5] = z[10];
-  x[6] = (-z[6]*t0 - z[7]*t2 + z[9]*t0) + (z[10]*t2 + z[8]*(t0*t3 - t1*t2));
+  x[6] = (z[9]*t0 + z[10]*t2 + z[8]*(t0*t3 - t1*t2)) - (z[6]*t0 + z[7]*t2);
   x[7] = z[8];
 }
 
@@ -271,14 +271,14 @@ void ball_beam_full_residuals(const ball_beam_params_t *p, const ball_beam_real_
   const ball_beam_real_t t2 = BALL_BEAM_COS(z[2]);
   const ball_beam_real_t t3 = z[1] - z[4];
   const ball_beam_real_t t4 = -t0*t3 + t2*(-z[0] + z[3]);
-  const ball_beam_real_t t6 = (p->cache[16] + p->cache[6]*t4 - z[2]) + (z[5] + BALL_BEAM_R(1.5707963267948966));
+  const ball_beam_real_t t6 = ((p->cache[16] + p->cache[6]*t4) + (z[5] + BALL_BEAM_R(1.5707963267948966))) - z[2];
   const ball_beam_real_t t7 = p->r_O*t2;
   const ball_beam_real_t t8 = t2*t2;
   const ball_beam_real_t t9 = z[0]*t2;
-  res[0] = (z[0] - z[3] - t1) + (t2*t4 - t6*t7);
-  res[1] = (t0*t4 - t1*t6) + (t3 + t7);
-  res[2] = (z[6] - z[9]) + (z[8]*((-z[1]*t8 - z[3]*t0*t2 + z[4]*t8) + (t0*t9 + t3)) - z[11]*t7);
-  res[3] = (z[7] - z[10]) + (z[8]*t2*((-z[1]*t0 + z[3]*t2) + (z[4]*t0 - t9)) - z[11]*t1);
+  res[0] = (z[0] + t2*t4) - (z[3] + t1 + t6*t7);
+  res[1] = (t0*t4 + t3 + t7) - t1*t6;
+  res[2] = (z[6] + z[8]*((z[4]*t8 + t0*t9 + t3) - (z[1]*t8 + z[3]*t0*t2))) - (z[9] + z[11]*t7);
+  res[3] = (z[7] + z[8]*t2*((z[3]*t2 + z[4]*t0) - (z[1]*t0 + t9))) - (z[10] + z[11]*t1);
 }
 
 /*
