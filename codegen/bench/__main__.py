@@ -128,6 +128,9 @@ def bench(*, cc: str, opt: str, tiny: bool, lagranges_timeout: float, out: Path)
         bb = next(d for d in dts if d.model == "ball_beam")
         doc["derive"] = {"models": [asdict(d) for d in dts], "lagranges": asdict(peer),
                          "engine_vs_lagranges": bb.engine_s / peer.total_s,
+                         # like for like: both in-process, imports and model set-up excluded
+                         "engine_vs_lagranges_in_process": (bb.engine_s / peer.phases["total_s"]
+                                                            if peer.finished else None),
                          "lagranges_lower_bound": not peer.finished}
         ratios["derive_vs_lagranges"] = bb.cli_s / peer.total_s
         with tempfile.TemporaryDirectory() as tmp:
@@ -208,6 +211,10 @@ def table(doc: dict[str, Any]) -> str:
         lg = dv["lagranges"]
         bound = " (timeout: lower bound)" if dv["lagranges_lower_bound"] else ""
         lines.append(f"| LagrangesMethod ball–beam to explicit ODE, whole process{bound} | {lg['total_s']:.2f} |")
+        if lg["finished"]:
+            ph = lg["phases"]
+            lines.append(f"| LagrangesMethod in-process: set-up / form_lagranges_equations / LUsolve | "
+                         f"{ph['setup_s']:.2f} / {ph['form_s']:.2f} / {ph['solve_s']:.2f} |")
         g = doc["generation"]
         lines.append(f"| `python -m codegen ball_beam` / C build (make all) | {g['codegen_s']:.2f} / "
                      f"{g['c_build_s']:.2f} |")
