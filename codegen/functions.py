@@ -79,8 +79,11 @@ def render(fn: CFunction, *, macro_prefix: str, real_t: str) -> str:
     printer = RealCPrinter(names=names, macro_prefix=macro_prefix)
     body = print_body(fn.program, printer, real_t=real_t)
     unused = [a for a in (_arg_name(x) for x in fn.args) if not re.search(rf"\b{a}\b", body)]
-    if unused:
-        body = "\n".join(f"  (void){a};" for a in unused) + "\n" + body
+    if unused:  # after the declarations of the temporaries, so that the body stays C89 (no mixed declarations)
+        lines = body.split("\n")
+        at = max((i + 1 for i, line in enumerate(lines) if line.startswith("  const ")), default=0)
+        lines[at:at] = [f"  (void){a};" for a in unused]
+        body = "\n".join(lines)
     doc = "\n".join(f" * {line}".rstrip() for line in fn.doc.splitlines())
     return f"/*\n{doc}\n */\n{fn.signature()}\n{{\n{body}\n}}\n"
 

@@ -1,5 +1,6 @@
 """The generated C compiles warning-free: gcc and clang, -O0 and -O2, double, float (with -Wdouble-promotion
--Wconversion) and the mixed build of a firmware image (double plant, float controller); CMake builds it too."""
+-Wconversion), the mixed build of a firmware image (double plant, float controller) and, in double, ISO C90;
+CMake builds it too."""
 
 from __future__ import annotations
 
@@ -38,6 +39,18 @@ def test_float_controller_with_double_plant(cc: str, src: testing.Sources, tmp_p
                     tmp_path / "mixed", cc=cc, flags=(*STRICT, *FLOAT_STRICT, "-O2"),
                     extra=("-DBALL_BEAM_CTRL_FLOAT",))
     out = subprocess.run([str(exe), "full", "46", "continuous", "-", "1"], capture_output=True, text=True, check=True)
+    assert '"status": "ok"' in out.stdout
+
+
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+def test_double_build_is_c89_clean(cc: str, src: testing.Sources, tmp_path: Path) -> None:
+    """The double build is also ISO C90 (no mixed declarations, no C99 library calls); the float build needs C99's
+    sinf/cosf."""
+    if not have_compiler(cc):
+        pytest.skip(f"{cc} is not installed; `make build` installs clang with apt-get (needs root)")
+    exe = compile_c([src.folder / f for f in ("ball_beam_plant.c", "ball_beam_ctrl.c", "ball_beam_sim.c")],
+                    tmp_path / "c89", cc=cc, flags=("-std=c89", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2"))
+    out = subprocess.run([str(exe), "reduced", "46", "Ts0.02", "-", "1"], capture_output=True, text=True, check=True)
     assert '"status": "ok"' in out.stdout
 
 

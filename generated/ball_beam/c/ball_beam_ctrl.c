@@ -142,9 +142,9 @@ static void ball_beam_ctrl_ref_trig(const ball_beam_ctrl_config_t *cfg, ball_bea
  */
 static void ball_beam_ctrl_step46_sc(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t sc[2], const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3], ball_beam_ctrl_real_t wdot[3])
 {
-  (void)t;
   const ball_beam_ctrl_real_t t0 = x[2] + cfg->ref_amplitude*sc[1];
   const ball_beam_ctrl_real_t t1 = x[6] - BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_amplitude*cfg->ref_frequency*sc[0];
+  (void)t;
   u[0] = cfg->u_g[0] - (((cfg->K_F[0][0]*x[0] + cfg->K_F[0][1]*x[1] + cfg->K_F[0][2]*t0) + (cfg->K_F[0][3]*x[3] + cfg->K_F[0][4]*x[4] + cfg->K_F[0][5]*x[5])) + ((cfg->K_F[0][6]*t1 + cfg->K_F[0][7]*x[7] + cfg->K_I[0][0]*w[0]) + (cfg->K_I[0][1]*w[1] + cfg->K_I[0][2]*w[2])));
   u[1] = cfg->u_g[1] - (((cfg->K_F[1][0]*x[0] + cfg->K_F[1][1]*x[1] + cfg->K_F[1][2]*t0) + (cfg->K_F[1][3]*x[3] + cfg->K_F[1][4]*x[4] + cfg->K_F[1][5]*x[5])) + ((cfg->K_F[1][6]*t1 + cfg->K_F[1][7]*x[7] + cfg->K_I[1][0]*w[0]) + (cfg->K_I[1][1]*w[1] + cfg->K_I[1][2]*w[2])));
   u[2] = cfg->u_g[2] - (((cfg->K_F[2][0]*x[0] + cfg->K_F[2][1]*x[1] + cfg->K_F[2][2]*t0) + (cfg->K_F[2][3]*x[3] + cfg->K_F[2][4]*x[4] + cfg->K_F[2][5]*x[5])) + ((cfg->K_F[2][6]*t1 + cfg->K_F[2][7]*x[7] + cfg->K_I[2][0]*w[0]) + (cfg->K_I[2][1]*w[1] + cfg->K_I[2][2]*w[2])));

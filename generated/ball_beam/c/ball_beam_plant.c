@@ -237,11 +237,11 @@ void ball_beam_full_dynamics(const ball_beam_params_t *p, const ball_beam_baumga
  */
 void ball_beam_full_to_reduced(const ball_beam_params_t *p, const ball_beam_real_t z[12], ball_beam_real_t x[8])
 {
-  (void)p;
   const ball_beam_real_t t0 = BALL_BEAM_COS(z[2]);
   const ball_beam_real_t t1 = -z[0] + z[3];
   const ball_beam_real_t t2 = BALL_BEAM_SIN(z[2]);
   const ball_beam_real_t t3 = -z[1] + z[4];
+  (void)p;
   x[0] = z[3];
   x[1] = z[4];
   x[2] = t0*t1 + t2*t3;
@@ -286,9 +286,9 @@ void ball_beam_full_residuals(const ball_beam_params_t *p, const ball_beam_real_
  */
 void ball_beam_force_in_contact_F(const ball_beam_params_t *p, const ball_beam_real_t z[12], const ball_beam_real_t lambda[2], ball_beam_real_t f[2])
 {
-  (void)p;
   const ball_beam_real_t t0 = BALL_BEAM_COS(z[2]);
   const ball_beam_real_t t1 = BALL_BEAM_SIN(z[2]);
+  (void)p;
   f[0] = lambda[0]*t0 + lambda[1]*t1;
   f[1] = -lambda[0]*t1 + lambda[1]*t0;
 }
