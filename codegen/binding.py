@@ -89,6 +89,14 @@ class Library:
         self._fn("params_update_cache")(ct.byref(p))
         return p
 
+    def update_cache(self, p: Any) -> None:
+        """``<model>_params_update_cache``."""
+        self._fn("params_update_cache")(ct.byref(p))
+
+    def cache_stale(self, p: Any) -> int:
+        """``<model>_params_cache_stale``: cache entries that disagree with the other fields."""
+        return int(self._fn("params_cache_stale")(ct.byref(p)))
+
     def update_derived(self, p: Any) -> None:
         """``<model>_params_update_derived``."""
         self._fn("params_update_derived")(ct.byref(p))

@@ -117,12 +117,13 @@ def generate(inp: Inputs) -> dict[str, str]:
         derived_names=", ".join(derived_names) or "none", baumgarte_doc=repr(spec.baumgarte_per_step),
         NCACHE=max(ncache, 1), ncache_doc=f"{ncache} parameter-only subexpressions: {p}_params_update_cache",
         baumgarte_tau=f"{1 / spec.baumgarte_per_step:g}",
-        prototypes="\n".join(prototype(f) for f in fns),
+        prototypes="\n".join(prototype(f) for f in fns if not f.static),
     )
     files[f"{p}_plant.c"] = template("plant.c.in").substitute(
         common, provenance=prov("codegen.plant", "plant.c.in"), param_defaults=defaults, param_derived=derived,
         baumgarte_c=real_literal(spec.baumgarte_per_step),
         functions="\n".join(render(f, macro_prefix=c.macro, real_t=c.real) for f in fns),
+        NCACHE=max(ncache, 1), NCACHE_USED=ncache,
     )
 
     cfns: list[CFunction] = [controller.reference(m, spec, c), controller.output_map(m, c)]

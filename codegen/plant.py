@@ -275,24 +275,28 @@ def hoisted(fn: CFunction, inv: Invariants) -> CFunction:
 
 
 def cache_function(model: ModelArtefact, inv: Invariants, c: CNames) -> CFunction:
-    """``<p>_params_update_cache``: every hoisted constant from the current parameters, in order."""
+    """``<p>_params_cache_values``: every hoisted constant from the current parameters, in order, into ``k``.
+
+    The template's ``<p>_params_update_cache`` copies them into ``p->cache``; ``<p>_params_cache_stale`` compares.
+    """
     names = Names().fields("p", model.parameter_symbols)
     for i, (k, _) in enumerate(inv.constants):
-        names.scalar(k, f"p->cache[{i}]")
+        names.scalar(k, f"k[{i}]")
     n = len(inv.constants)
     return CFunction(
-        name=f"{c.prefix}_params_update_cache", args=(f"{c.params} *p",), names=names.table(),
-        doc=f"Refill p->cache, the {n} parameter-only subexpressions the plant functions read instead of\n"
-            "recomputing them at every call (1/(m_F + m_O) and the like). Call it after setting a field of p.",
-        program=inv.program(lambda i: f"p->cache[{i}]"),
+        name=f"{c.prefix}_params_cache_values", args=(f"const {c.params} *p", f"{c.real} k[{max(n, 1)}]"),
+        names=names.table(), static=True,
+        doc=f"The {n} parameter-only subexpressions the plant functions read from p->cache (1/(m_F + m_O) and the\n"
+            "like), computed from the other fields of p.",
+        program=inv.program(lambda i: f"k[{i}]"),
     )
 
 
 def plant_program(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> tuple[list[CFunction], Invariants]:
     """Every printed plant function, in the order they appear in the C file, with the cache they share.
 
-    The first function is ``<p>_params_update_cache``; the others read their parameter-only subexpressions
-    from the cache it fills.
+    The first function is ``<p>_params_cache_values`` (static; the template's ``<p>_params_update_cache`` stores
+    its values in ``p->cache``); the others read their parameter-only subexpressions from that cache.
     """
     check_spec(model, spec)
     clash = sorted(s.name for s in model.parameter_symbols if s.name.startswith(CACHE_STEM))

@@ -57,7 +57,7 @@ def test_emitted_reduced_rhs_has_no_parameter_only_division() -> None:
     body = text[text.index("void ball_beam_reduced_rhs("):]
     body = body[:body.index("\n}\n")]
     assert count_ops(body, literal_macro="BALL_BEAM_R").div == 1  # the α_F-dependent pivot of M_c only
-    assert fns[0].name == "ball_beam_params_update_cache" and len(inv.constants) > 0
+    assert fns[0].name == "ball_beam_params_cache_values" and len(inv.constants) > 0
     assert f"cache[{max(len(inv.constants), 1)}]" in (ROOT / "generated" / "ball_beam" / "c" /
                                                       "ball_beam_plant.h").read_text(encoding="utf-8")
 

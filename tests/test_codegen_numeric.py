@@ -131,6 +131,20 @@ def test_reduced_state_satisfies_the_constraints(setup: dict[str, Any]) -> None:
         assert np.abs(res).max() < 1e-13 * (1 + np.abs(S["x"][:, i]).max()), f"state {i}: residuals {res}"
 
 
+@pytest.mark.parametrize("fl", [False, True], ids=["double", "float"])
+def test_a_stale_parameter_cache_is_detected(setup: dict[str, Any], fl: bool) -> None:
+    lib = setup["libs"][fl]
+    p = lib.params()
+    assert lib.cache_stale(p) == 0
+    x, u = setup["states"]["x"][:, 0], setup["states"]["u"][:, 0]
+    p.m_O = p.m_O * 1.5  # set directly: the plant functions would still read the old cache
+    assert lib.cache_stale(p) > 0
+    lib.update_cache(p)
+    assert lib.cache_stale(p) == 0
+    fresh = lib.params({"m_O": float(p.m_O)})  # params() refills the cache itself
+    np.testing.assert_array_equal(lib.reduced_rhs(p, x, u), lib.reduced_rhs(fresh, x, u))
+
+
 def test_params_update_derived(setup: dict[str, Any]) -> None:
     lib = setup["libs"][False]
     p = lib.params({"m_F": 2.0, "l_F": 1.0, "m_O": 0.3, "r_O": 0.1})

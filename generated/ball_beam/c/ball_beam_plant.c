@@ -36,39 +36,39 @@ void ball_beam_baumgarte_for_step(ball_beam_real_t h, ball_beam_baumgarte_t *bg)
 }
 
 /*
- * Refill p->cache, the 28 parameter-only subexpressions the plant functions read instead of
- * recomputing them at every call (1/(m_F + m_O) and the like). Call it after setting a field of p.
+ * The 28 parameter-only subexpressions the plant functions read from p->cache (1/(m_F + m_O) and the
+ * like), computed from the other fields of p.
  */
-void ball_beam_params_update_cache(ball_beam_params_t *p)
+static void ball_beam_params_cache_values(const ball_beam_params_t *p, ball_beam_real_t k[28])
 {
-  p->cache[0] = p->m_F + p->m_O;
-  p->cache[1] = -p->cache[0]*p->g;
-  p->cache[2] = BALL_BEAM_R(1.0)/p->cache[0];
-  p->cache[3] = (p->m_F*p->r_O*p->r_O + p->m_O*p->r_O*p->r_O)/(p->J_O*p->m_F + p->J_O*p->m_O + p->m_F*p->m_O*p->r_O*p->r_O);
-  p->cache[4] = p->m_F*p->m_O;
-  p->cache[5] = p->J_F*p->m_F + p->J_F*p->m_O;
-  p->cache[6] = BALL_BEAM_R(1.0)/p->r_O;
-  p->cache[7] = p->alpha_F0*p->cache[6] - p->alpha_O0;
-  p->cache[8] = p->r_O*p->r_O;
-  p->cache[9] = p->cache[8]*p->m_F;
-  p->cache[10] = p->cache[8]*p->m_O;
-  p->cache[11] = p->m_F*p->r_O*p->r_O*p->r_O;
-  p->cache[12] = BALL_BEAM_R(2.0)*p->g;
-  p->cache[13] = p->m_F*p->r_O*p->r_O*p->r_O*p->r_O;
-  p->cache[14] = -p->J_O*p->r_O;
-  p->cache[15] = BALL_BEAM_R(0.5)*BALL_BEAM_R(1.0)/p->cache[8];
-  p->cache[16] = -p->alpha_F0*p->cache[6] + p->alpha_O0;
-  p->cache[17] = BALL_BEAM_R(1.0)/p->m_F;
-  p->cache[18] = BALL_BEAM_R(1.0)/p->J_F;
-  p->cache[19] = BALL_BEAM_R(1.0)/p->m_O;
-  p->cache[20] = BALL_BEAM_R(1.0)/p->J_O;
-  p->cache[21] = -p->g*p->m_F;
-  p->cache[22] = -p->cache[19]*p->g*p->m_O;
-  p->cache[23] = p->cache[17] + p->cache[19];
-  p->cache[24] = BALL_BEAM_R(0.5)*p->m_F;
-  p->cache[25] = BALL_BEAM_R(0.5)*p->m_O;
-  p->cache[26] = p->g*p->m_F;
-  p->cache[27] = p->g*p->m_O;
+  k[0] = p->m_F + p->m_O;
+  k[1] = -k[0]*p->g;
+  k[2] = BALL_BEAM_R(1.0)/k[0];
+  k[3] = (p->m_F*p->r_O*p->r_O + p->m_O*p->r_O*p->r_O)/(p->J_O*p->m_F + p->J_O*p->m_O + p->m_F*p->m_O*p->r_O*p->r_O);
+  k[4] = p->m_F*p->m_O;
+  k[5] = p->J_F*p->m_F + p->J_F*p->m_O;
+  k[6] = BALL_BEAM_R(1.0)/p->r_O;
+  k[7] = p->alpha_F0*k[6] - p->alpha_O0;
+  k[8] = p->r_O*p->r_O;
+  k[9] = k[8]*p->m_F;
+  k[10] = k[8]*p->m_O;
+  k[11] = p->m_F*p->r_O*p->r_O*p->r_O;
+  k[12] = BALL_BEAM_R(2.0)*p->g;
+  k[13] = p->m_F*p->r_O*p->r_O*p->r_O*p->r_O;
+  k[14] = -p->J_O*p->r_O;
+  k[15] = BALL_BEAM_R(0.5)*BALL_BEAM_R(1.0)/k[8];
+  k[16] = -p->alpha_F0*k[6] + p->alpha_O0;
+  k[17] = BALL_BEAM_R(1.0)/p->m_F;
+  k[18] = BALL_BEAM_R(1.0)/p->J_F;
+  k[19] = BALL_BEAM_R(1.0)/p->m_O;
+  k[20] = BALL_BEAM_R(1.0)/p->J_O;
+  k[21] = -p->g*p->m_F;
+  k[22] = -k[19]*p->g*p->m_O;
+  k[23] = k[17] + k[19];
+  k[24] = BALL_BEAM_R(0.5)*p->m_F;
+  k[25] = BALL_BEAM_R(0.5)*p->m_O;
+  k[26] = p->g*p->m_F;
+  k[27] = p->g*p->m_O;
 }
 
 /*
@@ -291,6 +291,29 @@ void ball_beam_force_in_contact_F(const ball_beam_params_t *p, const ball_beam_r
   (void)p;
   f[0] = lambda[0]*t0 + lambda[1]*t1;
   f[1] = -lambda[0]*t1 + lambda[1]*t0;
+}
+
+void ball_beam_params_update_cache(ball_beam_params_t *p)
+{
+  ball_beam_real_t k[28];
+  int i;
+  ball_beam_params_cache_values(p, k);
+  for (i = 0; i < 28; ++i) {
+    p->cache[i] = k[i];
+  }
+}
+
+int ball_beam_params_cache_stale(const ball_beam_params_t *p)
+{
+  ball_beam_real_t k[28];
+  int i, n = 0;
+  ball_beam_params_cache_values(p, k);
+  for (i = 0; i < 28; ++i) {
+    if (!(BALL_BEAM_FABS(k[i] - p->cache[i]) <= BALL_BEAM_R(4.0) * BALL_BEAM_EPS * BALL_BEAM_FABS(k[i]))) {
+      ++n;
+    }
+  }
+  return n;
 }
 
 void ball_beam_full_rhs(const ball_beam_params_t *p, const ball_beam_baumgarte_t *bg, const ball_beam_real_t z[12],

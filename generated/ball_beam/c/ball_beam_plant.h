@@ -48,6 +48,13 @@ typedef struct {
 /* The model's parameter values. */
 void ball_beam_params_default(ball_beam_params_t *p);
 
+/* Refill p->cache from the other fields (after setting a field of p directly). */
+void ball_beam_params_update_cache(ball_beam_params_t *p);
+
+/* The number of cache entries that differ from their recomputation by more than 4 ulps: 0 unless a field of p
+ * was changed without ball_beam_params_update_cache (a check for debug builds and tests). */
+int ball_beam_params_cache_stale(const ball_beam_params_t *p);
+
 /* Recompute the parameters defined by others (J_F, J_O) after changing those, then the cache. */
 void ball_beam_params_update_derived(ball_beam_params_t *p);
 
@@ -55,12 +62,6 @@ void ball_beam_params_update_derived(ball_beam_params_t *p);
  * constraint error with time constant 10 h: fast against the closed loop, alpha h = 0.1 well inside
  * RK4's stability interval). */
 void ball_beam_baumgarte_for_step(ball_beam_real_t h, ball_beam_baumgarte_t *bg);
-
-/*
- * Refill p->cache, the 28 parameter-only subexpressions the plant functions read instead of
- * recomputing them at every call (1/(m_F + m_O) and the like). Call it after setting a field of p.
- */
-void ball_beam_params_update_cache(ball_beam_params_t *p);
 
 /*
  * Reduced model (seed 001 eq. 30), x = [x_c; x_c'], xdot = [x_c'; x_c''].

@@ -9,12 +9,14 @@
 #ifndef BALL_BEAM_REAL_H
 #define BALL_BEAM_REAL_H
 
+#include <float.h>
 #include <math.h>
 
 /* The plant's real type: double, or float when BALL_BEAM_FLOAT or BALL_BEAM_PLANT_FLOAT is defined. */
 #if defined(BALL_BEAM_FLOAT) || defined(BALL_BEAM_PLANT_FLOAT)
 typedef float ball_beam_real_t;
 #define BALL_BEAM_R(x) x##f
+#define BALL_BEAM_EPS FLT_EPSILON
 #define BALL_BEAM_ACOS acosf
 #define BALL_BEAM_ASIN asinf
 #define BALL_BEAM_ATAN atanf
@@ -33,6 +35,7 @@ typedef float ball_beam_real_t;
 #else
 typedef double ball_beam_real_t;
 #define BALL_BEAM_R(x) x
+#define BALL_BEAM_EPS DBL_EPSILON
 #define BALL_BEAM_ACOS acos
 #define BALL_BEAM_ASIN asin
 #define BALL_BEAM_ATAN atan
