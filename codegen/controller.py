@@ -1,8 +1,10 @@
 """The LQ servo controller of seed 001 §3.4 and §4: reference, outputs and the gain tables of design.json.
 
-The law itself (eq. 44: u = −K_F x − K_I w + u_g; eq. 46: u = −K_F (x − x_d) − K_I w + u_g, with the K_I that
-the printed eq. 46 drops) is a short loop in the template over runtime gains; what is printed here is the
-reference x_d(t) = [r(t); ṙ(t)] of §4.1 and the outputs y(x) of eq. 38, in the controller's real type.
+Law 44 (u = −K_F x − K_I w + u_g) is a short loop in the template over runtime gains. Printed here, in the
+controller's real type: the reference x_d(t) = [r(t); ṙ(t)] of §4.1, the outputs y(x) of eq. 38, and law 46
+(u = −K_F (x − x_d) − K_I w + u_g, with the K_I that the printed eq. 46 drops) with the integrand r − y of eq. 39
+as straight-line code over the runtime gains, whose reference sines and cosines are inputs (:class:`ReferenceTrig`)
+so that the stateful step can advance them instead of calling sin and cos (ctrl.c.in).
 """
 
 from __future__ import annotations

@@ -172,7 +172,8 @@ def table(doc: dict[str, Any]) -> str:
              f"{doc['versions']['casadi']}, NumPy {doc['versions']['numpy']}, SciPy {doc['versions']['scipy']}; "
              f"{doc['machine']['cpu']}, nproc {doc['machine']['nproc']}.\n"]
     note = ("\nOps are counted from the C text (NumPy: the lambdified source), by one rule for all (`->` is no "
-            "subtraction); underact's ctrl_step46 is its printed law-46 sample plus the template's w update; its "
+            "subtraction); underact's ctrl_step46 is its printed law-46 sample, the reference's angle and incremental "
+            "sine and cosine, and the template's w update; its "
             "vdp_step is swing_ctrl_step with its callees (RK-Gill, four eq. 18 evaluations, eq. 31), loops counted "
             "per iteration.\n")
     by = {(k["kernel"], k["variant"]): k for k in doc["kernels"]}
