@@ -32,7 +32,8 @@ class Library:
         self.nl = model.matrix("A").rows
         self.ny = len(model.outputs)
         real = self._real
-        ncache = max(self._cache_size(), 1)
+        self.prefix = model.name
+        ncache = max(int(self._fn("params_cache_size")()), 1)  # the compiled library's own layout
         self._Params = type("Params", (ct.Structure,), {"_fields_": [(p.name, real) for p in model.parameters]
                                                          + [("cache", real * ncache)]})
         self._Baum = type("Baumgarte", (ct.Structure,), {"_fields_": [("alpha", real), ("beta", real)]})
@@ -46,17 +47,11 @@ class Library:
         self._State = type("CtrlState", (ct.Structure,), {"_fields_": [
             ("w", real * ny), ("ref_angle", real * nk), ("ref_sin", real * nk), ("ref_cos", real * nk),
             ("ref_age", ct.c_int)]})
-        self.prefix = model.name
 
     def _reference_fields(self) -> list[str]:
         from codegen import models
 
         return [s.name for s, *_ in models.load(self.model).reference_parameters]
-
-    def _cache_size(self) -> int:
-        from codegen import models, plant
-
-        return len(plant.plant_program(self.model, models.load(self.model), plant.CNames(self.model.name))[1].constants)
 
     def _reference_angles(self) -> tuple[Any, ...]:
         from codegen import controller, models

@@ -116,6 +116,10 @@ class ReferenceTrig:
 def reference_trig(model: ModelArtefact, spec: CodegenSpec) -> ReferenceTrig:
     """The time-only trigonometric arguments of the law and the integrand (see :class:`ReferenceTrig`)."""
     _, u, wdot = servo_symbols(model, spec)
+    return _time_only_trig(spec, u, wdot)
+
+
+def _time_only_trig(spec: CodegenSpec, u: sp.Matrix, wdot: sp.Matrix) -> ReferenceTrig:
     t = spec.time
     allowed = {t} | {s for s, *_ in spec.reference_parameters}
     found: set[sp.Expr] = set()
@@ -140,7 +144,7 @@ def servo_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunc
     of x_d(t) that are identically zero and the loop and branch overhead.
     """
     names, u, wdot = servo_symbols(model, spec)
-    trig = reference_trig(model, spec)
+    trig = _time_only_trig(spec, u, wdot)
     u, wdot = trig.substitute(u), trig.substitute(wdot)
     names.array("sc", list(trig.symbols))
     nx, nu, ny = 2 * len(model.x), len(model.u), len(model.outputs)

@@ -25,7 +25,7 @@ from codegen.artefacts import ModelArtefact, load_model
 from codegen.build import compile_c, compiler_version
 from codegen.functions import CFunction, render
 from codegen.plant import CNames
-from codegen.program import count_ops
+from codegen.program import OpCount, count_ops
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -43,11 +43,9 @@ CALLS = 20000
 
 
 @dataclass(frozen=True)
-class Result:
-    """One function through one backend."""
+class Speed:
+    """ns per call (median of the batches, min, max) of one compiled function and its counted operations."""
 
-    function: str
-    backend: str
     ns_median: float
     ns_min: float
     ns_max: float
@@ -60,6 +58,20 @@ class Result:
     def ops(self) -> int:
         """All counted operations."""
         return self.add + self.mul + self.div + self.call
+
+    @staticmethod
+    def fields(median: float | str, lo: float | str, hi: float | str, ops: OpCount) -> dict[str, Any]:
+        """The keyword arguments of these fields from a timing triple (numbers or their text) and an OpCount."""
+        return {"ns_median": float(median), "ns_min": float(lo), "ns_max": float(hi), "add": ops.add,
+                "mul": ops.mul, "div": ops.div, "call": ops.call}
+
+
+@dataclass(frozen=True)
+class Result(Speed):
+    """One function through one backend."""
+
+    function: str
+    backend: str
 
 
 def _struct_info(model: ModelArtefact, c: CNames) -> tuple[dict[str, list[str]], dict[str, int]]:
@@ -171,7 +183,7 @@ def run(model: ModelArtefact, src: Path, work: Path, *, cc: str = "gcc", opt: st
         name, med, lo, hi, _ = line.split()
         base, backend = name.rsplit("_", 1)
         ops = results_ops[(base, backend)]
-        out.append(Result(base, backend, float(med), float(lo), float(hi), ops.add, ops.mul, ops.div, ops.call))
+        out.append(Result(function=base, backend=backend, **Speed.fields(med, lo, hi, ops)))
     return out
 
 

@@ -209,6 +209,8 @@ def table(doc: dict[str, Any]) -> str:
         for m in dv["models"]:
             lines.append(f"| `python -m derive {m['model']}` (whole CLI) / engine alone | {m['cli_s']:.2f} / "
                          f"{m['engine_s']:.2f} |")
+            lines.append(f"| … of which importing derive and SymPy / building the model | {m['import_s']:.2f} / "
+                         f"{m['load_s']:.2f} |")
         lg = dv["lagranges"]
         bound = " (timeout: lower bound)" if dv["lagranges_lower_bound"] else ""
         lines.append(f"| LagrangesMethod ball–beam to explicit ODE, whole process{bound} | {lg['total_s']:.2f} |")

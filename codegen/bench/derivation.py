@@ -51,6 +51,9 @@ class DeriveTime:
     model: str
     cli_s: float
     engine_s: float
+    #: In the engine's own interpreter: importing derive (and SymPy), and building the model declaration.
+    import_s: float
+    load_s: float
 
 
 def derive_time(name: str) -> DeriveTime:
@@ -59,7 +62,7 @@ def derive_time(name: str) -> DeriveTime:
         cli, _ = _wall([sys.executable, "-m", "derive", "--out", tmp, name])
     _, res = _wall([sys.executable, "-c", _ENGINE.format(name=name)])
     doc = json.loads(res.stdout.strip().splitlines()[-1])
-    return DeriveTime(name, cli, float(doc["engine_s"]))
+    return DeriveTime(name, cli, float(doc["engine_s"]), float(doc["import_s"]), float(doc["load_s"]))
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,7 @@ from codegen.controller import integrator_symbols, reference_trig, servo_symbols
 from codegen.errors import CodegenError
 from codegen.functions import CFunction, Names, outputs
 from codegen.plant import CNames
-from codegen.program import OpCount, Program, count_ops, cse_program
+from codegen.program import Invariants, OpCount, Program, count_ops, cse_program
 
 VARIANTS = ("underact", "sympy_cse", "casadi", "casadi_program", "numpy")
 #: Calls per function in the program run under callgrind.
@@ -83,23 +83,11 @@ class Kernel:
 
 
 @dataclass(frozen=True)
-class Timing:
+class Timing(printer_bench.Speed):
     """ns per call of one kernel variant, with its counted operations."""
 
     kernel: str
     variant: str
-    ns_median: float
-    ns_min: float
-    ns_max: float
-    add: int
-    mul: int
-    div: int
-    call: int
-
-    @property
-    def ops(self) -> int:
-        """All counted operations."""
-        return self.add + self.mul + self.div + self.call
 
 
 def _ctrl_fields(nu: int, nx: int, ny: int, ref: Sequence[str]) -> list[str]:
@@ -131,7 +119,7 @@ def layout(model: ModelArtefact, c: CNames) -> Layout:
     nu, nx, ny = len(model.u), 2 * len(model.x), len(model.outputs)
     ref = [s.name for s, *_ in spec.reference_parameters]
     nk = max(reference_trig(model, spec).size, 1)
-    ncache = max(len(plant.plant_program(model, spec, c)[1].constants), 1)
+    ncache = max(len(_plant(model, c)[1].constants), 1)
     return Layout({c.params: [p.name for p in model.parameters] + [f"cache[{i}]" for i in range(ncache)],
                    c.baumgarte: ["alpha", "beta"],
                    f"{c.prefix}_ctrl_config_t": _ctrl_fields(nu, nx, ny, ref),
@@ -140,10 +128,23 @@ def layout(model: ModelArtefact, c: CNames) -> Layout:
                   ints={f"{c.prefix}_ctrl_state_t": "ref_age"})
 
 
+_PLANT: dict[tuple[str, str], tuple[list[CFunction], Invariants]] = {}
+
+
+def _plant(model: ModelArtefact, c: CNames) -> tuple[list[CFunction], Invariants]:
+    """:func:`codegen.plant.plant_program`, computed once per model and process.
+
+    It takes a third of a second, and the layout and two kernels need it.
+    """
+    key = (model.sha256, c.prefix)
+    if key not in _PLANT:
+        _PLANT[key] = plant.plant_program(model, models.load(model), c)
+    return _PLANT[key]
+
+
 def _emitted(model: ModelArtefact, c: CNames, name: str) -> CFunction:
     """The plant function ``name`` as ``make codegen`` prints it (parameter-only subexpressions from the cache)."""
-    fns, _ = plant.plant_program(model, models.load(model), c)
-    return next(f for f in fns if f.name == name)
+    return next(f for f in _plant(model, c)[0] if f.name == name)
 
 
 def reduced_kernel(model: ModelArtefact, c: CNames) -> Kernel:
@@ -610,12 +611,12 @@ def run(built: Built, ks: list[Kernel], model: ModelArtefact, *, repeats: int, n
         name, med, lo, hi, _ = line.split()
         key, v = by_name[name]
         o = built.ops[(key, v)]
-        out.append(Timing(key, v, float(med), float(lo), float(hi), o.add, o.mul, o.div, o.call))
+        out.append(Timing(kernel=key, variant=v, **printer_bench.Speed.fields(med, lo, hi, o)))
     vals = sample_values(model, ks, seed=7)[0]
     for k in ks:
         nmed, nlo, nhi = time_numpy(k, vals, repeats=repeats, number=number)
         o = count_ops(_numpy_source(k))
-        out.append(Timing(k.key, "numpy", nmed, nlo, nhi, o.add, o.mul, o.div, o.call))
+        out.append(Timing(kernel=k.key, variant="numpy", **printer_bench.Speed.fields(nmed, nlo, nhi, o)))
     return out
 
 

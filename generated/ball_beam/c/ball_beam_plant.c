@@ -303,6 +303,11 @@ void ball_beam_params_update_cache(ball_beam_params_t *p)
   }
 }
 
+int ball_beam_params_cache_size(void)
+{
+  return 28;
+}
+
 int ball_beam_params_cache_stale(const ball_beam_params_t *p)
 {
   ball_beam_real_t k[28];

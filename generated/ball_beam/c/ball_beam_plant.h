@@ -51,6 +51,9 @@ void ball_beam_params_default(ball_beam_params_t *p);
 /* Refill p->cache from the other fields (after setting a field of p directly). */
 void ball_beam_params_update_cache(ball_beam_params_t *p);
 
+/* The number of entries of p->cache in use (the array has at least one). */
+int ball_beam_params_cache_size(void);
+
 /* The number of cache entries that differ from their recomputation by more than 4 ulps: 0 unless a field of p
  * was changed without ball_beam_params_update_cache (a check for debug builds and tests). */
 int ball_beam_params_cache_stale(const ball_beam_params_t *p);
