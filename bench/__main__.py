@@ -32,9 +32,8 @@ from codegen.errors import CodegenError
 from codegen.plant import CNames
 from codegen.spec import spec_of
 from derive import golden, registry
-from underact import cli
+from underact import cli, project
 
-ROOT = Path(__file__).resolve().parents[1]
 #: Targets of issue 7 for every model (ratio ≤ target, except the speed-up: ≥); None: reported, no target.
 TARGETS: dict[str, float | None] = {
     "reduced_rhs_vs_sympy_cse": 0.7, "reduced_rhs_vs_casadi": 0.4, "full_dynamics_vs_sympy_cse": None,
@@ -244,11 +243,11 @@ def bench(names: list[str], *, generated: Path, cc: str, opt: str, tiny: bool, l
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and write build/bench/bench.json and bench.md."""
-    ap = cli.parser("bench", prog="python -m bench", description=__doc__,
+    ap = cli.parser("bench", prog="underact bench", description=__doc__,
                     formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("models", nargs="*", help="model names (default: every registered model with generated C)")
-    ap.add_argument("--generated", type=Path, default=ROOT / "generated", help="artefact root (default generated/)")
-    ap.add_argument("--out", type=Path, default=ROOT / "build" / "bench")
+    ap.add_argument("--generated", type=Path, default=None, help="artefact root (default: the project's generated/)")
+    ap.add_argument("--out", type=Path, default=None, help="default: the project's build/bench/")
     ap.add_argument("--cc", default="gcc")
     ap.add_argument("--opt", default="-O2")
     ap.add_argument("--tiny", action="store_true", help="seconds-long configuration (tests)")
@@ -256,10 +255,12 @@ def main(argv: list[str] | None = None) -> int:
                     help="seconds LagrangesMethod may take per model before it is reported as a lower bound "
                          "(default 60)")
     args = ap.parse_args(argv)
+    args.out = args.out or project.build() / "bench"
+    generated = args.generated or project.generated()
 
     def body() -> int:
         args.out.mkdir(parents=True, exist_ok=True)
-        doc = bench(args.models, generated=args.generated.resolve(), cc=args.cc, opt=args.opt, tiny=args.tiny,
+        doc = bench(args.models, generated=generated.resolve(), cc=args.cc, opt=args.opt, tiny=args.tiny,
                     lagranges_timeout=args.lagranges_timeout, out=args.out)
         md = report.markdown(doc)
         golden.write_all_atomic({args.out / "bench.json": json.dumps(doc, indent=2, sort_keys=True, allow_nan=False)

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from codegen.build import BuildConfig, make
+from underact import project
 
-ROOT = Path(__file__).resolve().parents[1]
 STAGES = ("derive", "synth", "codegen", "build", "sim")
 
 _ENGINE = """
@@ -44,7 +44,7 @@ def _env() -> dict[str, str]:
 
 def _wall(cmd: list[str], *, timeout: float | None = None) -> tuple[float, subprocess.CompletedProcess[str]]:
     t0 = time.perf_counter()
-    res = subprocess.run(cmd, cwd=ROOT, env=_env(), capture_output=True, text=True, check=False, timeout=timeout)
+    res = subprocess.run(cmd, cwd=project.root(), env=_env(), capture_output=True, text=True, check=False, timeout=timeout)
     if res.returncode != 0:
         tail = (res.stderr or res.stdout).strip().splitlines()[-1:] or ["no output"]
         raise RuntimeError(f"{' '.join(cmd[1:])} failed ({res.returncode}): {tail[0]}")

@@ -28,8 +28,7 @@ from codegen.functions import CFunction, render
 from codegen.plant import CNames
 from codegen.program import OpCount, count_ops
 from codegen.spec import spec_of
-
-ROOT = Path(__file__).resolve().parent.parent
+from underact import project
 
 #: The backend ``make codegen`` prints with, chosen by this benchmark (gcc 12.2 -O2, shared noisy machine, two
 #: runs, functions interleaved batch by batch), on the first constrained model of the registry. SymPy printer /
@@ -210,15 +209,16 @@ def main(argv: list[str] | None = None) -> int:
     """Run the comparison for a model and write the report."""
     ap = argparse.ArgumentParser(prog="python -m bench.printer_bench", description=__doc__)
     ap.add_argument("model")
-    ap.add_argument("--generated", type=Path, default=ROOT / "generated", help="artefact root (default generated/)")
+    ap.add_argument("--generated", type=Path, default=None, help="artefact root (default: the project's generated/)")
     ap.add_argument("--src", type=Path, default=None, help="generated C folder (default <generated>/<model>/c)")
     ap.add_argument("--out", type=Path, default=None, help="default build/<model>")
     ap.add_argument("--cc", default="gcc")
     ap.add_argument("--opt", default="-O2")
     args = ap.parse_args(argv)
-    model = load_model(args.generated / args.model / "model.json")
-    out = args.out or ROOT / "build" / args.model
-    results = run(model, args.src or args.generated / args.model / "c", out / "printer_bench", cc=args.cc,
+    generated = args.generated or project.generated()
+    model = load_model(generated / args.model / "model.json")
+    out = args.out or project.build() / args.model
+    results = run(model, args.src or generated / args.model / "c", out / "printer_bench", cc=args.cc,
                   opt=args.opt)
     doc, md = report(results, cc=args.cc, opt=args.opt)
     (out / "printer_comparison.json").write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n", encoding="utf-8")

@@ -1,4 +1,6 @@
-"""``python -m codegen [--check] [--out DIR] MODEL…``: generated/<model>/c/ from model.json and design.json.
+"""``underact codegen [--check] [--out DIR] MODEL…``: generated/<model>/c/ from model.json and design.json.
+
+Default artefact root: the project's ``generated/`` (:mod:`underact.project`).
 
 Every model's artefacts are read and checked and its files generated before anything is written; a refusal is one
 line (``error: codegen: <cause>; <fix>``, exit 2), ``--debug`` shows the traceback. ``--check`` exits 1 when a
@@ -11,16 +13,14 @@ import sys
 from pathlib import Path
 
 from codegen import emit
-from underact import cli
-
-ROOT = Path(__file__).resolve().parent.parent
+from underact import cli, project
 
 
 def main(argv: list[str] | None = None) -> int:
     """Generate (or, with --check, regenerate and diff) the C sources of each model."""
-    ap = cli.parser("codegen", prog="python -m codegen", description=__doc__)
+    ap = cli.parser("codegen", prog="underact codegen", description=__doc__)
     ap.add_argument("models", nargs="+", help="model names (folders under the artefact root)")
-    ap.add_argument("--root", type=Path, default=ROOT / "generated", help="artefact root (default generated/)")
+    ap.add_argument("--root", type=Path, default=None, help="artefact root (default: the project's generated/)")
     ap.add_argument("--design", type=Path, default=None, help="design.json to use instead of <root>/<model>/")
     ap.add_argument("--out", type=Path, default=None, help="write here instead of <root>/<model>/c/")
     ap.add_argument("--check", action="store_true", help="regenerate in memory and diff against the files on disk")
@@ -28,11 +28,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.out is not None and len(args.models) > 1:
         ap.error("--out takes one model")
 
+    root = args.root or project.generated()
+
     def body() -> int:
         generated: list[tuple[str, dict[str, str], Path]] = []
         for name in args.models:  # all of them read, checked and generated before the first is written
-            folder = args.root / name
-            inp = emit.read_inputs(folder / "model.json", args.design or folder / "design.json", root=ROOT)
+            folder = root / name
+            inp = emit.read_inputs(folder / "model.json", args.design or folder / "design.json",
+                                   root=project.root())
             generated.append((name, emit.generate(inp), args.out or folder / "c"))
         status = 0
         for name, files, out in generated:
@@ -40,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
                 diffs = emit.compare(files, out)
                 if diffs:
                     sys.stdout.write("".join(diffs))
-                    print(f"codegen {name}: {out} differs from a fresh generation; run `make codegen` to update it",
+                    print(f"codegen {name}: {out} differs from a fresh generation; run `underact codegen {name}` to update it",
                           file=sys.stderr)
                     status = 1
                 else:

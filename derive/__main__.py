@@ -1,4 +1,6 @@
-"""``python -m derive``: regenerate generated/<model>/model.json and equations.md, or check them.
+"""``underact derive [MODEL…]``: regenerate generated/<model>/model.json and equations.md, or check them.
+
+Default folder: the project's ``generated/`` (:mod:`underact.project`); default models: all of them.
 
 A bad model is refused before anything is written, in one line (``error: derive: <cause>; <fix>``, exit 2);
 ``--debug`` shows the traceback. Exit codes: :mod:`underact.cli`.
@@ -14,7 +16,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from underact import cli
+from underact import cli, fmt, project
 
 if TYPE_CHECKING:
     from derive.model import MechanicalModel
@@ -62,7 +64,7 @@ def check(names: list[str], committed: Path) -> int:
         for name in names:
             write_model(name, Path(tmp))
         rel = [f"{name}/{f}" for name in names for f in ("model.json", "equations.md")]
-        return golden.diff_against(committed, Path(tmp), rel, command="make derive")
+        return golden.diff_against(committed, Path(tmp), rel, command="underact derive")
 
 
 def _reexec(argv: list[str] | None) -> int:
@@ -87,10 +89,11 @@ def main(argv: list[str] | None = None) -> int:
         return _reexec(argv)
     from derive import registry
 
-    ap = cli.parser("derive", prog="python -m derive", description=__doc__)
-    ap.add_argument("models", nargs="*", help=f"models to derive (default: all of {registry.available()})")
-    g = ap.add_mutually_exclusive_group(required=True)
-    g.add_argument("--out", type=Path, help="write generated/<model>/ under this folder")
+    ap = cli.parser("derive", prog="underact derive", description=__doc__)
+    ap.add_argument("models", nargs="*", help=f"models to derive (default: all of {', '.join(registry.available())})")
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--out", type=Path, default=None,
+                   help="write <out>/<model>/ (default: the project's generated/)")
     g.add_argument("--check", type=Path, help="compare a fresh derivation with this folder")
     args = ap.parse_args(argv)
 
@@ -98,9 +101,10 @@ def main(argv: list[str] | None = None) -> int:
         names = args.models or registry.available()
         if args.check is not None:
             return check(names, args.check)
+        out = args.out or project.generated()
         for name in names:
-            seconds = write_model(name, args.out)
-            print(f"derive {name}: {seconds:.1f} s -> {args.out / name}/model.json, equations.md")
+            seconds = write_model(name, out)
+            print(f"derive {name}: {fmt.seconds(seconds)} -> {out / name}/model.json, equations.md")
         return 0
 
     return cli.run("derive", body, debug=args.debug)

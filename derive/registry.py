@@ -1,8 +1,9 @@
 """Model discovery: every module or package ``derive/models/<name>`` with a ``model()`` is a model.
 
 A model is one file, ``derive/models/<name>.py``, or a small package ``derive/models/<name>/`` whose
-``__init__.py`` defines ``model()``. Folders named in the environment variable ``UNDERACT_MODEL_PATH``
-(separated by ``os.pathsep``) are searched too, the same way: a user's models need not live in this repository.
+``__init__.py`` defines ``model()``. The project's ``models/`` folder and the folders named in the environment
+variable ``UNDERACT_MODEL_PATH`` (separated by ``os.pathsep``) are searched too, the same way
+(:func:`underact.project.model_folders`): a user's models need not live in this repository.
 Optional, with the model: an ``audit`` submodule (or a function ``audit`` in the
 model file) with ``entries(model)`` returning the paper's printed equations to check (``PaperEquation``), and
 plug-ins the later stages call when present (:data:`HOOKS`), looked up in the model module and then in its
@@ -14,7 +15,6 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import importlib.util
-import os
 import pkgutil
 import sys
 from collections.abc import Callable
@@ -25,6 +25,7 @@ from typing import Any
 import derive.models
 from derive.errors import ModelError
 from derive.model import MechanicalModel
+from underact import project
 
 #: Plug-ins a model may provide, by name, with what calls them:
 #: ``sim_metrics(run: str, columns: dict[str, ndarray], status: dict, parameters: dict[str, float]) -> dict``
@@ -45,14 +46,15 @@ HOOKS = ("sim_metrics", "sim_figures", "design_studies", "design_studies_markdow
 USER_PACKAGE = "underact_user_models"
 
 
-def _builtin() -> list[str]:
+def builtin() -> list[str]:
+    """Names of the shipped examples (``derive/models``), sorted."""
     return sorted(m.name for m in pkgutil.iter_modules(derive.models.__path__) if not m.name.startswith("_"))
 
 
 def _user() -> dict[str, Path]:
-    """name → source file of the models in the UNDERACT_MODEL_PATH folders."""
+    """name → source file of the user's models (the project's models/, then the UNDERACT_MODEL_PATH folders)."""
     found: dict[str, Path] = {}
-    for folder in filter(None, os.environ.get("UNDERACT_MODEL_PATH", "").split(os.pathsep)):
+    for folder in project.model_folders():
         for m in pkgutil.iter_modules([folder]):
             if m.name.startswith("_"):
                 continue
@@ -62,17 +64,18 @@ def _user() -> dict[str, Path]:
 
 
 def available() -> list[str]:
-    """Names of all models (the shipped ones and those of UNDERACT_MODEL_PATH), sorted."""
-    return sorted(set(_builtin()) | set(_user()))
+    """Names of all models (the shipped ones and the user's), sorted."""
+    return sorted(set(builtin()) | set(_user()))
 
 
 def _require(name: str) -> None:
     if name not in available():
-        raise ModelError(f"no model {name!r} under derive/models/ or UNDERACT_MODEL_PATH (available: "
-                         f"{', '.join(available())}); write derive/models/{name}.py with a function model()")
-    clash = name in _builtin() and name in _user()
+        raise ModelError(f"no model {name!r} under derive/models/, {project.models_dir()}/ or UNDERACT_MODEL_PATH "
+                         f"(available: {', '.join(available())}); write {project.models_dir() / name}.py with a "
+                         "function model()")
+    clash = name in builtin() and name in _user()
     if clash:
-        raise ModelError(f"model {name!r} is both a shipped example and in UNDERACT_MODEL_PATH ({_user()[name]}); "
+        raise ModelError(f"model {name!r} is both a shipped example and a user model ({_user()[name]}); "
                          "rename yours")
     from derive.spec_check import check_name
 

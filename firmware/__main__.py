@@ -1,4 +1,4 @@
-"""``python -m firmware [MODEL…]``: build the firmware images, run them under QEMU against the host, report.
+"""``underact firmware [MODEL…]``: build the firmware images, run them under QEMU against the host, report.
 
 Default: every model with generated C (``generated/<model>/c``, :func:`firmware.targets.discover`). Per model:
 record the first scenario on the host, replay it through every law's images (float32 and double), derive the
@@ -6,7 +6,7 @@ error bounds (:mod:`firmware.bounds`), and run the closed loop on the target. A 
 recording recipe yet, or whose artefacts cannot give a target, is reported as skipped, with the reason; one
 that fails (a compile error, a run under QEMU that faults) as failed, with the others' results beside it.
 Installs the cross toolchain and QEMU with apt-get when they are absent (unless ``--no-install``); writes the
-images and ``report.json`` to ``build/firmware/`` and prints the report. Exits non-zero when an image or a
+images and ``report.json`` to the project's ``build/firmware/`` (:mod:`underact.project`) and prints the report. Exits non-zero when an image or a
 closed loop disagrees with the host beyond the tolerances of :mod:`firmware.report`, a model fails, or a model
 named on the command line is skipped.
 """
@@ -24,7 +24,7 @@ from typing import Any
 from codegen.errors import CodegenError
 from codegen.spec import spec_of
 from firmware import closed_loop, harness, kinds, recording, report, targets, toolchain
-from underact import cli
+from underact import cli, project
 
 LAW_SETS = ("all", "primary")
 
@@ -53,10 +53,14 @@ def run_model(fw: targets.ModelFirmware, out: Path, *, laws: str = "all",
     return images, entry
 
 
-def run_all(out: Path, *, generated: Path = targets.ROOT / "generated", models: list[str] | None = None,
+def run_all(out: Path, *, generated: Path | None = None, models: list[str] | None = None,
             laws: str = "all", precisions: tuple[str, ...] = targets.PRECISIONS, with_closed_loop: bool = True,
             jobs: int = 1) -> dict[str, Any]:
-    """Every requested model (default: all with generated C), ``jobs`` models at a time; the report document."""
+    """Every requested model (default: all with generated C), ``jobs`` models at a time; the report document.
+
+    ``generated``: the artefact root (default: the project's ``generated/``).
+    """
+    generated = generated or project.generated()
     names = models if models else targets.discover(generated)
     loaded: dict[str, targets.ModelFirmware] = {}
     skipped: dict[str, str] = {}
@@ -91,12 +95,11 @@ def main(argv: list[str] | None = None) -> int:
     Bad artefacts, a missing tool or a path that cannot be written: one line, exit 2; an image or closed loop that
     disagrees with the host, a failed model, a named model skipped: exit 1 (:mod:`underact.cli`).
     """
-    ap = cli.parser("firmware", prog="python -m firmware", description=__doc__,
+    ap = cli.parser("firmware", prog="underact firmware", description=__doc__,
                     formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("models", nargs="*", help="models (default: every model with generated C)")
-    ap.add_argument("--generated", type=Path, default=targets.ROOT / "generated",
-                    help="artefact root (default generated/)")
-    ap.add_argument("--out", type=Path, default=targets.ROOT / "build" / "firmware")
+    ap.add_argument("--generated", type=Path, default=None, help="artefact root (default: the project's generated/)")
+    ap.add_argument("--out", type=Path, default=None, help="default: the project's build/firmware/")
     ap.add_argument("--laws", choices=LAW_SETS, default="all", help="every law of the kind, or its primary one")
     ap.add_argument("--precision", choices=targets.PRECISIONS, action="append", default=None,
                     help="image precision (repeatable; default both)")
@@ -104,6 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-install", action="store_true", help="fail instead of apt-get installing missing tools")
     ap.add_argument("--no-closed-loop", action="store_true", help="replay only")
     args = ap.parse_args(argv)
+    args.out = args.out or project.build() / "firmware"
 
     def body() -> int:
         t0 = time.perf_counter()

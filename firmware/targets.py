@@ -27,7 +27,6 @@ from codegen.errors import CodegenError
 from derive import registry
 from derive.errors import ModelError
 
-ROOT = Path(__file__).resolve().parent.parent
 PRECISIONS = ("f32", "f64")
 
 

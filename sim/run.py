@@ -1,6 +1,7 @@
-"""``python -m sim MODEL``: build the generated simulation driver, run the model's closed loops, write the results.
+"""``underact sim MODEL``: build the generated simulation driver, run the model's closed loops, write the results.
 
-Reads generated/<model>/model.json, design.json and c/, builds the driver (gcc, double) into build/<model>/c/,
+Reads generated/<model>/model.json, design.json and c/ of the project (:mod:`underact.project`), builds the
+driver (gcc, double) into build/<model>/c/,
 runs every scenario the model declares (or the default regulation run) with every law and design of its
 controller kind (:mod:`sim.kinds`), and writes to ``build/<model>/``: one CSV per run, the generic figures and
 the model's own, and ``metrics.json`` (:mod:`sim.metrics`). Everything is computed by the compiled C; Python
@@ -21,16 +22,14 @@ from codegen.errors import CodegenError
 from codegen.spec import spec_of
 from derive import golden
 from sim import kinds
-from underact import cli
-
-ROOT = Path(__file__).resolve().parent.parent
+from underact import cli, project
 
 
 def build_driver(model_name: str, build_root: Path, *, src: Path | None = None, cc: str = "gcc") -> Path:
-    """Compile ``generated/<model>/c`` (or ``src``), double, into ``build_root/c``; the driver's path."""
-    src = src or ROOT / "generated" / model_name / "c"
+    """Compile the project's ``generated/<model>/c`` (or ``src``), double, into ``build_root/c``; the driver's path."""
+    src = src or project.generated() / model_name / "c"
     if not (src / "Makefile").is_file():
-        raise CodegenError(f"{src} has no generated sources; run `make codegen` first")
+        raise CodegenError(f"{src} has no generated sources; run `underact codegen {model_name}` first")
     bdir = build_root.resolve() / "c"  # make runs in src: a relative build folder would land there
     exe = bdir / f"{model_name}_sim"
     make(src, bdir, BuildConfig(cc=cc), str(exe))
@@ -73,10 +72,10 @@ def main(argv: list[str] | None = None) -> int:
 
     Bad artefacts or paths: one line, exit 2; a driver that fails: one line, exit 1 (:mod:`underact.cli`).
     """
-    ap = cli.parser("sim", prog="python -m sim", description=__doc__)
+    ap = cli.parser("sim", prog="underact sim", description=__doc__)
     ap.add_argument("models", nargs="+")
-    ap.add_argument("--out", type=Path, default=None, help="default build/<model> (one model only)")
-    ap.add_argument("--generated", type=Path, default=ROOT / "generated", help="artefact root (default generated/)")
+    ap.add_argument("--out", type=Path, default=None, help="default: the project's build/<model> (one model only)")
+    ap.add_argument("--generated", type=Path, default=None, help="artefact root (default: the project's generated/)")
     ap.add_argument("--plant", choices=("full", "reduced"), default="full",
                     help="full constrained plant (default; the reduced one for unconstrained models) or reduced")
     ap.add_argument("--log-every", type=int, default=5, help="CSV row every N plant steps (default 5)")
@@ -92,8 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     def body() -> int:
         for name in args.models:
             t0 = time.perf_counter()
-            out = args.out or ROOT / "build" / name
-            doc = simulate(name, out=out, generated=args.generated, plant=args.plant, log_every=args.log_every,
+            out = args.out or project.build() / name
+            doc = simulate(name, out=out, generated=args.generated or project.generated(), plant=args.plant, log_every=args.log_every,
                            figures=not args.no_figures, design_path=args.design, src=args.src)
             bad = [k for k, r in doc["runs"].items() if r["status"] != "ok"]
             print(f"sim {name}: {len(doc['runs'])} runs ({len(bad)} not ok), metrics and figures in {out} "

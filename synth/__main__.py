@@ -1,4 +1,6 @@
-"""``python -m synth``: write generated/<model>/design.json and design.md from model.json, or check them.
+"""``underact synth MODEL…``: write generated/<model>/design.json and design.md from model.json, or check them.
+
+Default folder: the project's ``generated/`` (:mod:`underact.project`).
 
 A model.json that cannot be read or a design that cannot be made is refused before anything is written, in one
 line (``error: synth: <cause>; <fix>``, exit 2); ``--debug`` shows the traceback. Exit codes: :mod:`underact.cli`.
@@ -18,7 +20,7 @@ from derive.safe_expr import ArtefactParseError
 from synth import kinds, serialise
 from synth.errors import ModelFileError, SynthError
 from synth.load import PlantModel, load
-from underact import cli
+from underact import cli, fmt, project
 
 FILES = ("design.json", "design.md")
 
@@ -33,10 +35,10 @@ def read_model(path: Path, name: str) -> PlantModel:
         raise ModelFileError(f"{path}: {cli.one_line(str(e))}") from e
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise ModelFileError(f"{path} is not valid JSON ({e}); it is damaged (a write cut short?): regenerate it with "
-                             "`make derive`") from e
+                             "`underact derive`") from e
     except (KeyError, TypeError, IndexError, AttributeError, ValueError) as e:
         raise ModelFileError(f"{path} is not a model.json of this version ({type(e).__name__}: {e}); regenerate it "
-                             "with `make derive`") from e
+                             "with `underact derive`") from e
 
 
 def write_design(name: str, source: Path, out: Path) -> float:
@@ -56,24 +58,26 @@ def check(names: list[str], committed: Path) -> int:
         for name in names:
             write_design(name, committed, Path(tmp))
         rel = [f"{name}/{f}" for name in names for f in FILES]
-        return golden.diff_against(committed, Path(tmp), rel, command="make synth")
+        return golden.diff_against(committed, Path(tmp), rel, command="underact synth")
 
 
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
-    ap = cli.parser("synth", prog="python -m synth", description=__doc__)
+    ap = cli.parser("synth", prog="underact synth", description=__doc__)
     ap.add_argument("models", nargs="+", help="models to design (each needs <folder>/<model>/model.json)")
-    g = ap.add_mutually_exclusive_group(required=True)
-    g.add_argument("--out", type=Path, help="read <out>/<model>/model.json, write design.json and design.md there")
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--out", type=Path, default=None, help="read <out>/<model>/model.json, write design.json and "
+                                                          "design.md there (default: the project's generated/)")
     g.add_argument("--check", type=Path, help="compare a fresh design with the files in this folder")
     args = ap.parse_args(argv)
 
     def body() -> int:
         if args.check is not None:
             return check(args.models, args.check)
+        out = args.out or project.generated()
         for name in args.models:
-            seconds = write_design(name, args.out, args.out)
-            print(f"synth {name}: {seconds:.1f} s -> {args.out / name}/design.json, design.md")
+            seconds = write_design(name, out, out)
+            print(f"synth {name}: {fmt.seconds(seconds)} -> {out / name}/design.json, design.md")
         return 0
 
     return cli.run("synth", body, debug=args.debug)

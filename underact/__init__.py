@@ -1,1 +1,1 @@
-"""underact: the whole toolchain, stage by stage, for one model: ``python -m underact.pipeline MODEL``."""
+"""underact: the whole toolchain on a project folder: ``underact pipeline MODEL`` (:mod:`underact.commands`)."""

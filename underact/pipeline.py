@@ -1,10 +1,11 @@
-"""``python -m underact.pipeline MODEL…``: derive → synth → codegen → build → sim → firmware for each model.
+"""``underact pipeline MODEL…``: derive → synth → codegen → build → sim → firmware for each model.
 
-Each stage is the stage's own command (the same ones ``make derive``, ``make synth``, … run), run in a child
-process on the repository's ``generated/`` and ``build/<model>/``; the seconds of each stage are printed and
-written to ``build/<model>/pipeline.json``. The build compiles the generated C with gcc and clang, double and
-float, ``-std=c99 -Wall -Wextra -Wpedantic -Werror``. The firmware stage runs when the Cortex-M cross toolchain
-and QEMU are installed (``make firmware-tools``); otherwise it says that it skipped and why. A stage that fails
+Each stage is the stage's own command (``underact derive``, ``underact synth``, …), run in a child process on the
+project's ``generated/`` and ``build/<model>/`` (:mod:`underact.project`); the seconds of each stage are printed
+and written to ``build/<model>/pipeline.json``. The build compiles the generated C with gcc and clang, double and
+float, ``-std=c99 -Wall -Wextra -Wpedantic -Werror`` (:mod:`underact.build`). The firmware stage runs when the
+Cortex-M cross toolchain and QEMU are installed (``underact firmware`` installs them, as root, with apt-get);
+otherwise it says that it skipped and why. A stage's progress bars and output are passed on as they come. A stage that fails
 stops the pipeline, with the stage's own one-line error as the pipeline's one line
 (``error: pipeline: <model>: <stage>: <cause>; <fix>``) and the stage's exit code (:mod:`underact.cli`).
 """
@@ -12,19 +13,16 @@ stops the pipeline, with the stage's own one-line error as the pipeline's one li
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from codegen.build import BuildConfig, have_compiler, make
-from codegen.errors import CompileError
 from derive import golden
-from underact import cli
-
-ROOT = Path(__file__).resolve().parent.parent
-BUILDS = tuple(BuildConfig(cc=cc, float_build=f) for cc in ("gcc", "clang") for f in (False, True))
+from underact import build as c_build
+from underact import cli, fmt, project
 
 
 class StageFailed(Exception):
@@ -37,51 +35,82 @@ class StageFailed(Exception):
         self.code = code
 
 
+def _segments(data: bytes) -> tuple[list[bytes], bytes]:
+    """Complete segments of ``data`` (each ending in a newline or a carriage return, as progress bars write) and the
+    rest."""
+    out = []
+    start = 0
+    for i, byte in enumerate(data):
+        if byte in (0x0A, 0x0D):
+            out.append(data[start:i + 1])
+            start = i + 1
+    return out, data[start:]
+
+
 def _run(stage: str, cmd: list[str]) -> None:
-    """Run a stage's command; its stderr is passed on, except the error line, which :class:`StageFailed` carries."""
-    res = subprocess.run(cmd, cwd=ROOT, check=False, stderr=subprocess.PIPE, text=True, errors="replace")
-    lines = res.stderr.splitlines()
-    errors = [ln for ln in lines if ln.startswith("error: ")]
-    sys.stderr.write("".join(f"{ln}\n" for ln in lines if res.returncode == 0 or not ln.startswith("error: ")))
-    if res.returncode != 0:
-        prefix = f"error: {cmd[2]}: "
-        line = errors[-1][len(prefix):] if errors and errors[-1].startswith(prefix) else \
-            (errors[-1][len("error: "):] if errors else f"`{' '.join(cmd[2:])}` exited with {res.returncode}")
-        raise StageFailed(stage, line, res.returncode if res.returncode > 0 else 128 - res.returncode)  # signal
+    """Run a stage's command; its stderr is passed on as it comes, except its error line, which :class:`StageFailed`
+    carries (a stage that succeeds has its error lines, if any, passed on at the end)."""
+    env = {**os.environ, project.ENV: str(project.root())}
+    if fmt.progress_enabled():
+        env[fmt.PROGRESS_ENV] = "1"  # the child writes to a pipe, and its bars are shown here
+    held: list[str] = []
 
+    def forward(segment: bytes) -> None:
+        text = segment.decode(errors="replace")
+        if text.startswith("error: "):
+            held.append(text.rstrip("\r\n"))
+        else:
+            sys.stderr.write(text)
+            sys.stderr.flush()
 
-def _build(name: str, generated: Path, build: Path) -> None:
-    src = generated / name / "c"
-    for cfg in BUILDS:
-        if not have_compiler(cfg.cc):
-            raise CompileError(f"compiler {cfg.cc} is not installed; `make clang` installs it")
-        make(src, build / name / f"c-{cfg.tag}", cfg)
+    with subprocess.Popen(cmd, cwd=project.root(), env=env, stderr=subprocess.PIPE) as proc:
+        fd = proc.stderr.fileno() if proc.stderr is not None else -1
+        rest = b""
+        while chunk := os.read(fd, 65536):
+            done, rest = _segments(rest + chunk)
+            for segment in done:
+                forward(segment)
+        if rest:
+            forward(rest)
+        code = proc.wait()
+    if code == 0:
+        sys.stderr.write("".join(f"{ln}\n" for ln in held))
+        return
+    prefix = f"error: {stage}: "
+    line = held[-1][len(prefix):] if held and held[-1].startswith(prefix) else \
+        (held[-1][len("error: "):] if held else f"`{' '.join(cmd[2:])}` exited with {code}")
+    raise StageFailed(stage, line, code if code > 0 else 128 - code)  # a negative code: killed by that signal
 
 
 def firmware_missing() -> str | None:
     """Why the firmware stage cannot run here, or None."""
     missing = [t for t in ("arm-none-eabi-gcc", "qemu-system-arm") if shutil.which(t) is None]
-    return f"{', '.join(missing)} not installed (`make firmware-tools` installs them)" if missing else None
+    return (f"{', '.join(missing)} not installed (`underact firmware` installs them with apt-get, as root)"
+            if missing else None)
 
 
-def pipeline(name: str, *, firmware: bool = True, generated: Path = ROOT / "generated",
-             build: Path = ROOT / "build", figures: bool = True, debug: bool = False) -> dict[str, float | str]:
+def pipeline(name: str, *, firmware: bool = True, generated: Path | None = None, build: Path | None = None,
+             figures: bool = True, debug: bool = False) -> dict[str, float | str]:
     """Every stage for one model; seconds per stage (or the reason a stage was skipped).
 
-    A stage that fails raises :class:`StageFailed` with its one-line error; ``debug`` passes ``--debug`` to each.
+    ``generated`` and ``build`` default to the project's (:mod:`underact.project`). A stage that fails raises
+    :class:`StageFailed` with its one-line error; ``debug`` passes ``--debug`` to each.
     """
-    py = sys.executable
+    generated = (generated or project.generated()).resolve()
+    build = (build or project.build()).resolve()
+    cli_cmd = [sys.executable, "-m", "underact"]
     g, b = str(generated), str(build / name)
     dbg = ["--debug"] if debug else []
     stages: list[tuple[str, object]] = [
-        ("derive", [py, "-m", "derive", *dbg, "--out", g, name]),
-        ("synth", [py, "-m", "synth", *dbg, "--out", g, name]),
-        ("codegen", [py, "-m", "codegen", *dbg, "--root", g, name]),
-        ("build", lambda: _build(name, generated, build)),
-        ("sim", [py, "-m", "sim", *dbg, "--generated", g, "--out", b, name] + ([] if figures else ["--no-figures"])),
+        ("derive", [*cli_cmd, "derive", *dbg, "--out", g, name]),
+        ("synth", [*cli_cmd, "synth", *dbg, "--out", g, name]),
+        ("codegen", [*cli_cmd, "codegen", *dbg, "--root", g, name]),
+        ("build", lambda: c_build.build_model(name, generated=generated, build=build, builds=c_build.configs())),
+        ("sim", [*cli_cmd, "sim", *dbg, "--generated", g, "--out", b, name] + ([] if figures else ["--no-figures"])),
     ]
     if firmware:
-        stages.append(("firmware", [py, "-m", "firmware", *dbg, "--generated", g, name]))
+        stages.append(("firmware", [*cli_cmd, "firmware", *dbg, "--generated", g, "--out", str(build / "firmware"),
+                                    name]))
     times: dict[str, float | str] = {}
     for stage, action in stages:
         if stage == "firmware":
@@ -100,7 +129,7 @@ def pipeline(name: str, *, firmware: bool = True, generated: Path = ROOT / "gene
         else:
             _run(stage, action)  # type: ignore[arg-type]
         times[stage] = round(time.perf_counter() - t0, 2)
-        print(f"{name}: {stage} {times[stage]:.2f} s", flush=True)
+        print(f"{name}: {stage} {fmt.seconds(times[stage])}", flush=True)
     total = sum(v for v in times.values() if isinstance(v, float))
     times["total"] = round(total, 2)
     return times
@@ -110,37 +139,41 @@ def main(argv: list[str] | None = None) -> int:
     """Run the pipeline for each model; a table of the stages' seconds."""
     from derive import registry
 
-    ap = cli.parser("pipeline", prog="python -m underact.pipeline", description=__doc__)
+    ap = cli.parser("pipeline", prog="underact pipeline", description=__doc__)
     ap.add_argument("models", nargs="*", help=f"models (default: all of {', '.join(registry.available())})")
     ap.add_argument("--no-firmware", action="store_true", help="stop after sim")
     ap.add_argument("--no-figures", action="store_true", help="sim writes metrics and CSV only")
-    ap.add_argument("--generated", type=Path, default=ROOT / "generated", help="artefact root (default generated/)")
-    ap.add_argument("--build", type=Path, default=ROOT / "build", help="build root (default build/)")
+    ap.add_argument("--generated", type=Path, default=None, help="artefact root (default: the project's generated/)")
+    ap.add_argument("--build", type=Path, default=None, help="build root (default: the project's build/)")
     args = ap.parse_args(argv)
     names = args.models or registry.available()
     unknown = [n for n in names if n not in registry.available()]
     if unknown:
-        print(f"error: pipeline: no model {', '.join(unknown)} under derive/models/ or UNDERACT_MODEL_PATH "
-              f"(available: {', '.join(registry.available())}); write derive/models/<name>.py", file=sys.stderr)
+        print(f"error: pipeline: no model {', '.join(unknown)} under derive/models/, {project.models_dir()}/ or "
+              f"UNDERACT_MODEL_PATH (available: {', '.join(registry.available())}); write "
+              f"{project.models_dir()}/<name>.py with a function model()", file=sys.stderr)
         return cli.EXIT_BAD_INPUT
+    generated = (args.generated or project.generated()).resolve()
+    build = (args.build or project.build()).resolve()
 
     def body() -> int:
         table = {}
         for name in names:
             try:
-                table[name] = pipeline(name, firmware=not args.no_firmware, generated=args.generated.resolve(),
-                                       build=args.build.resolve(), figures=not args.no_figures, debug=args.debug)
+                table[name] = pipeline(name, firmware=not args.no_firmware, generated=generated, build=build,
+                                       figures=not args.no_figures, debug=args.debug)
             except StageFailed as e:
                 print(f"error: pipeline: {name}: {e.stage}: {e.line}", file=sys.stderr, flush=True)
                 return e.code
-            out = args.build / name
+            out = build / name
             out.mkdir(parents=True, exist_ok=True)
             golden.write_atomic(out / "pipeline.json", json.dumps(table[name], indent=2, sort_keys=True) + "\n")
         stages = ("derive", "synth", "codegen", "build", "sim", "firmware", "total")
         print("\n| model | " + " | ".join(f"{s} s" for s in stages) + " |")
         print("|---|" + "---|" * len(stages))
         for name, t in table.items():
-            print(f"| {name} | " + " | ".join(str(t.get(s, "-")) for s in stages) + " |")
+            print(f"| {name} | " + " | ".join(fmt.number(v) if isinstance(v := t.get(s, "-"), float) else str(v)
+                                               for s in stages) + " |")
         return 0
 
     return cli.run("pipeline", body, debug=args.debug)
