@@ -1,8 +1,11 @@
 # underact: Lagrangian -> equations -> gains -> C. `make help` lists the targets.
+# Each target runs the `underact` command line (underact/commands.py) on this folder, which is a project folder:
+# `make derive` is `underact derive $(MODELS)`, and so on; a user of `pip install .` runs those commands directly.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
+UNDERACT := $(PY) -m underact --project $(CURDIR)
 STAMP := $(VENV)/.installed
 # Models are discovered: every derive/models/<name>.py and every package derive/models/<name>/.
 ALL_MODELS := $(sort $(basename $(notdir $(wildcard derive/models/[a-z]*.py))) \
@@ -27,9 +30,10 @@ help:
 	@echo "make check-generated  regenerate every stage into a temporary folder and diff against generated/"
 	@echo "make models           list the models"
 	@echo "make venv             create .venv from pyproject.toml"
+	@echo "(each stage target runs \`underact <stage>\` on this folder: \`.venv/bin/underact --help\`)"
 
-models:
-	@echo $(ALL_MODELS)
+models: $(STAMP)
+	@$(UNDERACT) models --names
 
 # The virtual environment is rebuilt whenever pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -41,33 +45,31 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 derive: $(STAMP)
-	$(PY) -m derive --out generated $(MODELS)
+	$(UNDERACT) derive $(MODELS)
 
 synth: $(STAMP)
-	$(PY) -m synth --out generated $(MODELS)
+	$(UNDERACT) synth $(MODELS)
 
 codegen: $(STAMP)
-	$(PY) -m codegen $(MODELS)
+	$(UNDERACT) codegen $(MODELS)
 
 # clang is a system tool: installed here when absent (Debian package), never assumed.
 clang:
 	@command -v clang >/dev/null || { apt-get update -q && apt-get install -y -q clang; }
 
 build: $(STAMP) clang
-	@for m in $(MODELS); do for cc in gcc clang; do for fl in 0 1; do \
-	  $(MAKE) --no-print-directory -C generated/$$m/c BUILD="$(CURDIR)/build/$$m/c-$$cc-$$fl" CC=$$cc FLOAT=$$fl \
-	  || exit 1; done; done; done
+	$(UNDERACT) build $(MODELS)
 
 sim: build
-	$(PY) -m sim $(MODELS)
+	$(UNDERACT) sim $(MODELS)
 
 # One model through every stage, with the seconds of each (firmware when the cross toolchain is installed).
 pipeline: $(STAMP) clang
 	@test -n "$(MODEL)" || { echo "usage: make pipeline MODEL=<name>   (models: $(ALL_MODELS))"; exit 2; }
-	$(PY) -m underact.pipeline $(MODEL)
+	$(UNDERACT) pipeline $(MODEL)
 
 demo: $(STAMP) clang
-	$(PY) -m underact.pipeline --no-firmware $(MODELS)
+	$(UNDERACT) pipeline --no-firmware $(MODELS)
 	@echo
 	@echo "equations and paper audits: generated/<model>/equations.md   designs: generated/<model>/design.md"
 	@echo "C sources: generated/<model>/c/   simulations, figures, metrics: build/<model>/"
@@ -88,15 +90,15 @@ firmware-tools-or-skip:
 	  || echo "firmware toolchain not installable here: tests/test_firmware.py will skip"
 
 firmware: $(STAMP) firmware-tools
-	$(PY) -m firmware
+	$(UNDERACT) firmware
 
 bench: $(STAMP)
-	$(PY) -m bench
+	$(UNDERACT) bench
 
 check-generated: $(STAMP)
-	$(PY) -m derive --check generated $(MODELS)
-	$(PY) -m synth --check generated $(MODELS)
-	$(PY) -m codegen --check $(MODELS)
+	$(UNDERACT) derive --check generated $(MODELS)
+	$(UNDERACT) synth --check generated $(MODELS)
+	$(UNDERACT) codegen --check $(MODELS)
 
 lint: $(STAMP)
 	$(PY) -m ruff check derive synth codegen sim firmware bench underact tests
