@@ -1,4 +1,4 @@
-"""``make bench`` (issue 7): underact against the tools a user would use instead, for every registered model.
+"""``underact bench`` (issue 7): underact against the tools a user would use instead, for every registered model.
 
 :mod:`~bench.kernels` (each model's reduced right-hand side, full constrained dynamics and controller step,
 against SymPy cse + C99, CasADi and NumPy, every variant checked against NumPy by :mod:`~bench.check` and timed by

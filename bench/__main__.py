@@ -32,7 +32,7 @@ from codegen.errors import CodegenError
 from codegen.plant import CNames
 from codegen.spec import spec_of
 from derive import golden, registry
-from underact import cli, project
+from underact import cli, fmt, project
 
 #: Targets of issue 7 for every model (ratio ≤ target, except the speed-up: ≥); None: reported, no target.
 TARGETS: dict[str, float | None] = {
@@ -196,7 +196,8 @@ def bench(names: list[str], *, generated: Path, cc: str, opt: str, tiny: bool, l
     cfg = Config.of(tiny)
     chosen, skipped = select(names, generated)
     models: dict[str, Any] = {}
-    for name, (model, design, design_err) in chosen.items():
+    for name, (model, design, design_err) in fmt.progress(chosen.items(), desc="bench", total=len(chosen),
+                                                          unit="model"):
         t0 = time.perf_counter()
         src = generated / name / "c"
         try:
@@ -219,7 +220,7 @@ def bench(names: list[str], *, generated: Path, cc: str, opt: str, tiny: bool, l
             m |= derivation_section(name, cc=cc, opt=opt, lagranges_timeout=lagranges_timeout)
         m["seconds"] = time.perf_counter() - t0
         models[name] = m
-        print(f"bench {name}: {m['seconds']:.1f} s", file=sys.stderr, flush=True)
+        print(f"bench {name}: {fmt.seconds(m['seconds'])}", file=sys.stderr, flush=True)
     ratios: dict[str, float | None] = {}
     every: dict[str, float] = {}
     instr: dict[str, float] = {}

@@ -2,7 +2,7 @@
 
 The plant's ``<p>_params_t`` (with its cache) and ``<p>_baumgarte_t``, every controller kind's
 ``<p>_ctrl_config_t`` and ``<p>_ctrl_state_t``, and the prototypes of the benchmarked functions come from
-``<p>_plant.h`` and ``<p>_ctrl.h`` as ``make codegen`` wrote them, so the harness follows whatever a kind declares.
+``<p>_plant.h`` and ``<p>_ctrl.h`` as ``underact codegen`` wrote them, so the harness follows whatever a kind declares.
 Reals (the ``*_real_t`` types, double in the default build) come first in every struct, integer fields after them
 (a law number, a counter), which is what CasADi's wrappers (a struct as a vector of its reals) rely on.
 """

@@ -5,7 +5,7 @@ plant, the continuous design (the law, and the integrators' ẇ where the kind h
 stage), RK4 at the scenario's step. Its time is the processor time of the stepping loop, which the driver measures
 itself (``loop_cpu_s``, by ``clock()``), best of ``repeats`` runs, in two configurations: ``lean`` (contact force
 and residuals only at the last step: the same computation as SciPy's) and ``monitored`` (the driver's default,
-which ``make sim`` runs: every step). The process wall time, start included, is recorded too. SciPy:
+which ``underact sim`` runs: every step). The process wall time, start included, is recorded too. SciPy:
 ``solve_ivp`` (RK45, rtol 1e-9, atol 1e-12) on model.json's lambdified explicit reduced ODE (``x_kinematics``,
 ``xc_ddot``) with the same continuous law in NumPy (the kind's plug-in, :mod:`bench.kinds`), best of two runs,
 its lambdification timed apart and left out. A tighter DOP853 run (rtol 1e-12, atol 1e-14) says which of the two

@@ -1,7 +1,7 @@
 """Derivation and pipeline time (issue 7, items 3 and 4), each command in a fresh interpreter.
 
 Per model, every stage's CLI into a temporary folder (:func:`pipeline`): ``python -m derive --out T m`` (what
-``make derive`` runs: imports, the derivation with its simplifications, the audit, writing), ``python -m synth
+``underact derive`` runs: imports, the derivation with its simplifications, the audit, writing), ``python -m synth
 --out T m``, ``python -m codegen --root T m``, the C build of T/m/c (``make all`` through :mod:`codegen.build`)
 and ``python -m sim --generated T --out T/build/m m --no-figures`` (its driver already built by the previous
 stage; each model's build in T/build/m). Beside the CLI, the engine call alone (``derive.engine.derive`` on
@@ -44,7 +44,8 @@ def _env() -> dict[str, str]:
 
 def _wall(cmd: list[str], *, timeout: float | None = None) -> tuple[float, subprocess.CompletedProcess[str]]:
     t0 = time.perf_counter()
-    res = subprocess.run(cmd, cwd=project.root(), env=_env(), capture_output=True, text=True, check=False, timeout=timeout)
+    res = subprocess.run(cmd, cwd=project.root(), env=_env(), capture_output=True, text=True, check=False,
+                         timeout=timeout)
     if res.returncode != 0:
         tail = (res.stderr or res.stdout).strip().splitlines()[-1:] or ["no output"]
         raise RuntimeError(f"{' '.join(cmd[1:])} failed ({res.returncode}): {tail[0]}")

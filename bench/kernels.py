@@ -91,7 +91,7 @@ def _plant(model: ModelArtefact, c: CNames) -> tuple[list[CFunction], Invariants
 
 
 def _emitted(model: ModelArtefact, c: CNames, name: str) -> CFunction:
-    """The plant function ``name`` as ``make codegen`` prints it (parameter-only subexpressions from the cache)."""
+    """The plant function ``name`` as ``underact codegen`` prints it (parameter-only subexpressions from the cache)."""
     return next(f for f in _plant(model, c)[0] if f.name == name)
 
 

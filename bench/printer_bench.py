@@ -1,7 +1,7 @@
 """The printer comparison: the same functions through the SymPy printer and through CasADi, op counts and ns/call.
 
 ``python -m bench.printer_bench MODEL`` writes ``build/<model>/printer_comparison.{json,md}``. The harness is
-reusable (``make bench`` adds baselines to it): :func:`bench_sources` emits a C timing loop for any list of
+reusable (``underact bench`` adds baselines to it): :func:`bench_sources` emits a C timing loop for any list of
 functions with our calling convention, :func:`run` compiles and runs it. Timings: median, min and max over
 batches of calls, with inputs cycling through 64 seeded states so nothing is hoisted out of the loop.
 Timings are machine-dependent and never committed; the choice they support is recorded in
@@ -30,13 +30,13 @@ from codegen.program import OpCount, count_ops
 from codegen.spec import spec_of
 from underact import project
 
-#: The backend ``make codegen`` prints with, chosen by this benchmark (gcc 12.2 -O2, shared noisy machine, two
+#: The backend ``underact codegen`` prints with, chosen by this benchmark (gcc 12.2 -O2, shared noisy machine, two
 #: runs, functions interleaved batch by batch), on the first constrained model of the registry. SymPy printer /
 #: CasADi, ns per call (median): reduced RHS (LDLᵀ) 0.85–0.95, full dynamics 0.83–0.92, with 131 vs 107 and 201
 #: vs 173 counted operations (CasADi folds a·(1/b) into a/b: 11 and 18 divisions against our 5 and 7). CasADi
 #: wins only on the explicit λ of eq. 21 (1.18–1.20), which is not emitted: the numeric 2×2 solve is 0.15–0.2× its
 #: cost. Decisive besides speed: CasADi's C has 16 unused-parameter warnings under -Wall -Wextra and 48
-#: double-promotion/conversion warnings in a float build, where the SymPy path compiles clean. ``make bench``
+#: double-promotion/conversion warnings in a float build, where the SymPy path compiles clean. ``underact bench``
 #: reports the same comparison for every model (its ``casadi_program`` rows); re-run
 #: ``python -m bench.printer_bench MODEL`` for the plant functions alone.
 DEFAULT_BACKEND = "sympy"

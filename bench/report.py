@@ -60,7 +60,7 @@ def _closed_loop(doc: dict[str, Any]) -> list[str]:
             f"{_f(d.get('c_vs_scipy'), '.1e')}, {_f(d.get('c_vs_tight'), '.1e')}, "
             f"{_f(d.get('scipy_vs_tight'), '.1e')} |")
     lines += ["", "The C time is the driver's stepping loop (processor time, best of the repeats; \"monitored\": "
-              "contact force and residuals at every step, `make sim`'s default); SciPy's excludes the "
+              "contact force and residuals at every step, `underact sim`'s default); SciPy's excludes the "
               "lambdification. The floor bound is SciPy's time over four reduced-RHS calls per step at the kernel "
               "median: no RK4 driver at this step gets past it. DOP853 at rtol 1e-12 is the reference.", ""]
     return lines

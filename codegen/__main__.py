@@ -43,8 +43,8 @@ def main(argv: list[str] | None = None) -> int:
                 diffs = emit.compare(files, out)
                 if diffs:
                     sys.stdout.write("".join(diffs))
-                    print(f"codegen {name}: {out} differs from a fresh generation; run `underact codegen {name}` to update it",
-                          file=sys.stderr)
+                    print(f"codegen {name}: {out} differs from a fresh generation; run `underact codegen {name}` to "
+                          "update it", file=sys.stderr)
                     status = 1
                 else:
                     print(f"codegen {name}: {out} is up to date")

@@ -46,7 +46,7 @@ def servoed(model: ModelArtefact) -> Servoed:
     acts = spec_json.read_actuators(model.doc, {s.name: s for s in (*model.x, *model.xd)})
     if not acts:
         raise ArtefactError(f"model {model.name!r} declares no actuator; declare derive.spec.ServoActuator(...) in its "
-                            "model file and run `make derive`")
+                            "model file and run `underact derive`")
     rows = tuple(model.x.index(a.coordinate) for a in acts)
     ins = tuple(model.u.index(a.input) for a in acts)
     free = [s.name for i, s in enumerate(model.u) if i not in ins]

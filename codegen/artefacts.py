@@ -63,7 +63,7 @@ class ModelArtefact:
     def expr(self, key: str) -> Any:
         """The exact expression under ``key``."""
         if key not in self.doc:
-            raise ArtefactError(f"model.json of {self.name!r} has no key {key!r}; regenerate it with `make derive`")
+            raise ArtefactError(f"model.json of {self.name!r} has no key {key!r}; regenerate it with `underact derive`")
         return load_expr(self.doc[key], where=f"model.json[{key!r}]")
 
     def matrix(self, key: str) -> sp.Matrix:
@@ -85,7 +85,7 @@ def _outputs(doc: dict[str, Any]) -> tuple[tuple[str, sp.Expr], ...]:
     order = doc.get("linearisation", {}).get("outputs") or sorted(doc["outputs"])
     if sorted(order) != sorted(doc["outputs"]):
         raise ArtefactError(f"model.json outputs {sorted(doc['outputs'])} and linearisation outputs {order} differ; "
-                            "regenerate it with `make derive`")
+                            "regenerate it with `underact derive`")
     return tuple((k, load_expr(doc["outputs"][k])) for k in order)
 
 
@@ -95,7 +95,7 @@ def _json(path: Path, raw: bytes, stage: str) -> Any:
         return json.loads(raw)
     except ValueError as e:  # JSONDecodeError, UnicodeDecodeError
         raise ArtefactError(f"{path} is not valid JSON ({e}); it is damaged (a write cut short?): regenerate it with "
-                            f"`make {stage}`") from e
+                            f"`underact {stage}`") from e
 
 
 def load_model(path: Path) -> ModelArtefact:
@@ -105,12 +105,12 @@ def load_model(path: Path) -> ModelArtefact:
     :class:`ArtefactError` naming the file.
     """
     if not path.is_file():
-        raise ArtefactError(f"{path} does not exist; run `make derive` first")
+        raise ArtefactError(f"{path} does not exist; run `underact derive` first")
     raw = path.read_bytes()
     doc = _json(path, raw, "derive")
     if not isinstance(doc, dict):
         raise ArtefactError(f"{path} holds a JSON {type(doc).__name__}, not a model.json object; regenerate it with "
-                            "`make derive`")
+                            "`underact derive`")
     try:
         return _model(path, raw, doc)
     except ArtefactError:
@@ -119,13 +119,13 @@ def load_model(path: Path) -> ModelArtefact:
         raise ArtefactError(f"{path}: {e}") from e
     except (KeyError, TypeError, IndexError, AttributeError, ValueError) as e:
         raise ArtefactError(f"{path} is not a model.json of this version ({type(e).__name__}: {e}); regenerate it "
-                            "with `make derive`") from e
+                            "with `underact derive`") from e
 
 
 def _model(path: Path, raw: bytes, doc: dict[str, Any]) -> ModelArtefact:
     for key in ("parameters", "q", "qd", "u", "x_c", "xd_c", "outputs", "M", "A", "lambda", "M_c", "xc_ddot"):
         if key not in doc:
-            raise ArtefactError(f"{path} lacks the key {key!r}; regenerate it with `make derive`")
+            raise ArtefactError(f"{path} lacks the key {key!r}; regenerate it with `underact derive`")
     params = tuple(
         ParameterInfo(name=k, symbol=load_expr(v["symbol"], where=f"model.json['parameters'][{k!r}]['symbol']"),
                       value=load_expr(v["value"], where=f"model.json['parameters'][{k!r}]['value']"),
@@ -195,7 +195,7 @@ def _matrix(v: Any, shape: tuple[int, int], what: str) -> np.ndarray:
     if a.shape != shape:
         raise ArtefactError(f"design.json {what} has shape {a.shape}, expected {shape}")
     if not np.all(np.isfinite(a)):
-        raise ArtefactError(f"design.json {what} has non-finite entries; regenerate it with `make synth`")
+        raise ArtefactError(f"design.json {what} has non-finite entries; regenerate it with `underact synth`")
     return a
 
 
@@ -221,7 +221,7 @@ def _sample_time(path: Path, key: str, d: Any) -> float:
     if not (math.isfinite(ts) and ts > 0.0) or not isinstance(own, (int, float)) or own != ts:
         raise ArtefactError(f"{path}: discrete[{key!r}] has the sample time {key!r} (Ts = {own!r}); a sample time "
                             "is a finite number of seconds > 0, the same in the key and in Ts: regenerate it with "
-                            "`make synth`")
+                            "`underact synth`")
     return ts
 
 
@@ -233,7 +233,7 @@ def _check_weights(path: Path, cont: dict[str, Any]) -> None:
         w = np.asarray(cont[name], dtype=float)
         if w.ndim != 2 or w.shape[0] != w.shape[1]:
             raise ArtefactError(f"{path}: continuous.{name} has shape {w.shape}, expected a square matrix; "
-                                "regenerate it with `make synth`")
+                                "regenerate it with `underact synth`")
         scale = max(1.0, float(np.max(np.abs(w)))) if w.size else 1.0
         asym = float(np.max(np.abs(w - w.T))) if w.size else 0.0
         low = float(np.min(np.linalg.eigvalsh((w + w.T) / 2))) if w.size else 0.0
@@ -241,7 +241,7 @@ def _check_weights(path: Path, cont: dict[str, Any]) -> None:
             need = "positive definite" if definite else "positive semidefinite"
             raise ArtefactError(f"{path}: continuous.{name} is not symmetric {need}: most negative eigenvalue "
                                 f"{low:.6g}, max |{name} - {name}^T| = {asym:.3g}; correct the model's controller "
-                                f"weights and regenerate it with `make synth`")
+                                f"weights and regenerate it with `underact synth`")
 
 
 def load_design(path: Path, *, n_x: int, n_u: int, n_y: int, model_sha256: str | None = None) -> DesignArtefact:
@@ -252,7 +252,7 @@ def load_design(path: Path, *, n_x: int, n_u: int, n_y: int, model_sha256: str |
     weights Q ≥ 0 and R > 0; a damaged file (bad JSON, a wrong structure) is refused naming the file.
     """
     if not path.is_file():
-        raise ArtefactError(f"{path} does not exist; run `make synth` first")
+        raise ArtefactError(f"{path} does not exist; run `underact synth` first")
     raw = path.read_bytes()
     doc = _json(path, raw, "synth")
     try:
@@ -262,7 +262,7 @@ def load_design(path: Path, *, n_x: int, n_u: int, n_y: int, model_sha256: str |
     except (KeyError, TypeError, IndexError, AttributeError, ValueError) as e:
         what = f"the key {e.args[0]!r}" if isinstance(e, KeyError) else f"{type(e).__name__}: {e}"
         raise ArtefactError(f"{path} is not a design.json of this version ({what}); regenerate it with "
-                            "`make synth`") from e
+                            "`underact synth`") from e
 
 
 def _design(path: Path, raw: bytes, doc: Any, *, n_x: int, n_u: int, n_y: int,
@@ -274,11 +274,11 @@ def _design(path: Path, raw: bytes, doc: Any, *, n_x: int, n_u: int, n_y: int,
     if model_sha256 is not None and made_from != model_sha256:
         said = "does not record the model.json it was designed from (input_sha256.model_json: sha256 None)" \
             if made_from is None else f"was designed from a model.json with sha256 {made_from}"
-        raise ArtefactError(f"{path} {said}, not the current {model_sha256}; run `make synth` to redesign")
+        raise ArtefactError(f"{path} {said}, not the current {model_sha256}; run `underact synth` to redesign")
     bad = _nonfinite(doc)
     if bad is not None:
         raise ArtefactError(f"{path} has a non-finite number at {bad}; synth writes finite numbers only: the file is "
-                            "damaged, regenerate it with `make synth`")
+                            "damaged, regenerate it with `underact synth`")
     u_g = np.asarray(op["u_g"], dtype=float).reshape(-1)
     x_op = np.asarray(op["x"], dtype=float).reshape(-1)
     if u_g.shape != (n_u,) or x_op.shape != (n_x,):
@@ -309,7 +309,7 @@ def _design(path: Path, raw: bytes, doc: Any, *, n_x: int, n_u: int, n_y: int,
         discrete = tuple(gains(f"Ts{key}", times[key], d, f"discrete[{key}]")
                          for key, d in sorted(doc["discrete"].items(), key=lambda kv: times[kv[0]]))
     except KeyError as e:
-        raise ArtefactError(f"{path} lacks the key {e.args[0]!r}; regenerate it with `make synth`") from e
+        raise ArtefactError(f"{path} lacks the key {e.args[0]!r}; regenerate it with `underact synth`") from e
     integrator = ""
     if servo:
         integ = doc.get("integrator")

@@ -87,7 +87,7 @@ class Library:
             size.restype = ct.c_size_t
             if ct.sizeof(typ) != int(size()):
                 raise ValueError(f"{path}: the controller {what} struct has {int(size())} bytes, the binding lays out "
-                                 f"{ct.sizeof(typ)}; regenerate the C (`make codegen`) and rebuild the library")
+                                 f"{ct.sizeof(typ)}; regenerate the C (`underact codegen`) and rebuild the library")
 
     def _reference_fields(self) -> list[str]:
         from codegen.spec import spec_of

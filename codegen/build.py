@@ -1,6 +1,6 @@
 """Compiling generated C: through the generated Makefile, with a chosen compiler, precision and optimisation.
 
-Used by the tests, the binding, the printer comparison and ``make sim``. A compiler that is absent is reported
+Used by the tests, the binding, the printer comparison and ``underact sim``. A compiler that is absent is reported
 by :func:`have_compiler`, never silently replaced by another.
 """
 

@@ -225,4 +225,4 @@ def check_design(model: ModelArtefact, design: DesignArtefact) -> None:
     want = [float(v) for v in u_eq]
     if max(abs(a - b) for a, b in zip(want, design.u_g, strict=True)) > 1e-9 * max(1.0, max(map(abs, want))):
         raise ArtefactError(f"design.json u_g = {list(design.u_g)} but model.json's operating input is {want}; "
-                            "regenerate design.json with `make synth`")
+                            "regenerate design.json with `underact synth`")

@@ -183,7 +183,7 @@ def read_inputs(model_path: Path, design_path: Path, *, root: Path | None = None
     bad = [f"{p.name} = {p.numeric!r}" for p in m.parameters if not math.isfinite(p.numeric)]
     if bad:
         raise ArtefactError(f"{model_path}: parameter default(s) {', '.join(bad)} are not finite; give the model "
-                            "finite values and regenerate it with `make derive`")
+                            "finite values and regenerate it with `underact derive`")
     d = load_design_for(design_path, m)
 
     def label(pth: Path) -> str:

@@ -49,7 +49,7 @@ class CodegenSpec:
         contact_frame: the constraint frame whose force components are [tangential, normal], or None.
         normal_index: which component of the force in that frame is the normal force (None without a contact).
         baumgarte_per_step: α = β = this / h.
-        scenarios: the runs of ``make sim`` (the model's, or the default regulation run).
+        scenarios: the runs of ``underact sim`` (the model's, or the default regulation run).
         reference_frequency_hz: the frequency of a sinusoidal reference (for amplitude and phase metrics).
         actuators: the model's actuator declarations as model.json holds them.
     """
@@ -88,7 +88,7 @@ def spec_of(model: ModelArtefact) -> CodegenSpec:
     x_of_q = load_expr(doc["x_of_q"]) if doc.get("x_of_q") else None
     if constrained and x_of_q is None and doc.get("control_variables_declared"):
         raise ArtefactError(f"model {model.name!r} has constraints and control variables but no inverse map x_c(q); "
-                            "declare ControlVariables(..., x_of_q=...) in its model file and run `make derive`")
+                            "declare ControlVariables(..., x_of_q=...) in its model file and run `underact derive`")
     x_of_q = sp.Matrix(x_of_q) if x_of_q is not None else None
     by_name = {s.name: s for s in (*model.x, *model.xd)}
     controller = spec_json.read_controller(doc, by_name)

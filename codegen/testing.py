@@ -32,7 +32,8 @@ def sources(model_name: str, scratch: Path | None = None) -> Sources:
     del scratch
     folder = ROOT / "generated" / model_name
     if not (folder / "design.json").is_file() or not (folder / "c").is_dir():
-        raise FileNotFoundError(f"generated/{model_name}/ has no design.json or c/; run `make synth codegen`")
+        raise FileNotFoundError(f"generated/{model_name}/ has no design.json or c/; run `underact synth {model_name}` "
+                                f"and `underact codegen {model_name}`")
     return Sources(folder / "c", folder / "model.json", folder / "design.json", True)
 
 

@@ -22,7 +22,7 @@ MAX_DEPTH = 100
 #: Largest Float precision (bits) accepted, and largest size (bits) of an exact numeric power SymPy would compute.
 MAX_BITS = 1 << 16
 
-_FIX = "the artefact is damaged or was not written by underact; regenerate it with `make derive`"
+_FIX = "the artefact is damaged or was not written by underact; regenerate it with `underact derive`"
 
 #: Calls whose arguments are all expressions (srepr writes sqrt as Pow). Nothing underact writes uses Piecewise,
 #: Max, Min or Dummy, so they are refused; add a name here only together with a model that needs it.

@@ -6,9 +6,9 @@ error bounds (:mod:`firmware.bounds`), and run the closed loop on the target. A 
 recording recipe yet, or whose artefacts cannot give a target, is reported as skipped, with the reason; one
 that fails (a compile error, a run under QEMU that faults) as failed, with the others' results beside it.
 Installs the cross toolchain and QEMU with apt-get when they are absent (unless ``--no-install``); writes the
-images and ``report.json`` to the project's ``build/firmware/`` (:mod:`underact.project`) and prints the report. Exits non-zero when an image or a
-closed loop disagrees with the host beyond the tolerances of :mod:`firmware.report`, a model fails, or a model
-named on the command line is skipped.
+images and ``report.json`` to the project's ``build/firmware/`` (:mod:`underact.project`) and prints the report.
+Exits non-zero when an image or a closed loop disagrees with the host beyond the tolerances of
+:mod:`firmware.report`, a model fails, or a model named on the command line is skipped.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from typing import Any
 from codegen.errors import CodegenError
 from codegen.spec import spec_of
 from firmware import closed_loop, harness, kinds, recording, report, targets, toolchain
-from underact import cli, project
+from underact import cli, fmt, project
 
 LAW_SETS = ("all", "primary")
 
@@ -39,7 +39,7 @@ def run_model(fw: targets.ModelFirmware, out: Path, *, laws: str = "all",
     images: dict[str, Any] = {}
     entry = targets.describe(fw) | {"scenario": spec_of(fw.model).scenarios[0].name, "per_law": {}}
     driver = recording.host_driver(fw, work)
-    for t in chosen:
+    for t in fmt.progress(chosen, desc=f"firmware {fw.name}", unit="law"):
         rec = recording.record(fw, t, work / t.name, driver=driver)
         elfs = harness.build_replay_images(t, out, work / t.name, precisions)
         rp = harness.replay(t, elfs, rec, work / t.name)

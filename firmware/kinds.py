@@ -46,7 +46,7 @@ def driver_plant(driver_text: str) -> str:
     """The plant to simulate, as the driver's header lists them: ``full`` where it has one, else the first."""
     m = _PLANT.search(driver_text)
     if m is None:
-        raise NoFirmware("the simulation driver's header lists no PLANT choices; regenerate it with `make codegen`")
+        raise NoFirmware("the simulation driver's header lists no PLANT choices; regenerate it with `underact codegen`")
     plants = [p.strip() for p in m.group(1).split("|")]
     return "full" if "full" in plants else plants[0]
 

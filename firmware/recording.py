@@ -104,7 +104,7 @@ def record(fw: ModelFirmware, target: ControllerTarget, work: Path, *, driver: P
     u_cols = [f"u.{n}" for n in commands]
     missing = [c for c in ("t", *x_cols, *u_cols) if c not in cols]
     if missing:
-        raise CodegenError(f"{csv} lacks the columns {missing}; regenerate the driver with `make codegen`")
+        raise CodegenError(f"{csv} lacks the columns {missing}; regenerate the driver with `underact codegen`")
     t = cols["t"]
     k = t / target.sample_time
     on_grid = np.abs(k - np.round(k)) < 1e-6

@@ -140,7 +140,7 @@ def header_sizes(header: Path, macro: str) -> dict[str, int]:
         name = f"{macro}_CTRL_{key}"
         if name not in defs:
             raise NoFirmware(f"{header} does not define {name}: it is not the common controller API "
-                             "(codegen.kinds); regenerate it with `make codegen`")
+                             "(codegen.kinds); regenerate it with `underact codegen`")
         out[key] = int(defs[name])
     return out
 
@@ -163,7 +163,7 @@ def discrete_variant(design: DesignArtefact) -> tuple[int, str, float]:
     sampled = [(i, label, ts) for i, (label, ts) in enumerate(order) if ts is not None and ts > 0]
     if not sampled:
         raise NoFirmware("design.json has no discrete design (a variant with Ts > 0) to run on the MCU; give the "
-                         "model a sample time and run `make synth codegen`")
+                         "model a sample time and run `underact synth` and `underact codegen`")
     i, label, ts = max(sampled, key=lambda v: v[2])
     return i, label, float(ts)
 
@@ -184,14 +184,14 @@ def kind_of(name: str, generated: Path) -> str:
     """The controller kind design.json names; :class:`NoFirmware` when there is no C, no design or no kind."""
     folder = generated.resolve() / name
     if not (folder / "c").is_dir():
-        raise NoFirmware(f"{folder / 'c'} does not exist; run `make codegen`")
+        raise NoFirmware(f"{folder / 'c'} does not exist; run `underact codegen`")
     try:
         kind = json.loads((folder / "design.json").read_text(encoding="utf-8")).get("kind")
     except (OSError, ValueError) as e:
-        raise NoFirmware(f"{folder / 'design.json'} cannot be read ({e}); run `make synth`") from e
+        raise NoFirmware(f"{folder / 'design.json'} cannot be read ({e}); run `underact synth`") from e
     if not isinstance(kind, str):
         raise NoFirmware(f"{folder / 'design.json'} names no controller kind (written by an older synth); "
-                         "run `make synth codegen`")
+                         "run `underact synth` and `underact codegen`")
     return kind
 
 
@@ -208,21 +208,21 @@ def load(name: str, generated: Path) -> ModelFirmware:
     header, source = c_dir / f"{name}_ctrl.h", c_dir / f"{name}_ctrl.c"
     for f in (header, source):
         if not f.is_file():
-            raise NoFirmware(f"{f} does not exist; run `make codegen`")
+            raise NoFirmware(f"{f} does not exist; run `underact codegen`")
         quoted = _DESIGN_SHA.findall(f.read_text(encoding="utf-8"))
         if quoted != [design.sha256]:
             raise NoFirmware(f"{f} was generated from design.json sha256 {quoted[0] if quoted else 'unknown'}, "
-                             f"not the current {design.sha256}; run `make codegen`")
+                             f"not the current {design.sha256}; run `underact codegen`")
     sizes = header_sizes(header, name.upper())
     want = {"NX": len(model.x) + len(model.xd), "NU": len(model.u)}
     for key, n in want.items():
         if sizes[key] != n:
             raise NoFirmware(f"{header}: {name.upper()}_CTRL_{key} = {sizes[key]}, model.json has {n}; "
-                             "run `make codegen`")
+                             "run `underact codegen`")
     index, label, ts = discrete_variant(design)
     if index >= sizes["NVARIANTS"]:
         raise NoFirmware(f"{header}: {sizes['NVARIANTS']} variants, design {label} would be number {index}; "
-                         "run `make codegen`")
+                         "run `underact codegen`")
     targets = tuple(ControllerTarget(model=name, kind=kind, c_dir=c_dir, n_in=sizes["NX"], n_out=sizes["NU"],
                                      variant=index, variant_label=label, sample_time=ts, law_name=law,
                                      law_number=number) for law, number in laws_of(kind))

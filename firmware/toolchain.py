@@ -68,7 +68,7 @@ def ensure_installed(*, install: bool) -> None:
         if not missing:
             return
     raise ToolchainMissing(f"missing {', '.join(missing)}; install them with `apt-get install -y "
-                           f"{' '.join(PACKAGES)}` (as root), or run `make firmware`, which does")
+                           f"{' '.join(PACKAGES)}` (as root), or run `underact firmware`, which does")
 
 
 def _run(cmd: list[str], what: str, *, cwd: Path) -> None:

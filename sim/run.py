@@ -92,8 +92,8 @@ def main(argv: list[str] | None = None) -> int:
         for name in args.models:
             t0 = time.perf_counter()
             out = args.out or project.build() / name
-            doc = simulate(name, out=out, generated=args.generated or project.generated(), plant=args.plant, log_every=args.log_every,
-                           figures=not args.no_figures, design_path=args.design, src=args.src)
+            doc = simulate(name, out=out, generated=args.generated or project.generated(), plant=args.plant,
+                           log_every=args.log_every, figures=not args.no_figures, design_path=args.design, src=args.src)
             bad = [k for k, r in doc["runs"].items() if r["status"] != "ok"]
             print(f"sim {name}: {len(doc['runs'])} runs ({len(bad)} not ok), metrics and figures in {out} "
                   f"({time.perf_counter() - t0:.1f} s)")

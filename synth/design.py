@@ -150,7 +150,7 @@ def reduce_state(plant: PlantModel, lin: LinearModel) -> tuple[Reduction, Linear
 def design(plant: PlantModel, overrides: DesignParameters | None = None) -> Design:
     """The complete design of ``plant`` with the controller its model declares (or the defaults).
 
-    ``overrides`` replaces the declared weights, sample times and tolerances (for studies in code; ``make synth``
+    ``overrides`` replaces the declared weights, sample times and tolerances (for studies in code; ``underact synth``
     uses the model's declaration).
     """
     kind, params, defaults = declared(plant)

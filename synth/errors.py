@@ -62,7 +62,7 @@ class NotAnEquilibriumError(SynthError):
         super().__init__(
             f"the operating point is not an equilibrium: max |f(x_eq, u_eq)| = {_fmt(abs(residual[worst]))} "
             f"(in d({names[worst]})/dt) exceeds {_fmt(tolerance)}; {listed}. Fix: change u_eq in the model's "
-            "operating point (gravity compensation, seed 001 eq. 34) or x_eq so that f vanishes, then `make derive`"
+            "operating point (gravity compensation, seed 001 eq. 34) or x_eq so that f vanishes, then `underact derive`"
         )
         self.residual = tuple(residual)
 

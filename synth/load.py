@@ -73,27 +73,27 @@ class PlantModel:
         free = sorted(s.name for s in vals.free_symbols)
         if free:
             raise ModelFileError(f"{self.name}: symbol(s) {', '.join(free)} have no parameter value; declare them as "
-                                 "parameters of the model and run `make derive`")
+                                 "parameters of the model and run `underact derive`")
         return np.array([[float(vals[i, j]) for j in range(m.cols)] for i in range(m.rows)], dtype=float)
 
 
 def _get(doc: dict[str, Any], key: str, where: str) -> Any:
     if key not in doc:
-        raise ModelFileError(f"{where} has no key {key!r}; regenerate it with `make derive`")
+        raise ModelFileError(f"{where} has no key {key!r}; regenerate it with `underact derive`")
     return doc[key]
 
 
 def _matrix(text: str, what: str, shape: tuple[int, int]) -> sp.Matrix:
     m = sp.Matrix(load_expr(text, where=f"model.json {what}"))
     if m.shape != shape:
-        raise DimensionError(what, expected=shape, actual=m.shape, fix="regenerate model.json with `make derive`")
+        raise DimensionError(what, expected=shape, actual=m.shape, fix="regenerate model.json with `underact derive`")
     return m
 
 
 def load(path: Path, name: str) -> PlantModel:
     """Read ``path`` (generated/<name>/model.json) into a :class:`PlantModel`."""
     if not path.is_file():
-        raise ModelFileError(f"no model file {path}; write it with `make derive` (python -m derive --out ...)")
+        raise ModelFileError(f"no model file {path}; write it with `underact derive` (python -m derive --out ...)")
     raw = path.read_bytes()
     doc = json.loads(raw)
     where = str(path)

@@ -59,7 +59,7 @@ def _header(doc: dict[str, Any]) -> list[str]:
         f"(sha256 {doc['input_sha256']['model_json']}), design parameters sha256 "
         f"{doc['input_sha256']['design_parameters']}, synth sha256 {doc['generator']['synth_sha256']}, "
         f"casadi {doc['generator']['casadi']}, control {doc['generator']['control']}. "
-        "Do not edit by hand: `make synth` rewrites it. -->",
+        "Do not edit by hand: `underact synth` rewrites it. -->",
         f"# {doc['model']}: {TITLES[doc['kind']]}",
         "",
         f"Numbers to {DIGITS} significant digits; design.json holds them to 12.",

@@ -26,11 +26,11 @@ def src(tmp_path_factory: pytest.TempPathFactory) -> testing.Sources:
     return testing.sources("ball_beam", tmp_path_factory.mktemp("gen"))
 
 
-@pytest.mark.skipif(not HAVE_DESIGN, reason="generated/ball_beam/design.json does not exist yet (run make synth)")
+@pytest.mark.skipif(not HAVE_DESIGN, reason="generated/ball_beam/design.json does not exist yet (run underact synth)")
 def test_committed_sources_regenerate_byte_for_byte() -> None:
     files = emit.generate(emit.read_inputs(FOLDER / "model.json", FOLDER / "design.json", root=ROOT))
     diffs = emit.compare(files, FOLDER / "c")
-    assert not diffs, "generated/ball_beam/c is stale; run `make codegen`:\n" + "".join(diffs)[:4000]
+    assert not diffs, "generated/ball_beam/c is stale; run `underact codegen`:\n" + "".join(diffs)[:4000]
 
 
 def test_generation_does_not_depend_on_the_hash_seed(src: testing.Sources, tmp_path: Path) -> None:
@@ -78,7 +78,7 @@ def test_a_design_from_another_model_json_is_refused(src: testing.Sources, tmp_p
     doc["input_sha256"] = {"model_json": "0" * 64}
     bad = tmp_path / "design.json"
     bad.write_text(json.dumps(doc), encoding="utf-8")
-    with pytest.raises(ArtefactError, match="make synth"):
+    with pytest.raises(ArtefactError, match="underact synth"):
         emit.read_inputs(src.model_path, bad, root=ROOT)
 
 
@@ -110,7 +110,7 @@ def test_a_design_that_does_not_name_its_model_json_is_refused(src: testing.Sour
 
 
 def test_missing_artefacts_say_which_stage_to_run(tmp_path: Path) -> None:
-    with pytest.raises(ArtefactError, match="make derive"):
+    with pytest.raises(ArtefactError, match="underact derive"):
         load_model(tmp_path / "model.json")
-    with pytest.raises(ArtefactError, match="make synth"):
+    with pytest.raises(ArtefactError, match="underact synth"):
         load_design(tmp_path / "design.json", n_x=8, n_u=3, n_y=3)

@@ -237,7 +237,7 @@ CASES: list[tuple[str, str, str, Setup]] = [
     ("uncontrollable", "synth", r"is not controllable: at the eigenvalue .* Fix: add or move an input",
      then_synth(("B=sp.Matrix([[1]])", "B=sp.Matrix([[0]])"), *declaring('controller=Controller(kind="lqr")'))),
     # model.json (synth, codegen)
-    ("model.json truncated", "synth", r"model\.json is not valid JSON \(.*\); it is damaged .* `make derive`",
+    ("model.json truncated", "synth", r"model\.json is not valid JSON \(.*\); it is damaged .* `underact derive`",
      artefact("model.json", "synth", lambda t, tmp: t[: len(t) // 2], text=True)),
     ("model.json garbled", "synth", r"model\.json is not valid JSON",
      artefact("model.json", "synth", lambda t, tmp: t[:200] + "\x00}{]" + t[204:], text=True)),
@@ -245,14 +245,14 @@ CASES: list[tuple[str, str, str, Setup]] = [
      artefact("model.json", "synth", _attack)),
     ("model.json eval attack (codegen)", "codegen", _ATTACK_REFUSED,
      artefact("model.json", "codegen", _attack)),
-    ("model.json wrong key", "synth", r"has no key 'xc_ddot'; regenerate it with `make derive`",
+    ("model.json wrong key", "synth", r"has no key 'xc_ddot'; regenerate it with `underact derive`",
      artefact("model.json", "synth", lambda d, t: d.__setitem__("xc_dot", d.pop("xc_ddot")))),
     ("model.json name not a C identifier", "codegen", r"model name 'my-model' is not usable as a C symbol prefix",
      artefact("model.json", "codegen", lambda d, t: d["model"].__setitem__("name", "my-model"))),
     # design.json (codegen, sim)
-    ("design.json truncated", "codegen", r"design\.json is not valid JSON .* `make synth`",
+    ("design.json truncated", "codegen", r"design\.json is not valid JSON .* `underact synth`",
      artefact("design.json", "codegen", lambda t, tmp: t[: len(t) // 3], text=True)),
-    ("design.json NaN gain", "codegen", r"non-finite number at \['continuous'\]\['K_F'\]\[0\]\[1\]; .*`make synth`",
+    ("design.json NaN gain", "codegen", r"non-finite number at \['continuous'\]\['K_F'\]\[0\]\[1\]; .*`underact synth`",
      design(lambda d, t: d["continuous"]["K_F"][0].__setitem__(1, math.nan))),
     ("design.json infinite u_g", "codegen", r"non-finite number at \['operating_point'\]\['u_g'\]\[0\]",
      design(lambda d, t: d["operating_point"].__setitem__("u_g", [math.inf]))),
@@ -262,16 +262,16 @@ CASES: list[tuple[str, str, str, Setup]] = [
     ("design.json Q not PSD", "codegen", r"continuous\.Q is not symmetric positive semidefinite: most negative "
      r"eigenvalue -2\.5", design(lambda d, t: d["continuous"]["Q"][0].__setitem__(0, -2.5))),
     ("design.json missing input_sha256", "codegen", r"does not record the model\.json it was designed from .*"
-     r"`make synth`", design(lambda d, t: d.pop("input_sha256"))),
+     r"`underact synth`", design(lambda d, t: d.pop("input_sha256"))),
     ("design.json other model's hash", "codegen", r"was designed from a model\.json with sha256 0{64}, not the "
-     r"current [0-9a-f]{64}; run `make synth`", design(lambda d, t: d["input_sha256"].__setitem__("model_json",
+     r"current [0-9a-f]{64}; run `underact synth`", design(lambda d, t: d["input_sha256"].__setitem__("model_json",
                                                                                                "0" * 64))),
     ("sim with a NaN gain", "sim", r"non-finite number at \['continuous'\]\['K_F'\]",
      design(lambda d, t: d["continuous"]["K_F"][0].__setitem__(0, math.nan), stage="sim")),
     # command lines and paths
-    ("unknown model", "derive", r"no model 'no_such_model' under derive/models/ or UNDERACT_MODEL_PATH",
+    ("unknown model", "derive", r"no model 'no_such_model' under derive/models/, .*models/ or UNDERACT_MODEL_PATH",
      lambda tmp, b: (["-m", "derive", "--out", str(tmp / "gen"), "no_such_model"], tmp / "gen")),
-    ("unknown option", "synth", r"unrecognized arguments: --bogus; see `python -m synth --help`",
+    ("unknown option", "synth", r"unrecognized arguments: --bogus; see `underact synth --help`",
      lambda tmp, b: (["-m", "synth", "--bogus", "--out", str(b.gen), NAME], b.gen / NAME)),
     ("derive --out is a file", "derive", r"part of this path is a file, not a folder .*; give a folder",
      out_is_a_file(lambda f, b: ["-m", "derive", "--out", str(f), NAME])),

@@ -138,7 +138,7 @@ def _refused(text: Any, *match: str) -> str:
     with pytest.raises(ArtefactParseError) as e:
         load_expr(text)
     msg = str(e.value)
-    assert "make derive" in msg and "\n" not in msg, msg
+    assert "underact derive" in msg and "\n" not in msg, msg
     for m in match:
         assert m in msg, msg
     return msg

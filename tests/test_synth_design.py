@@ -173,4 +173,4 @@ def test_committed_design_regenerates_byte_identically() -> None:
     run = subprocess.run([sys.executable, "-m", "synth", "--check", "generated", "ball_beam"], cwd=ROOT,
                          capture_output=True, text=True, check=False)
     assert run.returncode == 0, ("generated/ball_beam/design.json or design.md is stale; regenerate it with "
-                                 f"`make synth` and commit generated/.\n{run.stdout}\n{run.stderr}")
+                                 f"`underact synth` and commit generated/.\n{run.stdout}\n{run.stderr}")

@@ -134,5 +134,5 @@ def test_translator_refuses_unknown_functions_and_unbound_symbols() -> None:
 
 
 def test_missing_model_file_names_make_derive(tmp_path: Path) -> None:
-    with pytest.raises(ModelFileError, match="make derive"):
+    with pytest.raises(ModelFileError, match="underact derive"):
         load(tmp_path / "nope" / "model.json", "nope")

@@ -14,7 +14,8 @@ from __future__ import annotations
 import math
 import os
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from typing import TypeVar
 
 T = TypeVar("T")
@@ -66,3 +67,15 @@ def progress(items: Iterable[T], *, desc: str, total: int | None = None, unit: s
 
     with tqdm(items, desc=desc, total=total, unit=unit, file=sys.stderr, leave=False, dynamic_ncols=True) as bar:
         yield from bar
+
+
+@contextmanager
+def bar(*, desc: str, total: int, unit: str = "step") -> Iterator[Callable[[int], None]]:
+    """A progress bar advanced by hand: ``with bar(desc=…, total=n) as advance: … advance(1)``."""
+    if not progress_enabled():
+        yield lambda n: None
+        return
+    from tqdm import tqdm
+
+    with tqdm(desc=desc, total=total, unit=unit, file=sys.stderr, leave=False, dynamic_ncols=True) as b:
+        yield b.update

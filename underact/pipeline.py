@@ -5,8 +5,8 @@ project's ``generated/`` and ``build/<model>/`` (:mod:`underact.project`); the s
 and written to ``build/<model>/pipeline.json``. The build compiles the generated C with gcc and clang, double and
 float, ``-std=c99 -Wall -Wextra -Wpedantic -Werror`` (:mod:`underact.build`). The firmware stage runs when the
 Cortex-M cross toolchain and QEMU are installed (``underact firmware`` installs them, as root, with apt-get);
-otherwise it says that it skipped and why. A stage's progress bars and output are passed on as they come. A stage that fails
-stops the pipeline, with the stage's own one-line error as the pipeline's one line
+otherwise it says that it skipped and why. A stage's progress bars and output are passed on as they come. A stage
+that fails stops the pipeline, with the stage's own one-line error as the pipeline's one line
 (``error: pipeline: <model>: <stage>: <cause>; <fix>``) and the stage's exit code (:mod:`underact.cli`).
 """
 
@@ -36,8 +36,7 @@ class StageFailed(Exception):
 
 
 def _segments(data: bytes) -> tuple[list[bytes], bytes]:
-    """Complete segments of ``data`` (each ending in a newline or a carriage return, as progress bars write) and the
-    rest."""
+    """Complete segments of ``data`` (each ends in a newline, or a carriage return as progress bars write); the rest."""
     out = []
     start = 0
     for i, byte in enumerate(data):
@@ -48,8 +47,11 @@ def _segments(data: bytes) -> tuple[list[bytes], bytes]:
 
 
 def _run(stage: str, cmd: list[str]) -> None:
-    """Run a stage's command; its stderr is passed on as it comes, except its error line, which :class:`StageFailed`
-    carries (a stage that succeeds has its error lines, if any, passed on at the end)."""
+    """Run a stage's command; its stderr is passed on as it comes, except its error lines.
+
+    The last error line of a stage that fails is what :class:`StageFailed` carries; a stage that succeeds has its error
+    lines, if any, passed on at the end.
+    """
     env = {**os.environ, project.ENV: str(project.root())}
     if fmt.progress_enabled():
         env[fmt.PROGRESS_ENV] = "1"  # the child writes to a pipe, and its bars are shown here
@@ -128,8 +130,9 @@ def pipeline(name: str, *, firmware: bool = True, generated: Path | None = None,
                 raise StageFailed(stage, line, code) from e
         else:
             _run(stage, action)  # type: ignore[arg-type]
-        times[stage] = round(time.perf_counter() - t0, 2)
-        print(f"{name}: {stage} {fmt.seconds(times[stage])}", flush=True)
+        elapsed = time.perf_counter() - t0
+        times[stage] = round(elapsed, 2)
+        print(f"{name}: {stage} {fmt.seconds(elapsed)}", flush=True)
     total = sum(v for v in times.values() if isinstance(v, float))
     times["total"] = round(total, 2)
     return times

@@ -52,7 +52,7 @@ def module(kind: str) -> Any:
     """The emitter module of a kind."""
     if kind not in KINDS:
         raise ArtefactError(f"design.json asks for controller kind {kind!r}, which codegen does not emit (kinds: "
-                            f"{', '.join(sorted(KINDS))}); regenerate it with `make synth`")
+                            f"{', '.join(sorted(KINDS))}); regenerate it with `underact synth`")
     try:
         return importlib.import_module(KINDS[kind])
     except ModuleNotFoundError as e:

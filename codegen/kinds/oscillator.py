@@ -51,7 +51,7 @@ def laws(design: dict[str, Any]) -> tuple[tuple[str, int], ...]:
     got = tuple((str(n), int(v)) for n, v in design["controller"]["laws"])
     if got != LAWS:
         raise ArtefactError(f"design.json lists the laws {got}; this codegen emits {LAWS}; regenerate it with "
-                            "`make synth`")
+                            "`underact synth`")
     return got
 
 
@@ -68,7 +68,7 @@ def _check(ctx: KindContext) -> dict[str, Any]:
     d = ctx.design_doc
     if d.get("kind") != "oscillator":
         raise ArtefactError(f"design.json is of kind {d.get('kind')!r}, not 'oscillator'; regenerate it with "
-                            "`make synth`")
+                            "`underact synth`")
     c = d["controller"]
     names = [s.name for s in (*ctx.model.x, *ctx.model.xd)]
     bad = sorted(set(c["observer"]["observe"]) - set(names))
@@ -76,7 +76,8 @@ def _check(ctx: KindContext) -> dict[str, Any]:
     servoed = [a.coordinate.name for a in actuator.servoed(ctx.model).actuators]
     if bad or coord not in servoed or len(servoed) != 1:
         raise ArtefactError(f"design.json observes {bad or 'known states'} and commands {coord!r}, but model.json has "
-                            f"the states {names} and the actuated coordinates {servoed}; regenerate with `make synth`")
+                            f"the states {names} and the actuated coordinates {servoed}; regenerate with "
+                            "`underact synth`")
     return c
 
 

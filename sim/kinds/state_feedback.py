@@ -19,6 +19,7 @@ from derive import registry
 from sim import metrics as sim_metrics
 from sim import plots
 from sim.kinds import SimContext
+from underact import fmt
 
 #: The laws each kind's driver knows, by the name its command line takes.
 LAWS = {"lq_servo": ("44", "46"), "lqr": ("lqr",)}
@@ -85,7 +86,7 @@ def run(ctx: SimContext) -> dict[str, Any]:
     if ctx.figures:
         units = {p.name: p.unit for p in m.parameters}
         q_names = [s.name for s in m.q] if spec.constrained else None
-        for name, cols in data.items():
+        for name, cols in fmt.progress(data.items(), desc=f"figures {m.name}", total=len(data), unit="run"):
             plots.run_figures(cols, run=name, q_names=q_names, x_names=[s.name for s in state],
                               u_names=[s.name for s in m.u], frame=spec.contact_frame if spec.constrained else None,
                               out=ctx.out, units=units)

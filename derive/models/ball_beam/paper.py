@@ -23,6 +23,7 @@ from matplotlib.artist import Artist  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 
 from sim.metrics import sinusoid_fit, wrap_deg  # noqa: E402  (a plug-in of the sim stage: sim calls it)
+from underact import fmt  # noqa: E402
 
 Cols = Mapping[str, np.ndarray]
 
@@ -167,6 +168,7 @@ def animation(c: Cols, *, l_F: float, r_O: float, path: Path, fps: int = 10, tit
         return [beam, ball, spoke, label]
 
     anim = FuncAnimation(fig, draw, frames=[int(k) for k in frames], blit=False)
-    anim.save(str(path), writer=PillowWriter(fps=fps), dpi=70)
+    with fmt.bar(desc=f"GIF {path.name}", total=len(frames), unit="frame") as advance:
+        anim.save(str(path), writer=PillowWriter(fps=fps), dpi=70, progress_callback=lambda i, n: advance(1))
     plt.close(fig)
     return path

@@ -14,12 +14,12 @@ equations:
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 import sympy as sp
 
 from synth.oscillator.harmonic import Oscillator
+from underact import fmt
 
 #: the amplitude of the swing's fundamental a₁ [rad] used for the tongue (the forcing is K a₁ ω).
 TONGUE_A1 = 0.05
@@ -55,7 +55,7 @@ def simulate_grid(osc: Oscillator, ratios: tuple[float, ...], gains: tuple[float
                   a1: float, *, progress: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 18 driven by K θ̇, θ = a₁ cos ωt, every (ω/Ω, K) at once (RK4, step SIM_DT, from x = 0.1, ẋ = 0).
 
-    With ``progress``, a line on stderr every tenth of the run (the full tongue takes some seconds).
+    With ``progress``, a progress bar on stderr (:func:`underact.fmt.progress`; the full tongue takes some seconds).
 
     Returns (locked [gains × ratios] bool, psi [gains × ratios], the phase of x's fundamental, x ≈ β sin(ωt + ψ)).
     The measurement window is a whole number of forcing periods; x is projected on the harmonics of ω and the
@@ -78,10 +78,9 @@ def simulate_grid(osc: Oscillator, ratios: tuple[float, ...], gains: tuple[float
     sq = np.zeros(W.shape)
     t = 0.0
     h = SIM_DT
-    for step in range(n):
-        if progress and step % max(n // 10, 1) == 0:
-            print(f"  Arnold tongue: {100 * step // n:3d} % of {n} RK4 steps on {W.size} (ω, K) points",
-                  file=sys.stderr, flush=True)
+    steps = fmt.progress(range(n), desc=f"Arnold tongue, {W.size} (ω, K) points", total=n, unit="RK4 step") \
+        if progress else range(n)
+    for _ in steps:
         k1v = acc(t, x, v)
         k1x = v
         k2v = acc(t + h / 2, x + h / 2 * k1x, v + h / 2 * k1v)

@@ -22,6 +22,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from derive.models.swing.plant import SwingPlant
+from underact import fmt
 
 #: pumping amplitude as a fraction of l0 (small: the residual is second order in δ).
 DELTA_OVER_L0 = 1e-4
@@ -108,7 +109,7 @@ def table(plant: SwingPlant) -> tuple[Eq15Row, ...]:
     """Every amplitude × phase of the check."""
     rows = []
     d = DELTA_OVER_L0 * plant.l0
-    for deg in AMPLITUDES_DEG:
+    for deg in fmt.progress(AMPLITUDES_DEG, desc="eq. 15 on the derived plant", unit="amplitude"):
         th = math.radians(deg)
         w = 2 * math.pi / period(plant, th)
         b1, c2 = fourier_c2(th)

@@ -34,7 +34,7 @@ class SwingPlant:
 def swing_plant(plant: Any) -> SwingPlant:
     """From a ``synth.load.PlantModel`` of the swing (positions θ, l; velocities θ̇, l̇)."""
     if plant.energy is None:
-        raise ValueError("model.json has no energy_c; regenerate it with `make derive`")
+        raise ValueError("model.json has no energy_c; regenerate it with `underact derive`")
     vals = dict(plant.parameters)
     syms = {s.name: s for s in plant.values}
     theta, l = plant.positions

@@ -30,6 +30,7 @@ from scipy.signal import hilbert
 
 from derive.models.swing import THETA0
 from sim import oscillation
+from underact import fmt
 
 #: revolutions are counted over this window after the first pass over the top [s].
 REV_WINDOW = 10.0
@@ -132,15 +133,18 @@ def _paper(runs: dict[str, Columns], simulate: Callable[..., Columns], h: float)
 def start_study(simulate: Callable[..., Columns]) -> dict[str, Any]:
     """What starts the swing from rest: the initial angle, mistuned variants from larger starts, noise alone."""
     study: dict[str, Any] = {"theta0_rad": {}, "mistuned_from_larger_start": {}}
-    for th0 in (0.0, 1e-4, 1e-3, 1e-2, 5e-2):
-        r = _view(simulate(None, "b_pump", {"duration": 60.0, "x0.theta": th0}))
-        study["theta0_rad"][f"{th0:g}"] = {"t45_s": first_time(r, 45.0), "t_over_top_s": first_time(r, 180.0)}
-    for name in ROBUST:
-        for th0 in (0.1, 0.35):
-            r = _view(simulate(None, f"f_{name}", {"x0.theta": th0}))
-            study["mistuned_from_larger_start"][f"{name}@theta0={th0}"] = {
-                "t90_s": first_time(r, 90.0), "revolutions": revolutions(r, first_time(r, 180.0)),
-                "max_abs_theta_deg_if_swinging": _round(float(np.degrees(np.abs(r["theta"]).max())), 2)}
+    starts = (0.0, 1e-4, 1e-3, 1e-2, 5e-2)
+    mistuned = [(name, th0) for name in ROBUST for th0 in (0.1, 0.35)]
+    runs = fmt.progress([*((None, th0) for th0 in starts), *mistuned], desc="start study swing", unit="run")
+    for name, th0 in runs:
+        if name is None:
+            r = _view(simulate(None, "b_pump", {"duration": 60.0, "x0.theta": th0}))
+            study["theta0_rad"][f"{th0:g}"] = {"t45_s": first_time(r, 45.0), "t_over_top_s": first_time(r, 180.0)}
+            continue
+        r = _view(simulate(None, f"f_{name}", {"x0.theta": th0}))
+        study["mistuned_from_larger_start"][f"{name}@theta0={th0}"] = {
+            "t90_s": first_time(r, 90.0), "revolutions": revolutions(r, first_time(r, 180.0)),
+            "max_abs_theta_deg_if_swinging": _round(float(np.degrees(np.abs(r["theta"]).max())), 2)}
     r = _view(simulate(None, "b_pump", {"duration": 60.0, "x0.theta": 0.0, "noise.theta_dot": 0.05}))
     study["gyro_noise_only"] = {"max_abs_theta_deg": float(np.degrees(np.abs(r["theta"]).max()))}
     return study

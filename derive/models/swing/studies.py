@@ -11,7 +11,6 @@ with eq. 27 under eq. 24's and eq. 28's amplitude, and the phase of eq. 21 with 
 from __future__ import annotations
 
 import math
-import sys
 from typing import Any
 
 from derive.models.swing import entrainment, eq15
@@ -98,7 +97,6 @@ def _entrainment(osc: Oscillator) -> dict[str, Any]:
 
 def design_studies(plant: Any, design: dict[str, Any]) -> dict[str, Any]:
     """The ``design_studies`` plug-in: ``{"eq15": …, "entrainment": …}`` (a ``synth.load.PlantModel``)."""
-    print("  eq. 15 on the derived plant (32 periods at 1e-12) ...", file=sys.stderr, flush=True)
     out = {"eq15": _eq15(plant)}
     out["entrainment"] = _entrainment(oscillator(design))
     return out
