@@ -71,7 +71,7 @@ def progress(items: Iterable[T], *, desc: str, total: int | None = None, unit: s
 
 @contextmanager
 def bar(*, desc: str, total: int, unit: str = "step") -> Iterator[Callable[[int], None]]:
-    """A progress bar advanced by hand: ``with bar(desc=…, total=n) as advance: … advance(1)``."""
+    """A progress bar advanced by hand: the context yields ``advance(n)``, a no-op when bars are hidden."""
     if not progress_enabled():
         yield lambda n: None
         return
