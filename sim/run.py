@@ -10,6 +10,7 @@ only reads and draws.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 import time
@@ -22,7 +23,7 @@ from codegen.errors import CodegenError
 from codegen.spec import spec_of
 from derive import golden
 from sim import kinds
-from underact import cli, project
+from underact import cli, fmt, project
 
 
 def build_driver(model_name: str, build_root: Path, *, src: Path | None = None, cc: str = "gcc") -> Path:
@@ -82,6 +83,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-figures", action="store_true")
     ap.add_argument("--design", type=Path, default=None, help="design.json (default generated/<model>/)")
     ap.add_argument("--src", type=Path, default=None, help="generated C folder (default generated/<model>/c)")
+    ap.add_argument("--json", action="store_true", help="print {model: metrics.json} on stdout (the summary "
+                                                        "lines go to stderr)")
     args = ap.parse_args(argv)
     if args.out is not None and len(args.models) > 1:
         ap.error("--out takes one model")
@@ -89,14 +92,20 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--log-every must be a whole number >= 1, not {args.log_every}")
 
     def body() -> int:
+        docs = {}
         for name in args.models:
             t0 = time.perf_counter()
             out = args.out or project.build() / name
-            doc = simulate(name, out=out, generated=args.generated or project.generated(), plant=args.plant,
-                           log_every=args.log_every, figures=not args.no_figures, design_path=args.design, src=args.src)
+            with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext():
+                doc = simulate(name, out=out, generated=args.generated or project.generated(), plant=args.plant,
+                               log_every=args.log_every, figures=not args.no_figures, design_path=args.design,
+                               src=args.src)
+            docs[name] = doc
             bad = [k for k, r in doc["runs"].items() if r["status"] != "ok"]
             print(f"sim {name}: {len(doc['runs'])} runs ({len(bad)} not ok), metrics and figures in {out} "
-                  f"({time.perf_counter() - t0:.1f} s)")
+                  f"({fmt.seconds(time.perf_counter() - t0)})", file=sys.stderr if args.json else sys.stdout)
+        if args.json:
+            print(json.dumps(docs, indent=2, sort_keys=True, allow_nan=False))
         return 0
 
     # A driver that exits with an error (RuntimeError from sim.kinds) is a failed run, not a refused input.

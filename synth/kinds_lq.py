@@ -11,5 +11,5 @@ from synth.load import PlantModel
 
 def document(plant: PlantModel) -> tuple[dict[str, Any], str]:
     """design.json (as a dict) and design.md."""
-    doc = serialise.to_json(design(plant))
+    doc = serialise.to_json(design(plant)) | {"parameter_units": dict(plant.units)}
     return doc, report.render(doc)

@@ -29,6 +29,7 @@ from derive import registry
 from sim import oscillation
 from sim.kinds import SimContext
 from sim.metrics import load_csv
+from underact import fmt
 
 #: Levels of |x| whose first crossing is reported (45°, 90°, 180° for an angle in rad).
 REACH = (math.pi / 4, math.pi / 2, math.pi)
@@ -132,7 +133,7 @@ def run_document(ctx: SimContext) -> dict[str, Any]:
         status = execute(ctx.exe, name, csv)
         data[name] = load_csv(csv)
         runs[name] = run_metrics(data[name], status, design) | {"scenario": name}
-        print(f"  {name:24s} {status['status']:10s} t_end = {status['t_end']:g} s", flush=True)
+        print(f"  {name:24s} {status['status']:10s} t_end = {fmt.seconds(status['t_end'])}", flush=True)
     doc: dict[str, Any] = {}
     studies = registry.hook(ctx.model.name, "sim_studies") if ctx.model.name in registry.available() else None
     if studies is not None:

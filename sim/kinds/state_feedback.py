@@ -81,8 +81,7 @@ def run(ctx: SimContext) -> dict[str, Any]:
             met["paper"] = extra_metrics(r.name, cols, status, params)
         out[r.name] = met
         dev = met["final_state_deviation_max"]
-        print(f"  {r.name:24s} {status['status']:12s} final |x - x_eq|max = "
-              f"{'-' if dev is None else f'{dev:.3g}'}", flush=True)
+        print(f"  {r.name:24s} {status['status']:12s} final |x - x_eq|max = {fmt.number(dev)}", flush=True)
     if ctx.figures:
         units = {p.name: p.unit for p in m.parameters}
         q_names = [s.name for s in m.q] if spec.constrained else None

@@ -158,6 +158,7 @@ def design(plant: PlantModel) -> dict[str, Any]:
                   "design_state_indices": list(range(len(plant.state))), "excluded": {},
                   "measured": list(observe), "commands": [act.coordinate.name]},
         "parameters": {k: float(v) for k, v in sorted(plant.parameters.items())},
+        "parameter_units": dict(plant.units),
         "operating_point": {"x": Writer.exact(plant.x_eq), "u_g": Writer.exact(plant.u_eq)},
         "controller": {
             "sample_times": list(sample_times),
