@@ -1,0 +1,129 @@
+"""The toolchain as a user installs it: the wheel, a non-editable install, ``underact pipeline`` on their own folder.
+
+The wheel is built from a copy of the package sources (``pip wheel``, with build isolation from the configured
+wheels, as a user's ``pip install .`` does), so that no build folder lands in the repository. It is installed
+with ``pip install --no-deps`` into a fresh virtual environment that has no pip of its own and sees no system
+packages. Its dependencies (SymPy, CasADi, …, pinned in pyproject.toml) are this test environment's: one ``.pth``
+line names this environment's site-packages folder. That saves the minute a full ``pip install`` of them takes
+and is honest about underact: a path line in a ``.pth`` file adds the folder to ``sys.path`` but does not run the
+``.pth`` files inside it, so the editable install there (a finder registered by its own ``.pth``) stays inert,
+and the fresh environment's own site-packages, where the wheel went, comes first. The test checks that each
+stage package is imported from there.
+
+Then a user's project folder outside the repository, with only ``models/<name>.py`` (the README's model), goes
+through ``underact pipeline --no-firmware`` from that folder: the outputs must be under its ``generated/`` and
+``build/``, and nothing may be added to or changed in the fresh site-packages.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+from tests.test_adding_a_model import readme_model
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("derive", "synth", "codegen", "sim", "firmware", "bench", "underact")
+
+pytestmark = pytest.mark.slow
+
+
+def _snapshot(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every file under ``folder``: (size, mtime in ns)."""
+    return {p.relative_to(folder).as_posix(): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _env() -> dict[str, str]:
+    """The user's environment: none of the variables that would point underact at this repository."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("UNDERACT_", "PYTHON"))}
+    env.pop("VIRTUAL_ENV", None)
+    return env
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A virtual environment with the wheel installed, not editable; its folder."""
+    tmp = tmp_path_factory.mktemp("install")
+    src = tmp / "src"
+    src.mkdir()
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(ROOT / name, src / name)
+    for pkg in PACKAGES:
+        shutil.copytree(ROOT / pkg, src / pkg, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    dist = tmp / "dist"
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", str(dist), str(src)],
+                       capture_output=True, text=True, check=False, timeout=300)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    wheels = sorted(dist.glob("underact-*.whl"))
+    assert len(wheels) == 1, wheels
+
+    venv = tmp / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=120)
+    py = venv / "bin" / "python"
+    site = Path(subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                               capture_output=True, text=True, check=True).stdout.strip())
+    (site / "underact_test_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n", encoding="utf-8")
+    r = subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "--no-index",
+                        "--quiet", str(wheels[0])], capture_output=True, text=True, check=False, timeout=300)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return venv
+
+
+def _site(venv: Path) -> Path:
+    out = subprocess.run([str(venv / "bin" / "python"), "-c", "import sysconfig; print(sysconfig.get_paths()"
+                          "['purelib'])"], capture_output=True, text=True, check=True, env=_env())
+    return Path(out.stdout.strip())
+
+
+def test_the_stages_are_imported_from_the_installed_wheel(installed: Path, tmp_path: Path) -> None:
+    code = "import importlib; print('\\n'.join(importlib.import_module(p).__file__ for p in %r))" % (PACKAGES,)
+    r = subprocess.run([str(installed / "bin" / "python"), "-c", code], cwd=tmp_path, capture_output=True,
+                       text=True, check=False, env=_env())
+    assert r.returncode == 0, r.stderr
+    site = _site(installed)
+    for pkg, path in zip(PACKAGES, r.stdout.split(), strict=True):
+        assert Path(path).is_relative_to(site), f"{pkg} imported from {path}, not the installed wheel in {site}"
+    assert (site / "codegen" / "templates").is_dir() and list((site / "firmware").glob("*.c")), \
+        "the wheel lacks its package data (codegen templates, firmware sources)"
+
+
+def test_underact_pipeline_on_a_user_folder_outside_the_repository(installed: Path, tmp_path: Path) -> None:
+    name, source = readme_model()
+    project = tmp_path / "my project"  # a space: every path is quoted
+    (project / "models").mkdir(parents=True)
+    (project / "models" / f"{name}.py").write_text(source, encoding="utf-8")
+    site = _site(installed)
+    before = _snapshot(site)
+    exe = installed / "bin" / "underact"
+    assert exe.is_file(), "the wheel installs no `underact` console script"
+
+    listed = subprocess.run([str(exe), "models", "--names"], cwd=project, capture_output=True, text=True,
+                            check=False, env=_env(), timeout=120)
+    assert listed.returncode == 0 and name in listed.stdout.split(), listed.stdout + listed.stderr
+
+    r = subprocess.run([str(exe), "pipeline", "--no-firmware", name], cwd=project, capture_output=True, text=True,
+                       check=False, env=_env(), timeout=900)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    gen, build = project / "generated" / name, project / "build" / name
+    for f in ("model.json", "equations.md", "design.json", "design.md", "c/Makefile", f"c/{name}_plant.c"):
+        assert (gen / f).is_file(), f"{gen / f} was not written"
+    for f in ("pipeline.json", "metrics.json", "outputs.png", "c-gcc-f64-O2", "c-clang-f32-O2"):
+        assert (build / f).exists(), f"{build / f} was not written"
+    assert "`underact codegen`" in (gen / "c" / f"{name}_plant.h").read_text(encoding="utf-8")
+    assert sorted(p.name for p in project.iterdir()) == ["build", "generated", "models"]
+    assert _snapshot(site) == before, "the pipeline wrote into the installed package"
+    assert not (site / "generated").exists() and not (site / "build").exists()
+
+    # --project from elsewhere: the same folder, and an unknown model is one line naming the project's models/
+    other = subprocess.run([str(exe), "--project", str(project), "derive", "no_such_model"], cwd=tmp_path,
+                           capture_output=True, text=True, check=False, env=_env(), timeout=120)
+    lines = other.stderr.strip().splitlines()
+    assert other.returncode == 2 and len(lines) == 1, other.stderr
+    assert lines[0].startswith("error: derive: no model 'no_such_model'") and str(project / "models") in lines[0]
