@@ -83,7 +83,7 @@ def _site(venv: Path) -> Path:
 
 
 def test_the_stages_are_imported_from_the_installed_wheel(installed: Path, tmp_path: Path) -> None:
-    code = "import importlib; print('\\n'.join(importlib.import_module(p).__file__ for p in %r))" % (PACKAGES,)
+    code = f"import importlib; print('\\n'.join(importlib.import_module(p).__file__ for p in {PACKAGES!r}))"
     r = subprocess.run([str(installed / "bin" / "python"), "-c", code], cwd=tmp_path, capture_output=True,
                        text=True, check=False, env=_env())
     assert r.returncode == 0, r.stderr
