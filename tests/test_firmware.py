@@ -23,7 +23,7 @@ from codegen.errors import CodegenError
 from firmware import __main__ as cli
 from firmware import bounds, closed_loop, kinds, report, targets, toolchain
 
-GENERATED = targets.ROOT / "generated"
+GENERATED = Path(__file__).resolve().parent.parent / "generated"
 MODELS = targets.discover(GENERATED)
 MISSING = toolchain.missing_tools()
 needs_target = pytest.mark.skipif(
