@@ -122,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
         for b in bad:
             print(f"firmware: {b}", file=sys.stderr)
         print(f"firmware: {len(doc['images'])} images, {len(doc['skipped'])} models skipped, report in "
-              f"{args.out / 'report.json'} ({time.perf_counter() - t0:.1f} s)")
+              f"{args.out / 'report.json'} ({fmt.seconds(time.perf_counter() - t0)})")
         return 1 if bad else 0
 
     return cli.run("firmware", body, debug=args.debug)
