@@ -1,7 +1,8 @@
 """What every stage's command line does with an error: one line on stderr, a documented exit code, ``--debug``.
 
-Every ``python -m <stage>`` (derive, synth, codegen, sim, firmware, bench, underact.pipeline) runs its body through
-:func:`run` and builds its parser with :func:`parser`. An error is printed as exactly one line,
+Every command, ``underact <command>`` (:mod:`underact.commands`) or ``python -m <stage>`` (derive, synth, codegen,
+sim, firmware, bench, underact.pipeline), runs its body through :func:`run` and builds its parser with
+:func:`parser`. An error is printed as exactly one line,
 
     error: <stage>: <cause>; <fix>
 
