@@ -123,3 +123,41 @@ def test_progress_bars_follow_the_switch(monkeypatch: pytest.MonkeyPatch, capsys
 def test_the_pipeline_passes_progress_on_and_keeps_the_error_line() -> None:
     done, rest = pipeline._segments(b"a\rb\nerror: x")
     assert done == [b"a\r", b"b\n"] and rest == b"error: x"
+
+
+def test_sigterm_ends_the_pipeline_and_its_stage(tmp_path: Path) -> None:
+    import signal
+    import time
+
+    name, source = readme_model()
+    marker = tmp_path / "started"
+    slow = source.replace("def model() -> MechanicalModel:\n",
+                          f"def model() -> MechanicalModel:\n    import pathlib, time\n    pathlib.Path({str(marker)!r})"
+                          ".write_text('x')\n    time.sleep(60)\n")
+    (tmp_path / "models").mkdir()
+    (tmp_path / "models" / f"{name}.py").write_text(slow, encoding="utf-8")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("UNDERACT_")}
+    p = subprocess.Popen([sys.executable, "-m", "underact", "pipeline", "--no-firmware", name], cwd=tmp_path,
+                         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not marker.exists() and p.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert marker.exists(), "the pipeline did not start deriving"
+        p.send_signal(signal.SIGTERM)
+        _, err = p.communicate(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 143, err
+    assert err.strip().splitlines()[-1].startswith("error: pipeline: terminated"), err
+    time.sleep(0.2)
+    alive = []
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            cmd = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:  # the process ended meanwhile
+            continue
+        if str(tmp_path / "generated") in cmd:
+            alive.append(cmd)
+    assert not alive, f"stage processes left running: {alive}"

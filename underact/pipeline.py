@@ -66,15 +66,23 @@ def _run(stage: str, cmd: list[str]) -> None:
             sys.stderr.flush()
 
     with subprocess.Popen(cmd, cwd=project.root(), env=env, stderr=subprocess.PIPE) as proc:
-        fd = proc.stderr.fileno() if proc.stderr is not None else -1
-        rest = b""
-        while chunk := os.read(fd, 65536):
-            done, rest = _segments(rest + chunk)
-            for segment in done:
-                forward(segment)
-        if rest:
-            forward(rest)
-        code = proc.wait()
+        try:
+            fd = proc.stderr.fileno() if proc.stderr is not None else -1
+            rest = b""
+            while chunk := os.read(fd, 65536):
+                done, rest = _segments(rest + chunk)
+                for segment in done:
+                    forward(segment)
+            if rest:
+                forward(rest)
+            code = proc.wait()
+        except BaseException:  # Ctrl-C, SIGTERM (cli.Terminated): the stage is ended too, and ends its own children
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+            raise
     if code == 0:
         sys.stderr.write("".join(f"{ln}\n" for ln in held))
         return
