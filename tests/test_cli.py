@@ -131,9 +131,9 @@ def test_sigterm_ends_the_pipeline_and_its_stage(tmp_path: Path) -> None:
 
     name, source = readme_model()
     marker = tmp_path / "started"
-    slow = source.replace("def model() -> MechanicalModel:\n",
-                          f"def model() -> MechanicalModel:\n    import pathlib, time\n    pathlib.Path({str(marker)!r})"
-                          ".write_text('x')\n    time.sleep(60)\n")
+    head = "def model() -> MechanicalModel:\n"
+    slow = source.replace(head, f"{head}    import pathlib, time\n    pathlib.Path({str(marker)!r}).write_text('x')\n"
+                                "    time.sleep(60)\n")
     (tmp_path / "models").mkdir()
     (tmp_path / "models" / f"{name}.py").write_text(slow, encoding="utf-8")
     env = {k: v for k, v in os.environ.items() if not k.startswith("UNDERACT_")}
