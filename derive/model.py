@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import sympy as sp
 
-from derive.spec import Controller, PrintedLinearisation, Scenario, ServoActuator
+from derive.spec import Controller, PrintedLinearisation, Quantity, Scenario, ServoActuator
 
 if TYPE_CHECKING:
     from derive.engine import DerivedModel
@@ -154,6 +154,9 @@ class MechanicalModel:
         printed_linearisations: a paper's printed linear models, to design on and close around the exact one.
         actuators: actuators driving coordinates of the reduced state (:class:`derive.spec.ServoActuator`);
             a simulation then computes the inputs they supply from the equations of motion.
+        quantities: name of a coordinate (of q or x_c), velocity, quasi-velocity, input or output → its unit and
+            meaning (:class:`derive.spec.Quantity`), for the generated headers and reports; optional, and what is
+            left out is derived where it can be (velocities, outputs that are states) or stated as undeclared.
     """
 
     name: str
@@ -181,6 +184,7 @@ class MechanicalModel:
     scenarios: tuple[Scenario, ...] = ()
     printed_linearisations: tuple[PrintedLinearisation, ...] = ()
     actuators: tuple[ServoActuator, ...] = ()
+    quantities: Mapping[str, Quantity] = field(default_factory=dict)
 
     def symbol(self, name: str) -> sp.Symbol:
         """The declared symbol called ``name``: a parameter, coordinate, velocity, input or control variable."""

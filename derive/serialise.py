@@ -109,6 +109,7 @@ def to_json(d: DerivedModel, audit: list[AuditRow], *, inputs: dict[str, Path]) 
                    "note": r.note} for r in audit],
     }
     doc.update(spec_json.to_json(m))
+    doc["quantities"] = spec_json.quantities(d)
     if lin is not None:
         doc["linearisation"] = {
             "state": [ex(s) for s in lin.state], "inputs": [ex(s) for s in lin.inputs],

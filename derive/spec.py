@@ -30,6 +30,20 @@ DEFAULT_STEP = 1e-3
 
 
 @dataclass(frozen=True)
+class Quantity:
+    """The unit and meaning of a coordinate, speed, input or output (``MechanicalModel.quantities``).
+
+    ``unit`` is free text in the style of the parameters' (``"m"``, ``"rad"``, ``"N m"``); the generated headers and
+    the reports quote it. A velocity ``<c>_dot`` that is not declared itself gets ``<unit of c>/s`` and "rate of
+    <meaning of c>"; an output that is a state symbol gets that symbol's; a control variable's meaning defaults to
+    ``ControlVariables.meaning`` and a quasi-velocity's to ``NullSpace.meaning``.
+    """
+
+    unit: str
+    meaning: str = ""
+
+
+@dataclass(frozen=True)
 class Reference:
     """A reference r(t) for some of the position coordinates of the reduced state (x_c, or q without them).
 

@@ -102,6 +102,7 @@ def check(d: DerivedModel) -> None:
         if not 0 <= int(i) < frames[f].rows:
             raise ModelError(f"contact_normals[{f!r}] = {i} is not a component of that frame's force "
                              f"(0..{frames[f].rows - 1})")
+    _check_quantities(d)
     _check_actuators(d)
     _check_scenario_options(d)
     _check_inverse(d)
@@ -115,6 +116,33 @@ def check(d: DerivedModel) -> None:
             extra = sorted(s.name for s in mat.free_symbols - params)
             if extra:
                 raise UnboundSymbolError(f"printed linearisation {pl.name!r} {what}", extra)
+
+
+def _comment_safe(what: str, text: object) -> None:
+    """Text that goes into a C comment of the generated headers: one line, no comment terminator."""
+    if not isinstance(text, str) or "*/" in text or "\n" in text or "\r" in text:
+        raise ModelError(f"{what} is {text!r}; give one line of text without '*/' (it is quoted in C comments)")
+
+
+def _check_quantities(d: DerivedModel) -> None:
+    """``MechanicalModel.quantities`` names declared symbols and outputs, each with a unit of one line."""
+    from derive.spec import Quantity
+
+    m = d.model
+    known = [s.name for s in (*d.q, *d.x, *d.qd, *d.xd, *d.u)] + list(m.outputs)
+    for key, q in m.quantities.items():
+        if key not in known:
+            raise ModelError(f"quantities names {key!r}, which is no coordinate, velocity, input or output of model "
+                             f"{m.name!r} ({', '.join(dict.fromkeys(known))}); correct the key")
+        if not isinstance(q, Quantity):
+            raise ModelError(f"quantities[{key!r}] is a {type(q).__name__}; give Quantity(unit, meaning)")
+        if not (isinstance(q.unit, str) and q.unit.strip()):
+            raise ModelError(f"quantities[{key!r}] has the unit {q.unit!r}; give a unit such as 'm', 'rad' or '1'")
+        _comment_safe(f"quantities[{key!r}].unit", q.unit)
+        _comment_safe(f"quantities[{key!r}].meaning", q.meaning)
+    for p in m.parameters:
+        _comment_safe(f"the unit of parameter {p.symbol.name}", p.unit)
+        _comment_safe(f"the meaning of parameter {p.symbol.name}", p.meaning)
 
 
 def _check_inverse(d: DerivedModel) -> None:

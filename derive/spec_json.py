@@ -6,12 +6,15 @@ Expressions are exact (``sympy.srepr``); symbols are keyed by name; absent decla
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import sympy as sp
 
 from derive.model import MechanicalModel, Parameter
-from derive.spec import Controller, Impulse, PrintedLinearisation, Reference, Scenario, ServoActuator
+from derive.spec import Controller, Impulse, PrintedLinearisation, Quantity, Reference, Scenario, ServoActuator
+
+if TYPE_CHECKING:
+    from derive.engine import DerivedModel
 
 
 def _ex(e: sp.Basic) -> str:
@@ -88,6 +91,51 @@ def to_json(m: MechanicalModel) -> dict[str, Any]:
         "x_of_q": None if x_of_q is None else _ex(x_of_q),
         "printed_linearisations": [_printed(p) for p in m.printed_linearisations],
     } | ({"actuators": [_actuator(a) for a in m.actuators]} if m.actuators else {})
+
+
+def quantities(d: DerivedModel) -> dict[str, dict[str, dict[str, Any]]]:
+    """model.json's ``quantities``: unit and meaning of each q, q̇, x_c, ẋ_c (or ν), u (``symbols``) and output.
+
+    Declared ones (``MechanicalModel.quantities``) as given; a control variable's or quasi-velocity's meaning from
+    its declaration; an undeclared velocity ``<c>_dot`` from its coordinate (``<unit>/s``, "rate of ..."); an output
+    that is a state symbol from that symbol. ``unit`` is ``None`` where nothing says it (``declared`` tells which
+    units came from the model itself).
+    """
+    m = d.model
+    given: dict[str, Quantity] = dict(m.quantities)
+    meaning: dict[str, str] = {}
+    if m.control is not None:
+        meaning |= {s.name: w for s, w in zip(m.control.x, m.control.meaning, strict=False)}
+    if m.null_space is not None:
+        meaning |= {s.name: w for s, w in zip(m.null_space.speeds, d.speed_meanings(), strict=False)}
+    out: dict[str, dict[str, Any]] = {}
+
+    def put(name: str) -> None:
+        if name in out:
+            return
+        if name in given:
+            q = given[name]
+            out[name] = {"unit": q.unit, "meaning": q.meaning or meaning.get(name, ""), "declared": True}
+        elif name.endswith("_dot") and name[:-4] in out:
+            base = out[name[:-4]]
+            out[name] = {"unit": None if base["unit"] is None else f"{base['unit']}/s",
+                         "meaning": meaning.get(name) or f"rate of {base['meaning'] or name[:-4]}", "declared": False}
+        else:
+            out[name] = {"unit": None, "meaning": meaning.get(name, ""), "declared": False}
+
+    for s in (*d.q, *d.x, *d.qd, *d.xd, *d.u):
+        put(s.name)
+    symbols = dict(out)
+    outputs: dict[str, dict[str, Any]] = {}
+    for k, e in m.outputs.items():
+        e = sp.sympify(e)
+        if k in given or not (isinstance(e, sp.Symbol) and e.name in symbols):
+            out.pop(k, None)
+            put(k)
+            outputs[k] = out[k]
+        else:
+            outputs[k] = dict(symbols[e.name])
+    return {"symbols": {k: symbols[k] for k in sorted(symbols)}, "outputs": {k: outputs[k] for k in sorted(outputs)}}
 
 
 # --- reading, for the later stages -------------------------------------------------------------------------------

@@ -15,7 +15,7 @@ from __future__ import annotations
 import sympy as sp
 
 from derive.model import MechanicalModel, OperatingPoint, coordinates, parameter
-from derive.spec import Controller, Scenario
+from derive.spec import Controller, Quantity, Scenario
 
 SOURCE = "M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995"
 
@@ -67,6 +67,9 @@ def model() -> MechanicalModel:
         inputs=(tau,),
         B=sp.Matrix([[0], [1]]),  # the elbow torque does work τ·δθ2 only
         outputs={"theta1": theta1, "theta2": theta2},  # shoulder and elbow encoders
+        quantities={"theta1": Quantity("rad", "shoulder angle of link 1 from the upward vertical"),
+                    "theta2": Quantity("rad", "elbow angle of link 2 relative to link 1"),
+                    "tau": Quantity("N m", "elbow torque")},
         operating_point=OperatingPoint(state={theta1: 0, theta2: 0, w1: 0, w2: 0}, inputs={tau: 0}),
         controller=Controller(
             kind="lqr", Q=weights, R=(1.0 / TAU_MAX**2,), sample_times=(0.01,),

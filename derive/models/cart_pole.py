@@ -16,7 +16,7 @@ from __future__ import annotations
 import sympy as sp
 
 from derive.model import MechanicalModel, OperatingPoint, coordinates, parameter
-from derive.spec import Controller, Scenario
+from derive.spec import Controller, Quantity, Scenario
 
 SOURCE = ("Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted "
           "Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg")
@@ -65,6 +65,9 @@ def model() -> MechanicalModel:
         B=sp.Matrix([[1], [0]]),  # F pushes the cart along +x
         dissipation=sp.Matrix([-b_x.symbol * x_dot, -b_p.symbol * theta_dot]),
         outputs={"x": x, "theta": theta},  # the cart and pendulum encoders
+        quantities={"x": Quantity("m", "cart position along the track"),
+                    "theta": Quantity("rad", "pendulum angle from the upward vertical"),
+                    "F": Quantity("N", "force on the cart along +x")},
         operating_point=OperatingPoint(state=state0, inputs={F: 0}),
         controller=Controller(
             kind="lqr", Q=weights, R=(1.0 / F_MAX**2,), sample_times=(0.01,),

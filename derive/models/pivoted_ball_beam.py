@@ -30,7 +30,7 @@ from derive.model import (
     rotation,
     velocity_of,
 )
-from derive.spec import Controller, Reference, Scenario
+from derive.spec import Controller, Quantity, Reference, Scenario
 
 SOURCE = ("Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); "
           "the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992")
@@ -97,6 +97,9 @@ def model() -> MechanicalModel:
         control=ControlVariables(x=(r, theta), q_of_x=q_of_x, x_of_q=x_of_q,
                                  meaning=("contact coordinate along the beam", "beam angle")),
         outputs={"r": r},
+        quantities={"theta": Quantity("rad", "beam angle"), "x_b": Quantity("m", "ball centre x"),
+                    "y_b": Quantity("m", "ball centre y"), "phi_b": Quantity("rad", "ball rotation angle"),
+                    "r": Quantity("m"), "tau": Quantity("N m", "motor torque on the beam")},
         operating_point=OperatingPoint(state={r: 0, theta: 0, r_dot: 0, theta_dot: 0}, inputs={tau: 0}),
         controller=Controller(
             kind="lq_servo", Q=tuple((1.0 / a) ** 2 for a in ALLOWED), R=(1.0 / TAU_MAX**2,),

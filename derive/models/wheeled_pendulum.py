@@ -13,7 +13,7 @@ from __future__ import annotations
 import sympy as sp
 
 from derive.model import MechanicalModel, NullSpace, OperatingPoint, coordinates, parameter
-from derive.spec import Controller
+from derive.spec import Controller, Quantity
 
 SOURCE = ("Y. Kim, S. H. Kim, Y. K. Kwak, 'Dynamic Analysis of a Nonholonomic Two-Wheeled Inverted Pendulum "
           "Robot', J. Intelligent and Robotic Systems 44:25–46 (2005): the 3-DOF model (forward, yaw, pitch) with "
@@ -101,6 +101,12 @@ def model() -> MechanicalModel:
             meaning=("forward speed of the axle midpoint along the heading", "yaw rate ψ̇", "pitch rate θ̇"),
         ),
         outputs={"theta": theta, "v": v, "psi_dot": psi_dot},
+        quantities={"x": Quantity("m", "axle midpoint x on the plane"),
+                    "y": Quantity("m", "axle midpoint y on the plane"),
+                    "psi": Quantity("rad", "heading"), "theta": Quantity("rad", "body pitch from the upward vertical"),
+                    "phi_L": Quantity("rad", "left wheel angle"), "phi_R": Quantity("rad", "right wheel angle"),
+                    "v": Quantity("m/s"), "tau_L": Quantity("N m", "torque of the left wheel motor"),
+                    "tau_R": Quantity("N m", "torque of the right wheel motor")},
         operating_point=OperatingPoint(state=state0, inputs={tau_L: 0, tau_R: 0}),
         controller=Controller(
             kind="lqr",

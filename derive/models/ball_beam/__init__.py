@@ -19,7 +19,7 @@ from derive.model import (
     rotation,
     velocity_of,
 )
-from derive.spec import Controller, PrintedLinearisation, Reference, Scenario
+from derive.spec import Controller, PrintedLinearisation, Quantity, Reference, Scenario
 
 SOURCE = "seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University)"
 
@@ -127,6 +127,12 @@ def model() -> MechanicalModel:
                      "beam angle"),
         ),
         outputs={"p_Ox": p_Ox, "p_Oy": p_Oy, "alpha_F": a_F},  # eq. 38
+        quantities={"p_Fx": Quantity("m", "beam centre x in Σ_B"), "p_Fy": Quantity("m", "beam centre y in Σ_B"),
+                    "phi_F": Quantity("rad", "beam angle"), "p_Ox": Quantity("m", "ball x position in Σ_B"),
+                    "p_Oy": Quantity("m", "ball y position in Σ_B"), "phi_O": Quantity("rad", "ball angle"),
+                    "alpha_F": Quantity("m"), "f_Fx": Quantity("N", "force on the beam along x of Σ_B (eq. 19)"),
+                    "f_Fy": Quantity("N", "force on the beam along y of Σ_B (eq. 19)"),
+                    "tau_F": Quantity("N m", "torque on the beam (eq. 19)")},
         operating_point=OperatingPoint(state=state0, inputs={f_Fx: 0, f_Fy: u_g, tau_F: 0}),
         controller=controller,
         scenarios=(paper41,),

@@ -28,7 +28,7 @@ from typing import Any
 import sympy as sp
 
 from derive.model import MechanicalModel, OperatingPoint, coordinates, parameter, velocity_of
-from derive.spec import Controller, Scenario, ServoActuator
+from derive.spec import Controller, Quantity, Scenario, ServoActuator
 
 SOURCE = ("seed 000: H. Kajiwara, Y. Hashimoto, T. Matsuda, T. Tsuchiya, 'Control of Swing Using Entrainment' "
           "(J. Robotics Society of Japan)")
@@ -183,6 +183,9 @@ def model() -> MechanicalModel:
         B=sp.Matrix([[0], [1]]),  # f acts along the rod, on l (eq. 4)
         dissipation=sp.Matrix([-c_theta.symbol * theta_dot, 0]),
         outputs={"theta": theta, "theta_dot": theta_dot, "l": l},  # the piezo gyro measures θ̇ (§5.1)
+        quantities={"theta": Quantity("rad", "swing angle from the downward vertical"),
+                    "l": Quantity("m", "distance of the weight from the pivot"),
+                    "f": Quantity("N", "radial force on the weight, positive outward (eq. 4)")},
         operating_point=OperatingPoint(
             state={theta: 0, l: l0.symbol, theta_dot: 0, velocity_of(l): 0},
             inputs={f: -mm * gg},  # the rod pulls the mass up with m g at rest
