@@ -16,7 +16,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from codegen import kinds, plant
+from codegen import indices, kinds, plant
 from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from codegen.emit_common import math_macros, provenance, template
 from codegen.functions import prototype, render
@@ -104,10 +104,26 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> dict[str, str]:
              + ", ".join(s.name for s in m.x) + " */",
              f"#define {P}_NU {len(m.u)}      /* inputs u: " + ", ".join(s.name for s in m.u) + " */",
              f"#define {P}_NX {nx}      /* reduced state x = [" + ", ".join(s.name for s in (*m.x, *m.xd)) + "] */"]
+    sizes += [f"#define {P}_NY {len(m.outputs)}      /* outputs y: " + (", ".join(k for k, _ in m.outputs) or "none")
+              + " */", f"#define {P}_NPARAMS {len(m.parameters)} /* fields of {p}_params_t before the cache */"]
     if spec.constrained:
         sizes += [f"#define {P}_NLAMBDA {nl} /* constraint multipliers */",
                   f"#define {P}_NZ {2 * nq}     /* full state z = [q; q'] */",
                   f"#define {P}_NRES {2 * nl}    /* constraint residuals [position; velocity] */"]
+    blocks = [indices.defines(f"{P}_X_", indices.reduced_state(m), f"Index of each entry of the reduced state x "
+                              f"({P}_NX), with its unit and meaning.")]
+    if spec.constrained:
+        blocks.append(indices.defines(f"{P}_Z_", indices.full_state(m), f"Index of each entry of the full state "
+                                      f"z = [q; q'] ({P}_NZ)."))
+    blocks.append(indices.defines(f"{P}_U_", indices.inputs(m), f"Index of each input in u ({P}_NU)."))
+    if m.outputs:
+        blocks.append(indices.defines(f"{P}_Y_", indices.outputs(m), f"Index of each output in y ({P}_NY; the "
+                                      "order of the linearisation's C and of the servo's integrators)."))
+    if m.parameters:
+        blocks.append(indices.defines(f"{P}_PARAM_", indices.parameters(m), f"Position of each field of "
+                                      f"{p}_params_t (all {p}_real_t, so offsetof = index * sizeof({p}_real_t)); "
+                                      f"{p}_params_check returns index + 1 for the field it refuses."))
+    identity = indices.plant_identity(p, P)
     common = dict(prefix=p, PREFIX=P, NZ=2 * nq, NX=nx, NU=len(m.u), NL=nl, NRES=2 * nl,
                   frame=spec.contact_frame or "")
     parts_h, parts_c, types_h = "", "", ""
@@ -123,16 +139,19 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> dict[str, str]:
     return {
         f"{p}_real.h": template("real.h.in").substitute(
             provenance=prov("codegen.emit", "real.h.in"), prefix=p, PREFIX=P,
+            hash_constants=indices.hash_constants(P, m.sha256, inp.design.sha256),
             plant_float_macros=math_macros(c.macro, "f"), plant_double_macros=math_macros(c.macro, ""),
             ctrl_float_macros=math_macros(c.ctrl_macro, "f"), ctrl_double_macros=math_macros(c.ctrl_macro, "")),
         f"{p}_plant.h": template("plant.h.in").substitute(
             common, provenance=prov("codegen.plant", "plant.h.in"), sizes="\n".join(sizes), param_fields=fields,
+            index_defines="\n\n".join(blocks), identity_decls=identity.declarations(),
             derived_names=", ".join(derived_names) or "none", NCACHE=max(ncache, 1),
             ncache_doc=f"{ncache} parameter-only subexpressions: {p}_params_update_cache", check_doc=check_doc,
             constrained_types=types_h, constrained_decls=parts_h,
             prototypes="\n".join(prototype(f) for f in fns if not f.static)),
         f"{p}_plant.c": template("plant.c.in").substitute(
             common, provenance=prov("codegen.plant", "plant.c.in"), param_defaults=defaults, param_derived=derived,
+            identity_defs=identity.definitions(),
             functions="\n".join(render(f, macro_prefix=c.macro, real_t=c.real) for f in fns),
             NCACHE=max(ncache, 1), NCACHE_USED=ncache, constrained_defs=parts_c, param_checks=checks,
             NPARAMS=len(m.parameters), NNAMES=max(len(m.parameters), 1), param_names=check_names,

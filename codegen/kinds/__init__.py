@@ -13,10 +13,11 @@ listed in design.json's kind and in :attr:`Kind.laws`.
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from codegen import indices
 from codegen.artefacts import DesignArtefact, ModelArtefact
 from codegen.errors import ArtefactError
 from codegen.plant import CNames
@@ -57,3 +58,34 @@ def module(kind: str) -> Any:
         return importlib.import_module(KINDS[kind])
     except ModuleNotFoundError as e:
         raise ArtefactError(f"controller kind {kind!r} is not available in this installation ({e})") from e
+
+
+def laws(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
+    """The laws of the design's kind as (C macro name without the ``<P>_`` prefix, number): ``LAW44``, ``LAW_LQR``."""
+    return tuple(module(design.kind).law_macros(design.doc))
+
+
+def variants(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
+    """The designs (variants) as (C macro name without ``<P>_CTRL_``, number): ``CONTINUOUS``, ``TS0_02``."""
+    return tuple(module(design.kind).variant_macros(design))
+
+
+def index_blocks(ctx: KindContext, *, commands: Sequence[indices.Entry] | None = None,
+                 extra: Sequence[tuple[str, Sequence[indices.Entry], str]] = ()) -> str:
+    """The controller header's index macros: x and u (the model's inputs unless ``commands``), then ``extra``.
+
+    ``extra`` holds (group, entries, comment) blocks of a kind: ``<P>_CTRL_<group>_<NAME>``.
+    """
+    P, m = ctx.c.macro.rstrip("_"), ctx.model
+    blocks = [indices.defines(f"{P}_CTRL_X_", indices.reduced_state(m), f"Index of each entry of the state x the "
+                              f"controller reads ({P}_CTRL_NX), with its unit and meaning."),
+              indices.defines(f"{P}_CTRL_U_", commands if commands is not None else indices.inputs(m),
+                              f"Index of each command in u ({P}_CTRL_NU).")]
+    blocks += [indices.defines(f"{P}_CTRL_{g}_", es, what) for g, es, what in extra]
+    return "\n\n".join(blocks)
+
+
+def identity(ctx: KindContext, *, extra: Sequence[tuple[str, str, str]] = ()) -> dict[str, str]:
+    """``identity_decls`` and ``identity_defs`` of a controller template (:func:`codegen.indices.ctrl_identity`)."""
+    ident = indices.ctrl_identity(ctx.c.prefix, ctx.c.macro.rstrip("_"), extra=extra)
+    return {"identity_decls": ident.declarations(), "identity_defs": ident.definitions()}

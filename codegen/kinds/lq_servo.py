@@ -7,15 +7,27 @@ driver shared with ``lqr`` (:mod:`codegen.kinds.state_feedback`).
 
 from __future__ import annotations
 
-from codegen import controller
+from codegen import controller, indices
+from codegen.artefacts import DesignArtefact
 from codegen.emit_common import template
 from codegen.functions import CFunction, prototype, render
-from codegen.kinds import KindContext
+from codegen.kinds import KindContext, identity, index_blocks
 from codegen.kinds.state_feedback import sim_driver
 from codegen.printer import real_literal
 
 #: The laws of this kind: name on the driver's command line → C law number.
 LAWS = (("44", 44), ("46", 46))
+
+
+def law_macros(design: dict[str, object]) -> tuple[tuple[str, int], ...]:
+    """``<P>_LAW44``, ``<P>_LAW46`` (without the prefix) and their numbers."""
+    del design
+    return tuple((f"LAW{n}", v) for n, v in LAWS)
+
+
+def variant_macros(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
+    """``<P>_CTRL_CONTINUOUS``, ``<P>_CTRL_TS0_02``, … (without the prefix): design.json's designs in order."""
+    return tuple((controller.variant_symbol(g.label), i) for i, g in enumerate(design.variants))
 
 
 def emit(ctx: KindContext) -> dict[str, str]:
@@ -37,14 +49,18 @@ def emit(ctx: KindContext) -> dict[str, str]:
     cc = dict(prefix=p, PREFIX=P, NX=nx, NU=nu, NY=ny, NV=len(variants), NANGLES=trig.size,
               NK=max(trig.size, 1), NSC=max(2 * trig.size, 1),
               **{f"c{k}": real_literal(1.0 / k) for k in (6, 24, 120, 720, 5040, 40320, 362880)})
+    ids = identity(ctx, extra=(("ny", f"{P}_CTRL_NY", "the number of servo outputs y and integrators w"),))
     files = {
         f"{p}_ctrl.h": template("lq_servo_ctrl.h.in").substitute(
             cc, provenance=ctx.prov("codegen.kinds.lq_servo", "lq_servo_ctrl.h.in"), variant_defines=variant_defines,
             ref_fields=ref_fields, integrator_doc="w_{k+1} = w_k + Ts (r(t_k) - y(x_k)) (eq. 39, forward Euler)",
-            prototypes="\n".join(prototype(f) for f in cfns)),
+            prototypes="\n".join(prototype(f) for f in cfns), **ids,
+            index_defines=index_blocks(ctx, extra=(
+                ("Y", indices.outputs(m), f"Index of each servo output in y ({P}_CTRL_NY)."),
+                ("W", indices.integrators(m), f"Index of each integrator in st->w ({P}_CTRL_NY; eq. 39).")))),
         f"{p}_ctrl.c": template("lq_servo_ctrl.c.in").substitute(
             cc, provenance=ctx.prov("codegen.kinds.lq_servo", "lq_servo_ctrl.c.in"),
-            tables=controller.gain_tables(d, c), ref_defaults=ref_defaults,
+            tables=controller.gain_tables(d, c), ref_defaults=ref_defaults, **ids,
             functions="\n".join(render(f, macro_prefix=c.ctrl_macro, real_t=c.ctrl_real)
                                 for f in cfns + controller.servo_laws(m, spec, c))),
     }

@@ -7,13 +7,26 @@ state-feedback driver shared with ``lq_servo``.
 
 from __future__ import annotations
 
+from codegen import indices
+from codegen.artefacts import DesignArtefact
 from codegen.controller import lit, variant_symbol
 from codegen.emit_common import template
-from codegen.kinds import KindContext
+from codegen.kinds import KindContext, identity, index_blocks
 from codegen.kinds.state_feedback import sim_driver
 from codegen.printer import real_literal
 
 LAWS = (("lqr", 0),)
+
+
+def law_macros(design: dict[str, object]) -> tuple[tuple[str, int], ...]:
+    """``<P>_LAW_LQR`` (without the prefix) and its number."""
+    del design
+    return tuple((f"LAW_{n.upper()}", v) for n, v in LAWS)
+
+
+def variant_macros(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
+    """``<P>_CTRL_CONTINUOUS``, ``<P>_CTRL_TS0_01``, … (without the prefix): design.json's designs in order."""
+    return tuple((variant_symbol(g.label), i) for i, g in enumerate(design.variants))
 
 
 def _tables(ctx: KindContext) -> str:
@@ -48,10 +61,16 @@ def emit(ctx: KindContext) -> dict[str, str]:
                                 for i, g in enumerate(variants))
     cc = dict(prefix=p, PREFIX=P, NX=len(states), NU=len(m.u), NK=len(d.kept), NV=len(variants),
               state_doc=", ".join(s.name for s in states), input_doc=", ".join(s.name for s in m.u))
+    xs = indices.reduced_state(m)
+    kept = [indices.Entry(xs[i].name, k, xs[i].unit, xs[i].meaning) for k, i in enumerate(d.kept)]
+    ids = identity(ctx, extra=(("nk", f"{P}_CTRL_NK", "the number of design states (columns of K)"),))
+    blocks = index_blocks(ctx, extra=(("XK", kept, f"Index of each design state in the columns of K and in x_eq "
+                                                   f"({P}_CTRL_NK)."),))
     return {
         f"{p}_ctrl.h": template("lqr_ctrl.h.in").substitute(
-            cc, provenance=ctx.prov("codegen.kinds.lqr", "lqr_ctrl.h.in"), variant_defines=variant_defines),
+            cc, provenance=ctx.prov("codegen.kinds.lqr", "lqr_ctrl.h.in"), variant_defines=variant_defines,
+            index_defines=blocks, **ids),
         f"{p}_ctrl.c": template("lqr_ctrl.c.in").substitute(
-            cc, provenance=ctx.prov("codegen.kinds.lqr", "lqr_ctrl.c.in"), tables=_tables(ctx)),
+            cc, provenance=ctx.prov("codegen.kinds.lqr", "lqr_ctrl.c.in"), tables=_tables(ctx), **ids),
         f"{p}_sim.c": sim_driver(ctx, laws=LAWS, integrators=False, reference=False),
     }

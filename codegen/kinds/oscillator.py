@@ -26,11 +26,12 @@ from typing import Any
 
 import sympy as sp
 
-from codegen import actuator
+from codegen import actuator, indices
+from codegen.artefacts import DesignArtefact
 from codegen.controller import lit, variant_symbol
 from codegen.emit_common import template
 from codegen.errors import ArtefactError
-from codegen.kinds import KindContext
+from codegen.kinds import KindContext, identity, index_blocks
 from codegen.printer import RealCPrinter, real_literal
 from derive import spec_json
 
@@ -53,6 +54,17 @@ def laws(design: dict[str, Any]) -> tuple[tuple[str, int], ...]:
         raise ArtefactError(f"design.json lists the laws {got}; this codegen emits {LAWS}; regenerate it with "
                             "`make synth`")
     return got
+
+
+def law_macros(design: dict[str, Any]) -> tuple[tuple[str, int], ...]:
+    """``<P>_LAW_PUMP``, ``<P>_LAW_DAMP`` (without the prefix) and their numbers, as design.json lists them."""
+    return tuple((f"LAW_{n}", v) for n, v in laws(design))
+
+
+def variant_macros(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
+    """``<P>_CTRL_TS0_02``, … (without the prefix): design.json's controller.sample_times in order."""
+    ts = [float(t) for t in design.doc["controller"]["sample_times"]]
+    return tuple((variant_symbol(f"Ts{t!r}"), i) for i, t in enumerate(ts))
 
 
 def csv_columns(ctx: KindContext) -> list[str]:
@@ -158,16 +170,21 @@ def emit(ctx: KindContext) -> dict[str, str]:
         bound_doc = f"{real_literal(bound)}, the model's option measurement_bound (in y's units)"
     gill = "\n".join(f"#define {P}_GILL_{n} {_lit(c.ctrl_macro, v)}"
                      for n, v in ctl["integrator"]["coefficients"].items())
+    coord = next(e for e in indices.reduced_state(m) if e.name == cmd["coordinate"])
+    command = indices.Entry(coord.name, 0, coord.unit, f"set point of {coord.name}"
+                            + (f" ({coord.meaning})" if coord.meaning else ""))
+    ids = identity(ctx)
     files = {
         f"{p}_ctrl.h": template("oscillator_ctrl.h.in").substitute(
-            cc, provenance=ctx.prov("codegen.kinds.oscillator", "oscillator_ctrl.h.in"),
+            cc, provenance=ctx.prov("codegen.kinds.oscillator", "oscillator_ctrl.h.in"), **ids,
+            index_defines=index_blocks(ctx, commands=[command]),
             state_doc=", ".join(s.name for s in states), command_doc=cmd["coordinate"],
             observed_doc=" + ".join(f"{w:g} {k}" for k, w in obs["observe"].items()), bound_doc=bound_doc,
             variant_defines="\n".join(f"#define {P}_CTRL_{variant_symbol(lab)} {i}  /* Ts = {real_literal(t)} s */"
                                       for i, (lab, t) in enumerate(zip(variant_labels, ts, strict=True))),
             law_defines="\n".join(f"#define {P}_LAW_{n} {v if v >= 0 else f'({v})'}" for n, v in lw)),
         f"{p}_ctrl.c": template("oscillator_ctrl.c.in").substitute(
-            cc, provenance=ctx.prov("codegen.kinds.oscillator", "oscillator_ctrl.c.in"), gill=gill,
+            cc, provenance=ctx.prov("codegen.kinds.oscillator", "oscillator_ctrl.c.in"), gill=gill, **ids,
             sample_times=", ".join(lit(c, t) for t in ts),
             law_check=" && ".join(f"law != {P}_LAW_{n}" for n, _ in lw),
             law_check_cfg=" && ".join(f"cfg->law != {P}_LAW_{n}" for n, _ in lw),
