@@ -1,14 +1,22 @@
 """ctypes binding of a compiled generated library (``lib<model>.so``), NumPy in and out.
 
 The binding knows the C API's shape from model.json (sizes, parameter names), so it holds for any model the
-generator emits, and checks the structs it lays out against the sizes the library reports. Every function takes
-and returns float64 arrays; a float build converts at the boundary. :meth:`Library.ctrl_step` returns the
-command with the step's status (:class:`CtrlStatus`, the ``<p>_ctrl_status_t`` of the generated header).
+generator emits. Before it lays out a struct it checks what the library says it is (``<p>_real_size``,
+``<p>_real_is_float``, ``<p>_model_hash``, ``<p>_ctrl_design_hash``, the sizes ``<p>_nx`` …) against what it was
+asked to load, and refuses a mismatch in one line (:class:`~codegen.errors.BindingError`): a float build without
+``float_build=True`` (or a double one with it), a library of another model.json or design.json, other sizes.
+Every function takes and returns float64 arrays; a float build converts at the boundary.
+:meth:`Library.ctrl_step` returns the command with the step's status (:class:`CtrlStatus`, the
+``<p>_ctrl_status_t`` of the generated header). Variants and laws are IntEnums built from design.json
+(:func:`controller_enums`; ``lib.Variant``, ``lib.Law`` when the library is given its design), whose names are
+the C macros' without the model prefix (``Variant.TS0_02`` is ``<P>_CTRL_TS0_02``, ``Law.LAW46`` is
+``<P>_LAW46``); :meth:`Library.ctrl_config` takes them, or ints, which it validates.
 """
 
 from __future__ import annotations
 
 import ctypes as ct
+import functools
 from collections.abc import Mapping
 from enum import IntEnum
 from pathlib import Path
@@ -16,7 +24,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from codegen.artefacts import ModelArtefact
+from codegen.artefacts import DesignArtefact, ModelArtefact
+from codegen.errors import BindingError
 
 _Arr = np.ndarray
 
@@ -41,22 +50,61 @@ class Step(NamedTuple):
     status: CtrlStatus
 
 
-class Library:
-    """The plant and controller functions of one compiled model library."""
+@functools.lru_cache(maxsize=64)
+def _enums(prefix: str, design_sha256: str, variants: tuple[tuple[str, int], ...],
+           laws: tuple[tuple[str, int], ...]) -> tuple[type[IntEnum], type[IntEnum]]:
+    camel = "".join(w.capitalize() for w in prefix.split("_"))
+    variant = IntEnum(f"{camel}Variant", list(variants))  # type: ignore[misc]
+    law = IntEnum(f"{camel}Law", list(laws))  # type: ignore[misc]
+    for cls, what in ((variant, "designs (variants)"), (law, "feedback laws")):
+        cls.__doc__ = f"The {what} of {prefix}'s design.json (sha256 {design_sha256[:12]}...), as in its C header."
+        cls.__module__ = __name__
+    return variant, law
 
-    def __init__(self, path: Path, model: ModelArtefact, *, float_build: bool = False) -> None:
+
+def controller_enums(model: ModelArtefact, design: DesignArtefact) -> tuple[type[IntEnum], type[IntEnum]]:
+    """``(Variant, Law)``: IntEnums of the design's variants and its kind's laws, valued as the C macros.
+
+    Names are the macros' without the model prefix: ``Variant.CONTINUOUS`` = ``<P>_CTRL_CONTINUOUS``,
+    ``Variant.TS0_02`` = ``<P>_CTRL_TS0_02``, ``Law.LAW44`` = ``<P>_LAW44``, ``Law.LAW_LQR``, ``Law.LAW_PUMP`` ….
+    The same artefacts give the same classes (so two libraries of one design share them).
+    """
+    from codegen import kinds
+
+    return _enums(model.name, design.sha256, kinds.variants(design), kinds.laws(design))
+
+
+class Library:
+    """The plant and controller functions of one compiled model library.
+
+    ``design``, when given, is checked against the library (its hash and number of variants) and gives
+    :attr:`Variant` and :attr:`Law`; without it those are None and variant and law numbers are checked by the C.
+    """
+
+    def __init__(self, path: Path, model: ModelArtefact, *, float_build: bool = False,
+                 design: DesignArtefact | None = None) -> None:
         self.path = path
         self.model = model
         self.float_build = float_build
-        self._lib = ct.CDLL(str(path))
+        self.prefix = model.name
+        try:
+            self._lib = ct.CDLL(str(path))
+        except OSError as e:
+            raise BindingError(f"{path} cannot be loaded as a shared library ({e}); build it with the generated "
+                               "Makefile (`make -C <c folder> BUILD=<dir> <dir>/lib<model>.so`)") from e
         self._real: Any = ct.c_float if float_build else ct.c_double
         self._np = np.float32 if float_build else np.float64
         self.nq, self.nx, self.nu = len(model.q), len(model.x), len(model.u)
         self.n_state = len(model.x) + len(model.xd)
         self.nl = model.matrix("A").rows
         self.ny = len(model.outputs)
+        self.design = design
+        self.Variant: type[IntEnum] | None = None
+        self.Law: type[IntEnum] | None = None
+        self._check_identity()
+        if design is not None:
+            self.Variant, self.Law = controller_enums(model, design)
         real = self._real
-        self.prefix = model.name
         ncache = max(int(self._fn("params_cache_size")()), 1)  # the compiled library's own layout
         self._Params = type("Params", (ct.Structure,), {"_fields_": [(p.name, real) for p in model.parameters]
                                                          + [("cache", real * ncache)]})
@@ -88,6 +136,68 @@ class Library:
             if ct.sizeof(typ) != int(size()):
                 raise ValueError(f"{path}: the controller {what} struct has {int(size())} bytes, the binding lays out "
                                  f"{ct.sizeof(typ)}; regenerate the C (`make codegen`) and rebuild the library")
+
+    def _ident(self, name: str, restype: Any) -> Any:
+        """The value of a no-argument identity function of the library, refused when the library lacks it."""
+        sym = f"{self.prefix}_{name}"
+        if not hasattr(self._lib, sym):
+            raise BindingError(f"{self.path} exports no {sym}: it is not a library of model {self.prefix!r} from this "
+                               "codegen; regenerate the C (`make codegen`) and rebuild it")
+        f = getattr(self._lib, sym)
+        f.restype, f.argtypes = restype, []
+        return f()
+
+    def _check_identity(self) -> None:
+        """Refuse, in one line, a library whose real type, model.json, design.json or sizes are not the expected."""
+        path, p = self.path, self.prefix
+        want = "float" if self.float_build else "double"
+        for part, fn in (("plant", "real"), ("controller", "ctrl_real")):
+            is_float = bool(self._ident(f"{fn}_is_float", ct.c_int))
+            size = int(self._ident(f"{fn}_size", ct.c_size_t))
+            if is_float != self.float_build or size != ct.sizeof(self._real):
+                got = "float" if is_float else "double"
+                raise BindingError(f"{path}: the {part} is a {got} build (sizeof real {size}) but the binding was "
+                                   f"asked for {want} (float_build={self.float_build}); pass "
+                                   f"float_build={is_float} or load the {want} build")
+        for fn in ("model_hash", "ctrl_model_hash"):
+            got = bytes(self._ident(fn, ct.c_char_p)).decode("ascii")
+            if got != self.model.sha256:
+                raise BindingError(f"{path} was generated from a model.json with sha256 {got[:12]}..., not the given "
+                                   f"one ({self.model.sha256[:12]}...); rebuild the library from this model.json's C "
+                                   "(`make codegen build`) or load the matching model.json")
+        sizes = {"nq": self.nq, "nx": self.n_state, "nu": self.nu, "ny": self.ny,
+                 "nparams": len(self.model.parameters), "ctrl_nx": self.n_state}
+        if self.design is not None:
+            got = bytes(self._ident("ctrl_design_hash", ct.c_char_p)).decode("ascii")
+            if got != self.design.sha256:
+                raise BindingError(f"{path}'s controller was generated from a design.json with sha256 {got[:12]}..., "
+                                   f"not the given one ({self.design.sha256[:12]}...); rebuild the library from this "
+                                   "design.json's C (`make codegen build`) or load the matching design.json")
+            from codegen import kinds
+
+            sizes["ctrl_nvariants"] = len(kinds.variants(self.design))
+        for fn, n in sizes.items():
+            got_n = int(self._ident(fn, ct.c_int))
+            if got_n != n:
+                raise BindingError(f"{path}: {p}_{fn}() is {got_n}, the given model.json/design.json has {n}; the "
+                                   "library was built from other sources: rebuild it from the C of these artefacts")
+
+    @property
+    def design_hash(self) -> str:
+        """The SHA-256 of the design.json the library's controller was generated from."""
+        return bytes(self._ident("ctrl_design_hash", ct.c_char_p)).decode("ascii")
+
+    def _enum_value(self, what: str, value: Any, cls: type[IntEnum] | None) -> int:
+        """An IntEnum of this library's design or an int, as the C number; refused in one line otherwise."""
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise BindingError(f"controller {what} {value!r} is not an int or a {what} enum of {self.prefix}")
+        if isinstance(value, IntEnum) and cls is not None and type(value) is not cls:
+            raise BindingError(f"controller {what} {type(value).__name__}.{value.name} belongs to another design, "
+                               f"not {self.prefix}'s {cls.__name__}; use lib.{what.capitalize()}")
+        if cls is not None and int(value) not in {int(m) for m in cls}:
+            raise BindingError(f"unknown controller {what} {int(value)} of {self.prefix} (the {what}s: "
+                               + ", ".join(f"{m.name} = {int(m)}" for m in cls) + ")")
+        return int(value)
 
     def _reference_fields(self) -> list[str]:
         from codegen.spec import spec_of
@@ -236,10 +346,15 @@ class Library:
 
     # Controller -------------------------------------------------------------------------------------------
     def ctrl_config(self, variant: int, law: int) -> Any:
-        """``<model>_ctrl_config_init``; raises on an unknown variant or law."""
+        """``<model>_ctrl_config_init``: ``variant`` and ``law`` as :attr:`Variant`, :attr:`Law` or ints.
+
+        Raises :class:`BindingError` (a ValueError) on an unknown variant or law, or an enum of another design.
+        """
+        v = self._enum_value("variant", variant, self.Variant)
+        law_n = self._enum_value("law", law, self.Law)
         cfg = self._Config()
-        if self._fn("ctrl_config_init")(ct.byref(cfg), variant, law) != 0:
-            raise ValueError(f"unknown controller variant {variant} or law {law}")
+        if self._fn("ctrl_config_init")(ct.byref(cfg), v, law_n) != 0:
+            raise BindingError(f"unknown controller variant {v} or law {law_n} of {self.prefix} (the C refused them)")
         return cfg
 
     def ctrl_state(self, cfg: Any) -> Any:

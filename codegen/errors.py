@@ -33,3 +33,7 @@ class ArtefactError(CodegenError):
 
 class CompileError(CodegenError):
     """A C compiler rejected generated code (the compiler's message is attached)."""
+
+
+class BindingError(CodegenError):
+    """A compiled library that is not the one the binding was asked to load (real type, model, design, sizes)."""
