@@ -186,6 +186,12 @@ def declaring(field: str) -> tuple[tuple[str, str], tuple[str, str]]:
             ('outputs={"theta": th},', f'outputs={{"theta": th}}, {field},'))
 
 
+def declaring_quantities(field: str) -> tuple[tuple[str, str], tuple[str, str]]:
+    """Edits that add ``quantities=`` (units and meanings) to the README model."""
+    return (("import sympy as sp\n", "import sympy as sp\n\nfrom derive.spec import Quantity\n"),
+            ('outputs={"theta": th},', f'outputs={{"theta": th}}, quantities={field},'))
+
+
 def design(edit: Callable[[Any, Path], Any], stage: str = "codegen") -> Setup:
     return artefact("design.json", stage, edit)
 
@@ -220,6 +226,12 @@ CASES: list[tuple[str, str, str, Setup]] = [
      model_file(("kinetic=m.symbol * l.symbol**2 * th_d**2 / 2", "kinetic=0 * th_d**2"))),
     ("not an equilibrium", "derive", r"not an equilibrium: the accelerations there are theta_ddot .* vanish",
      model_file(("inputs={tau: 0}", "inputs={tau: 1}"))),
+    ("quantity of an unknown name", "derive", r"quantities names 'phi', which is no coordinate, velocity, input or "
+     r"output of model 'inverted_pendulum' \(theta, theta_dot, tau\); correct the key",
+     model_file(*declaring_quantities('{"phi": Quantity("rad")}'))),
+    ("quantity text ends a C comment", "derive", r"quantities\['theta'\]\.meaning is 'angle \*/ up'; give one line of "
+     r"text without '\*/' \(it is quoted in C comments\)",
+     model_file(*declaring_quantities('{"theta": Quantity("rad", "angle */ up")}'))),
     ("unknown controller kind", "derive", r"controller kind 'pid' is unknown; use one of lq_servo, lqr, oscillator",
      model_file(*declaring('controller=Controller(kind="pid")'))),
     ("Q wrong size", "derive", r"controller\.Q has shape \(2,\), expected \(3,\); give one diagonal value",
