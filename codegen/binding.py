@@ -166,7 +166,9 @@ class Library:
                                    f"one ({self.model.sha256[:12]}...); rebuild the library from this model.json's C "
                                    "(`make codegen build`) or load the matching model.json")
         sizes = {"nq": self.nq, "nx": self.n_state, "nu": self.nu, "ny": self.ny,
-                 "nparams": len(self.model.parameters), "ctrl_nx": self.n_state}
+                 "nparams": len(self.model.parameters), "ctrl_nx": self.n_state, "ctrl_nu": self.nu}
+        if hasattr(self._lib, f"{p}_ctrl_integrand"):  # lq_servo: the binding lays out w with ny entries
+            sizes["ctrl_ny"] = self.ny
         if self.design is not None:
             got = bytes(self._ident("ctrl_design_hash", ct.c_char_p)).decode("ascii")
             if got != self.design.sha256:

@@ -169,9 +169,11 @@ def test_headers_compile_in_c_and_cpp(model: str, cc: str, cxx: str, float_build
                                       tmp_path: Path) -> None:
     if not (have_compiler(cc) and shutil.which(cxx)):
         pytest.skip(f"{cc}/{cxx} is not installed; `make clang` installs clang")
-    m, _ = _artefacts(model)
+    m, d = _artefacts(model)
     p, P = model, model.upper()
     src = testing.sources(model).folder
+    sizes = ["nq", "nx", "nu", "ny", "nparams", "ctrl_nx", "ctrl_nu", "ctrl_nvariants"]
+    sizes += {"lq_servo": ["ctrl_ny"], "lqr": ["ctrl_nk"]}.get(d.kind, [])
     body = [f'#include "{p}_plant.h"', f'#include "{p}_ctrl.h"', f'#include "{p}_plant.h"  /* guarded */',
             "#include <string.h>",
             "int main(void)", "{",
@@ -180,7 +182,9 @@ def test_headers_compile_in_c_and_cpp(model: str, cc: str, cxx: str, float_build
             f"  if (strcmp({p}_ctrl_design_hash(), {P}_DESIGN_SHA256) != 0) return 2;",
             f"  if ({p}_real_size() != sizeof({p}_real_t) || {p}_real_is_float() != {P}_REAL_IS_FLOAT) return 3;",
             f"  if ({p}_ctrl_real_size() != sizeof({p}_ctrl_real_t)) return 4;",
-            f"  if ({p}_nx() != {P}_NX || {p}_ctrl_nx() != {P}_CTRL_NX || {p}_nparams() != {P}_NPARAMS) return 5;",
+            *(f"  if ({p}_{fn}() != {P}_{fn.upper()}) return 5;" for fn in sizes),
+            f"  if ({p}_ctrl_real_is_float() != {P}_CTRL_REAL_IS_FLOAT) return 7;",
+            f"  if (strcmp({p}_ctrl_model_hash(), {P}_MODEL_SHA256) != 0) return 8;",
             f"  return (&prm.{m.parameters[0].name})[0] == (&prm.{m.parameters[0].name})[{P}_PARAM_"
             f"{m.parameters[0].name}] ? 0 : 6;", "}"]
     extra = (f"-D{P}_FLOAT",) if float_build else ()
