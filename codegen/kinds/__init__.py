@@ -7,7 +7,9 @@ Keyed by kind, never by model. Every kind implements the same caller-owned C API
 the firmware harness and the benchmark call: ``<P>_CTRL_NX``, ``<P>_CTRL_NU``, ``<P>_CTRL_NVARIANTS``,
 ``<p>_ctrl_config_t`` (with a member ``Ts``), ``<p>_ctrl_state_t``, ``<p>_ctrl_config_init(cfg, variant, law)``,
 ``<p>_ctrl_init(cfg, st)`` and ``<p>_ctrl_step(cfg, st, t, x, u)``; the law names and numbers each kind has are
-listed in design.json's kind and in :attr:`Kind.laws`.
+listed by each kind's ``law_macros`` (:func:`laws`), its designs by ``variant_macros`` (:func:`variants`); the
+binding's enums are built from them. Every controller header also has the index macros of :func:`index_blocks`
+and the identity functions of :func:`identity`.
 """
 
 from __future__ import annotations
@@ -45,7 +47,8 @@ class KindContext:
         return self.design.sha256
 
 
-#: kind → module (with ``emit(ctx) -> dict[str, str]`` and ``laws(design) -> tuple[tuple[str, int], ...]``).
+#: kind → module (with ``emit(ctx) -> dict[str, str]``, ``law_macros(design_doc)`` and ``variant_macros(design)``,
+#: each ``tuple[tuple[str, int], ...]`` of C macro names without the model prefix and their numbers).
 KINDS = {"lq_servo": "codegen.kinds.lq_servo", "lqr": "codegen.kinds.lqr", "oscillator": "codegen.kinds.oscillator"}
 
 
