@@ -95,6 +95,7 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> dict[str, str]:
         return provenance(m, inp.model_label, inp.design.sha256, inp.design_label, module=module,
                           template_name=tmpl)
 
+    param_entries = indices.parameters(m)  # refuses a unit or meaning that would end the fields' C comments
     fns, inv = plant.plant_program(m, spec, c)
     ncache = len(inv.constants)
     fields, defaults, derived, derived_names = _param_lines(m, c)
@@ -120,7 +121,7 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> dict[str, str]:
         blocks.append(indices.defines(f"{P}_Y_", indices.outputs(m), f"Index of each output in y ({P}_NY; the "
                                       "order of the linearisation's C and of the servo's integrators)."))
     if m.parameters:
-        blocks.append(indices.defines(f"{P}_PARAM_", indices.parameters(m), f"Position of each field of "
+        blocks.append(indices.defines(f"{P}_PARAM_", param_entries, f"Position of each field of "
                                       f"{p}_params_t (all {p}_real_t, so offsetof = index * sizeof({p}_real_t)); "
                                       f"{p}_params_check returns index + 1 for the field it refuses."))
     identity = indices.plant_identity(p, P)

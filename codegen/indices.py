@@ -30,17 +30,30 @@ class Entry:
     meaning: str
 
     def comment(self) -> str:
-        """``unit: meaning`` for the C comment (ASCII punctuation; the model's own text as given)."""
+        """``unit: meaning`` for the C comment (the model's text as given; derive refuses a ``*/`` in it)."""
         unit = self.unit if self.unit else "unit not declared"
         return f"{unit}: {self.meaning}" if self.meaning else unit
 
 
+def _text(where: str, v: object, *, optional: bool = False) -> str | None:
+    """Text of model.json that goes into a C comment: a one-line string without ``*/`` (artefacts are data)."""
+    if v is None and optional:
+        return None
+    if not isinstance(v, str) or "*/" in v or "\n" in v or "\r" in v:
+        raise ArtefactError(f"model.json {where} is {v!r}, not one line of text without '*/' (it goes into a C "
+                            "comment); regenerate model.json with `make derive`")
+    return v
+
+
 def _entries(model: ModelArtefact, names: Sequence[str], *, outputs: bool = False) -> list[Entry]:
-    table = model.doc.get("quantities", {}).get("outputs" if outputs else "symbols", {})
+    group = "outputs" if outputs else "symbols"
+    table = model.doc.get("quantities", {}).get(group, {})
     out = []
     for i, n in enumerate(names):
         q = table.get(n, {})
-        out.append(Entry(n, i, q.get("unit"), q.get("meaning", "")))
+        where = f"['quantities'][{group!r}][{n!r}]"
+        out.append(Entry(n, i, _text(f"{where}['unit']", q.get("unit"), optional=True),
+                         _text(f"{where}['meaning']", q.get("meaning", "")) or ""))
     return out
 
 
@@ -72,7 +85,9 @@ def integrators(model: ModelArtefact) -> list[Entry]:
 
 def parameters(model: ModelArtefact) -> list[Entry]:
     """The fields of ``<p>_params_t`` before ``cache``, in order (the numbering of ``<p>_params_check`` minus 1)."""
-    return [Entry(p.name, i, p.unit, p.meaning) for i, p in enumerate(model.parameters)]
+    return [Entry(p.name, i, _text(f"['parameters'][{p.name!r}]['unit']", p.unit),
+                  _text(f"['parameters'][{p.name!r}]['meaning']", p.meaning) or "")
+            for i, p in enumerate(model.parameters)]
 
 
 def defines(prefix: str, entries: Sequence[Entry], what: str) -> str:
@@ -91,11 +106,6 @@ def defines(prefix: str, entries: Sequence[Entry], what: str) -> str:
     lines = [*wrapped[:-1], wrapped[-1] + " */"]
     lines += [f"#define {(prefix + e.name).ljust(width)} {e.index:<2} /* {e.comment()} */" for e in entries]
     return "\n".join(lines)
-
-
-def real_constants(macro: str) -> tuple[str, str]:
-    """The ``<P>_REAL_IS_FLOAT`` / ``<P>_CTRL_REAL_IS_FLOAT`` lines of real.h's float and double branches."""
-    return f"#define {macro}IS_FLOAT 1", f"#define {macro}IS_FLOAT 0"
 
 
 def hash_constants(P: str, model_sha256: str, design_sha256: str) -> str:

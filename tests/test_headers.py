@@ -328,3 +328,25 @@ def test_units_are_derived_where_the_model_declares_them_and_stated_missing_othe
     assert q["symbols"]["theta_dot"] == {"unit": "rad/s", "meaning": "rate of angle from up", "declared": False}
     assert q["symbols"]["tau"]["unit"] == "N m"
     assert q["outputs"]["theta"] == q["symbols"]["theta"]  # an output that is a state has the state's unit
+
+
+def test_codegen_refuses_comment_text_that_would_end_a_c_comment() -> None:
+    """model.json is data: a unit or meaning with ``*/`` (which would put its rest into the C) is refused."""
+    import copy
+
+    from codegen import emit
+    from codegen.errors import ArtefactError
+
+    model = "cart_pole" if "cart_pole" in MODELS else MODELS[0]
+    m, d = _artefacts(model)
+    x0 = m.x[0].name
+    doc = copy.deepcopy(m.doc)
+    doc["quantities"]["symbols"][x0]["meaning"] = "position */ int injected;"
+    with pytest.raises(ArtefactError, match=rf"model.json \['quantities'\]\['symbols'\]\['{x0}'\]\['meaning'\] is "
+                                            r"'position \*/ int injected;', not one line of text without '\*/'"):
+        emit.generate(emit.Inputs(dataclasses.replace(m, doc=doc), d, "model.json", "design.json"))
+    p0 = m.parameters[0]
+    bad_param = dataclasses.replace(m, parameters=(dataclasses.replace(p0, unit="kg */"), *m.parameters[1:]))
+    with pytest.raises(ArtefactError, match=rf"\['parameters'\]\['{p0.name}'\]\['unit'\] is 'kg \*/'"):
+        emit.generate(emit.Inputs(bad_param, d, "model.json", "design.json"))
+    assert emit.generate(emit.Inputs(m, d, "model.json", "design.json"))  # the committed artefacts pass
