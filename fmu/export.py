@@ -1,0 +1,83 @@
+"""What ``python -m fmu`` does: find a model's artefacts, check them, plan its FMUs, build and write them atomically."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from codegen.artefacts import load_design_for, load_model
+from codegen.spec import spec_of
+from fmu.build import build, c_sources
+from fmu.errors import FmuError
+from fmu.spec import CLOSED_LOOP_KINDS, FmuSpec, build_spec, roles_for
+
+
+def _laws(kind: str) -> tuple[tuple[str, int], ...]:
+    """The feedback laws (name, C number) of a state-feedback kind, as codegen emits them."""
+    if kind not in CLOSED_LOOP_KINDS:
+        return ()
+    from codegen import kinds
+
+    return tuple(kinds.module(kind).LAWS)
+
+
+def _models_in(root: Path) -> str:
+    names = sorted(p.name for p in root.iterdir() if (p / "model.json").is_file()) if root.is_dir() else []
+    return ", ".join(names) or "none"
+
+
+def plan(name: str, generated: Path, *, roles: tuple[str, ...] | None = None) -> list[tuple[FmuSpec, Path, Path]]:
+    """(spec, generated C folder, output path relative to the output root) of each FMU of model ``name``.
+
+    Refused with :class:`FmuError` (nothing built): a model without artefacts under ``generated``, C missing or
+    generated from another model.json or design.json, a role the model cannot have.
+    """
+    folder = generated / name
+    if not (folder / "model.json").is_file():
+        raise FmuError(f"no model {name!r} in {generated} (no {folder / 'model.json'}; models there: "
+                       f"{_models_in(generated)}); run `make derive synth codegen MODELS={name}` first, or give the "
+                       "artefact root with --generated")
+    model = load_model(folder / "model.json")
+    design = load_design_for(folder / "design.json", model)
+    spec = spec_of(model)
+    c_dir = folder / "c"
+    wanted = roles or roles_for(model, design, spec)
+    specs = [build_spec(model, design, spec, r, _laws(design.kind)) for r in wanted]
+    for s in specs:
+        for src in c_sources(s, c_dir):
+            if not src.is_file():
+                raise FmuError(f"{src} is missing: the FMU is compiled from the generated C; run `make codegen "
+                               f"MODELS={name}` first")
+            head = src.read_text(encoding="utf-8")[:2000]
+            if model.sha256 not in head or design.sha256 not in head:
+                raise FmuError(f"{src} was generated from another model.json or design.json than {folder}'s; run "
+                               f"`make codegen MODELS={name}` to regenerate it")
+    return [(s, c_dir, Path(name) / "fmu" / f"{s.identifier}.fmu") for s in specs]
+
+
+def archive(spec: FmuSpec, c_dir: Path) -> bytes:
+    """The .fmu bytes of one planned FMU."""
+    return build(spec, c_dir)
+
+
+def write_all(built: list[tuple[Path, bytes]], out: Path) -> None:
+    """Write every archive under ``out``: each staged (written, fsynced) beside its target, then all renamed."""
+    staged: list[tuple[Path, Path]] = []
+    try:
+        for rel, data in built:
+            target = out / rel
+            target.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
+            staged.append((Path(tmp), target))
+            with os.fdopen(fd, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+            os.chmod(tmp, 0o644)
+        for tmp_path, target in staged:
+            os.replace(tmp_path, target)
+    except BaseException:
+        for tmp_path, _ in staged:
+            tmp_path.unlink(missing_ok=True)
+        raise
