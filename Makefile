@@ -11,7 +11,7 @@ MODELS ?= $(ALL_MODELS)
 MODEL ?=
 
 .PHONY: help venv derive synth codegen build sim demo test lint check-generated clang clean \
-	firmware firmware-tools firmware-tools-or-skip bench pipeline models
+	firmware firmware-tools firmware-tools-or-skip bench pipeline models fmu
 
 help:
 	@echo "make demo             set up, then the pipeline (derive, synth, codegen, build, sim, plots) for every model"
@@ -23,6 +23,7 @@ help:
 	@echo "make build            compile the generated C: gcc and clang, double and float, strict warnings"
 	@echo "make sim              run the closed-loop scenarios, write CSV, figures and metrics to build/<model>/"
 	@echo "make firmware         cross-compile the controllers for a Cortex-M4F, run them under QEMU, report"
+	@echo "make fmu              FMI 2.0 FMUs (plant: ME + CS; closed loop: CS) from the generated C (build/<model>/fmu/)"
 	@echo "make bench            time derive, generated C and the closed loop against SymPy, CasADi, SciPy (build/bench/)"
 	@echo "make check-generated  regenerate every stage into a temporary folder and diff against generated/"
 	@echo "make models           list the models"
@@ -93,13 +94,17 @@ firmware: $(STAMP) firmware-tools
 bench: $(STAMP)
 	$(PY) -m bench
 
+# FMI 2.0 FMUs of every model's plant and closed loop, compiled from generated/<model>/c/ with gcc.
+fmu: $(STAMP)
+	$(PY) -m fmu --generated generated --out build $(MODELS)
+
 check-generated: $(STAMP)
 	$(PY) -m derive --check generated $(MODELS)
 	$(PY) -m synth --check generated $(MODELS)
 	$(PY) -m codegen --check $(MODELS)
 
 lint: $(STAMP)
-	$(PY) -m ruff check derive synth codegen sim firmware bench underact tests
+	$(PY) -m ruff check derive synth codegen sim firmware bench underact fmu tests
 	$(PY) -m mypy
 
 # valgrind is a system tool too: installed here when absent; without root or network its tests skip, and say why.

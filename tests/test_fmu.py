@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import shutil
 import subprocess
 import zipfile
@@ -27,38 +28,55 @@ from codegen.binding import Library  # noqa: E402
 from codegen.build import BuildConfig, make  # noqa: E402
 from codegen.spec import spec_of  # noqa: E402
 from fmu.__main__ import main  # noqa: E402
+from fmu.spec import CLOSED_LOOP_KINDS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "generated"
 MODELS = ("ball_beam", "cart_pole")
+#: Every model with generated C (the registry's models, as generated/ holds them).
+EVERY = tuple(sorted(p.parent.name for p in GENERATED.glob("*/c")))
+STATE_FEEDBACK = tuple(m for m in EVERY if json.loads((GENERATED / m / "design.json").read_text())["kind"]
+                       in CLOSED_LOOP_KINDS)
 
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("fmu")
-    assert main(["--generated", str(GENERATED), "--out", str(out), *MODELS]) == 0
+    assert main(["--generated", str(GENERATED), "--out", str(out), *EVERY]) == 0
     return out
+
+
+class _Native(dict):  # type: ignore[type-arg]
+    """model → (model artefact, ctypes binding, simulation driver), built on first use."""
+
+    def __init__(self, factory: pytest.TempPathFactory) -> None:
+        super().__init__()
+        self.factory = factory
+
+    def __missing__(self, m: str) -> tuple[Any, Library, Path]:
+        bdir = self.factory.mktemp(f"native-{m}")
+        make(GENERATED / m / "c", bdir, BuildConfig())
+        model = load_model(GENERATED / m / "model.json")
+        self[m] = (model, Library(bdir / f"lib{m}.so", model), bdir / f"{m}_sim")
+        return self[m]
 
 
 @pytest.fixture(scope="module")
 def native(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Any, Library, Path]]:
-    built = {}
-    for m in MODELS:
-        bdir = tmp_path_factory.mktemp(f"native-{m}")
-        make(GENERATED / m / "c", bdir, BuildConfig())
-        model = load_model(GENERATED / m / "model.json")
-        built[m] = (model, Library(bdir / f"lib{m}.so", model), bdir / f"{m}_sim")
-    return built
+    return _Native(tmp_path_factory)
 
 
 def _fmu(out: Path, model: str, role: str) -> Path:
     return out / model / "fmu" / f"{model}_{role}.fmu"
 
 
-def test_every_fmu_is_valid_and_complete(fmus: Path) -> None:
-    paths = sorted(fmus.glob("*/fmu/*.fmu"))
-    assert [p.name for p in paths] == ["ball_beam_closed_loop.fmu", "ball_beam_plant.fmu", "ball_beam_plant_full.fmu",
-                                       "cart_pole_closed_loop.fmu", "cart_pole_plant.fmu"]
+@pytest.mark.parametrize("model", EVERY)
+def test_every_fmu_is_valid_and_complete(fmus: Path, model: str) -> None:
+    m = load_model(GENERATED / model / "model.json")
+    expected = {f"{model}_plant.fmu"} | ({f"{model}_plant_full.fmu"} if spec_of(m).constrained else set()) \
+        | ({f"{model}_closed_loop.fmu"} if model in STATE_FEEDBACK else set())
+    paths = sorted((fmus / model / "fmu").glob("*.fmu"))
+    assert {p.name for p in paths} == expected
     for p in paths:
         assert validate_fmu(str(p)) == [], p
         with zipfile.ZipFile(p) as zf:
@@ -98,16 +116,24 @@ def _driver_final(sim: Path, plant: str, law: str, variant: str, tmp: Path) -> d
     return {k: float(v) for k, v in rows[-1].items()}
 
 
-CLOSED_LOOPS = [  # (model, plant, law name for the driver, law number, variant)
-    ("ball_beam", "full", "44", 44, "Ts0.02"),
-    ("ball_beam", "full", "46", 46, "continuous"),
-    ("ball_beam", "reduced", "44", 44, "Ts0.001"),
-    ("cart_pole", "reduced", "lqr", 0, "Ts0.01"),
-    ("cart_pole", "reduced", "lqr", 0, "continuous"),
-]
+def _closed_loops() -> list[tuple[str, str, str, int, str]]:
+    """(model, plant, law name for the driver, law number, variant): every state-feedback model, each law, the
+    continuous design and the one with the largest sample time, on its full plant when it has one; and ball_beam's
+    reduced plant at 1 ms."""
+    from codegen import kinds
+
+    cases = [("ball_beam", "reduced", "44", 44, "Ts0.001")]
+    for model in STATE_FEEDBACK:
+        m = load_model(GENERATED / model / "model.json")
+        design = load_design_for(GENERATED / model / "design.json", m)
+        plant = "full" if spec_of(m).constrained else "reduced"
+        for name, number in kinds.module(design.kind).LAWS:
+            cases += [(model, plant, name, number, design.variants[0].label),
+                      (model, plant, name, number, design.variants[-1].label)]
+    return cases
 
 
-@pytest.mark.parametrize("model,plant,law,law_no,variant", CLOSED_LOOPS)
+@pytest.mark.parametrize("model,plant,law,law_no,variant", _closed_loops())
 def test_closed_loop_cs_matches_the_generated_driver(fmus: Path, native: dict[str, Any], tmp_path: Path, model: str,
                                                      plant: str, law: str, law_no: int, variant: str) -> None:
     m, _, sim = native[model]
@@ -221,3 +247,20 @@ def test_bad_requests_are_one_line_and_write_nothing(capsys: pytest.CaptureFixtu
     stale = broken / "cart_pole" / "c" / "cart_pole_plant.c"
     stale.write_text(stale.read_text().replace(load_model(broken / "cart_pole" / "model.json").sha256, "0" * 64))
     _one_line_refusal(capsys, ["--generated", str(broken), "cart_pole"], out, "another model.json")
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_wrapper_sources_compile_warning_free(fmus: Path, tmp_path: Path, model: str) -> None:
+    """The sources/ of each FMU under gcc and clang, double and float, with the project's strict flags."""
+    for p in sorted((fmus / model / "fmu").glob("*.fmu")):
+        src = tmp_path / p.stem
+        with zipfile.ZipFile(p) as zf:
+            zf.extractall(src)
+        for cc in ("gcc", "clang"):
+            if shutil.which(cc) is None:
+                pytest.skip(f"{cc} is not installed (make test installs clang)")
+            for flag in ((), (f"-D{model.upper()}_FLOAT",)):
+                cmd = [cc, "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2", "-fPIC", "-shared",
+                       *flag, "-I.", *sorted(f.name for f in (src / "sources").glob("*.c")), "-o", "t.so", "-lm"]
+                res = subprocess.run(cmd, cwd=src / "sources", capture_output=True, text=True, check=False)
+                assert res.returncode == 0, f"{p.name} {cc} {flag}: {res.stderr}"
