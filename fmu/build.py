@@ -20,7 +20,7 @@ from pathlib import Path
 
 from codegen.errors import CompileError
 from fmu.description import model_description
-from fmu.spec import CLOSED_LOOP_KINDS, FmuSpec
+from fmu.spec import CLOSED_LOOP_KINDS, INTEGRATOR_KINDS, FmuSpec, servo_rows
 
 #: gcc flags of the FMU binary: the project's strict C99 set, position-independent, no debug information.
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2", "-fPIC", "-shared", "-g0")
@@ -59,8 +59,10 @@ def render(spec: FmuSpec, *, guid: str) -> str:
     m, p = spec.model, spec.model.name
     P = p.upper()
     closed = spec.role == "closed_loop"
-    features = {"FMU_ME": spec.model_exchange, "FMU_CLOSED_LOOP": closed, "FMU_HAS_FULL": spec.spec.constrained,
-                "FMU_HAS_W": closed and CLOSED_LOOP_KINDS.get(spec.design.kind, False)}
+    servo = closed and CLOSED_LOOP_KINDS[spec.design.kind] == "servo"
+    features = {"FMU_ME": spec.model_exchange, "FMU_CLOSED_LOOP": closed, "FMU_SERVO": servo,
+                "FMU_HAS_FULL": spec.spec.constrained and not servo,
+                "FMU_HAS_W": closed and spec.design.kind in INTEGRATOR_KINDS}
     macros = dict(spec.macros)
     fixed = [f"#define {k} {int(v)}" for k, v in features.items()]
     fixed.append(f"#define FMU_FULL_DEFAULT {macros.pop('FMU_FULL_DEFAULT')}")
@@ -68,6 +70,7 @@ def render(spec: FmuSpec, *, guid: str) -> str:
         if k in macros:
             fixed.append(f"#define {k} {macros.pop(k)}")
     vrs = "\n".join(f"#define {k} {v}" for k, v in sorted(macros.items()))
+    rows = servo_rows(m) if servo else ((0, ""),)  # one dummy row: no array of size zero
     nparams = len(m.parameters)
     syms = set(m.parameter_symbols)
     derived = [i for i, q in enumerate(m.parameters) if q.value.free_symbols & syms]
@@ -84,11 +87,11 @@ def render(spec: FmuSpec, *, guid: str) -> str:
         ctrl_include=f'#include "{p}_ctrl.h"' if closed else "", feature_defines="\n".join(fixed),
         NP=nparams, value_references=vrs,
         x0_default=_reals(P, spec.spec.scenarios[0].x0),
-        u_default=_reals(P, [float(spec.by_name(f"{'d' if closed else 'u'}.{s.name}").start or 0.0) for s in m.u]),
+        u_default=_reals(P, [float(v.start or 0.0) for v in spec.variables if v.causality == "input"]),
         step_default=repr(float(spec.spec.scenarios[0].step)),
         param_cases="\n".join(f"  case {i}: return &p->{q.name};" for i, q in enumerate(m.parameters)),
         derived_cases="\n".join(f"  case {i}:" for i in derived) or "  case -1:",
-        guid=guid,
+        NA=len(rows), servo_rows=", ".join(str(r) for r, _ in rows), guid=guid,
     )
 
 

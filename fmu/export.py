@@ -6,20 +6,21 @@ import os
 import tempfile
 from pathlib import Path
 
-from codegen.artefacts import load_design_for, load_model
+from codegen.artefacts import DesignArtefact, load_design_for, load_model
 from codegen.spec import spec_of
 from fmu.build import build, c_sources
 from fmu.errors import FmuError
 from fmu.spec import CLOSED_LOOP_KINDS, FmuSpec, build_spec, roles_for
 
 
-def _laws(kind: str) -> tuple[tuple[str, int], ...]:
-    """The feedback laws (name, C number) of a state-feedback kind, as codegen emits them."""
-    if kind not in CLOSED_LOOP_KINDS:
+def _laws(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
+    """The feedback laws (name, C number) of the design's kind, as codegen emits them (none for other kinds)."""
+    if design.kind not in CLOSED_LOOP_KINDS:
         return ()
     from codegen import kinds
 
-    return tuple(kinds.module(kind).LAWS)
+    mod = kinds.module(design.kind)
+    return tuple(mod.laws(design.doc)) if hasattr(mod, "laws") else tuple(mod.LAWS)
 
 
 def _models_in(root: Path) -> str:
@@ -43,7 +44,7 @@ def plan(name: str, generated: Path, *, roles: tuple[str, ...] | None = None) ->
     spec = spec_of(model)
     c_dir = folder / "c"
     wanted = roles or roles_for(model, design, spec)
-    specs = [build_spec(model, design, spec, r, _laws(design.kind)) for r in wanted]
+    specs = [build_spec(model, design, spec, r, _laws(design)) for r in wanted]
     for s in specs:
         for src in c_sources(s, c_dir):
             if not src.is_file():

@@ -5,8 +5,10 @@ Three roles, built from the artefacts alone (model.json, design.json, the genera
 - ``plant``: the reduced plant x = [x_c; ẋ_c] (always an ODE), Model Exchange and Co-Simulation;
 - ``plant_full``: the full constrained plant z = [q; q̇] with Baumgarte stabilisation (models with constraints),
   Model Exchange and Co-Simulation;
-- ``closed_loop``: plant and generated controller of a state-feedback kind, sampled at a design's Ts or
-  continuous, Co-Simulation only (a sampled controller is no ODE).
+- ``closed_loop``: plant and generated controller, Co-Simulation only (a sampled controller is no ODE): for the
+  state-feedback kinds sampled at a design's Ts or continuous, on the reduced or the full plant; for the
+  oscillator kind the servo-actuated plant (its actuators' set points moving towards the commands) sampled at Ts,
+  as the kind's generated driver runs it.
 
 Variables are numbered in one sequence of value references (Real first, then Integer), the order of the
 modelDescription.xml, so the C wrapper and the XML are rendered from the same list.
@@ -21,9 +23,14 @@ from codegen.artefacts import DesignArtefact, ModelArtefact
 from codegen.spec import CodegenSpec
 from fmu.errors import FmuError
 
-#: Controller kinds a closed-loop FMU is built for: the state-feedback kinds, whose C API has ``_ctrl_law`` (and,
-#: with integrators, ``_ctrl_eval``) for the continuous design. Keyed by kind: whether it has integrators w.
-CLOSED_LOOP_KINDS = {"lq_servo": True, "lqr": False}
+#: Controller kinds a closed-loop FMU is built for, keyed by kind: how its loop runs. ``state_feedback``: the
+#: controller reads the plant state, its command is the plant input (``_ctrl_law``, and with integrators
+#: ``_ctrl_eval``, for the continuous design); ``servo``: the commands are set points of the model's servo
+#: actuators, which compute the plant inputs (``_servo_advance``, ``_actuated_step``).
+CLOSED_LOOP_KINDS = {"lq_servo": "state_feedback", "lqr": "state_feedback", "oscillator": "servo"}
+
+#: Kinds whose controller state carries servo integrators w (``_ctrl_state_t.w``), exposed as outputs.
+INTEGRATOR_KINDS = frozenset({"lq_servo"})
 
 ROLES = ("plant", "plant_full", "closed_loop")
 
@@ -121,9 +128,26 @@ def refusal(model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec, rol
                 "one (role 'plant')")
     if role == "closed_loop" and design.kind not in CLOSED_LOOP_KINDS:
         return (f"model {model.name!r} has a controller of kind {design.kind!r}; a closed-loop FMU is built for the "
-                f"state-feedback kinds ({', '.join(sorted(CLOSED_LOOP_KINDS))}) only: build its plant FMU (role "
-                "'plant') and close the loop in the importer")
+                f"kinds {', '.join(sorted(CLOSED_LOOP_KINDS))} only: build its plant FMU (role 'plant') and close "
+                "the loop in the importer")
+    if role == "closed_loop" and CLOSED_LOOP_KINDS[design.kind] == "servo" and not model.doc.get("actuators"):
+        return (f"model {model.name!r} has a controller of kind {design.kind!r}, whose commands are servo set points, "
+                "but declares no servo actuator; declare derive.spec.ServoActuator(...) in its model file, or build "
+                "its plant FMU (role 'plant')")
     return None
+
+
+def variants(design: DesignArtefact) -> tuple[tuple[str, float | None], ...]:
+    """(label, Ts or None) of each controller variant, in the C's numbering (continuous first)."""
+    if design.variants:
+        return tuple((g.label, g.Ts) for g in design.variants)
+    return tuple((f"Ts{float(t)!r}", float(t)) for t in design.doc["controller"]["sample_times"])
+
+
+def servo_rows(model: ModelArtefact) -> tuple[tuple[int, str], ...]:
+    """(row in x, coordinate name) of each servo actuator, in declaration order."""
+    names = [s.name for s in model.x]
+    return tuple((names.index(a["coordinate"]), a["coordinate"]) for a in model.doc.get("actuators", []))
 
 
 def build_spec(model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec, role: str,
@@ -191,37 +215,48 @@ def build_spec(model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec, 
             vs.append(Variable(f"x.{n}", vr + i, "output", "continuous", _state_description(model, i, "x"),
                                initial="calculated"))
         vr += nx
+        servo = CLOSED_LOOP_KINDS[design.kind] == "servo"
+        commands = [n for _, n in servo_rows(model)] if servo else [u.name for u in model.u]
         macros["VR_UOUT"] = vr
-        for i, s in enumerate(model.u):
-            vs.append(Variable(f"u.{s.name}", vr + i, "output", "continuous",
-                               f"input {s.name} the plant receives over the last step: controller command + d",
+        for i, n in enumerate(commands):
+            vs.append(Variable(f"cmd.{n}" if servo else f"u.{n}", vr + i, "output", "continuous",
+                               f"set point command of the servo on {n}, disturbance included" if servo else
+                               f"input {n} the plant receives over the last step: controller command + d",
                                initial="calculated"))
-        vr += nu
+        vr += len(commands)
         macros["VR_U"] = vr
-        for i, s in enumerate(model.u):
-            vs.append(Variable(f"d.{s.name}", vr + i, "input", "continuous",
-                               f"disturbance added to the command {s.name}", start="0.0"))
-        vr += nu
-        if CLOSED_LOOP_KINDS[design.kind]:
+        for i, n in enumerate(commands):
+            vs.append(Variable(f"d.{n}", vr + i, "input", "continuous",
+                               f"disturbance added to the command {n}", start="0.0"))
+        vr += len(commands)
+        if servo:
+            macros["VR_SERVO"] = vr
+            for i, n in enumerate(commands):
+                vs.append(Variable(f"servo.{n}", vr + i, "output", "continuous",
+                                   f"the servo's set point of {n} (moving towards the command within its rate limit "
+                                   "and stroke)", initial="calculated"))
+            vr += len(commands)
+        if design.kind in INTEGRATOR_KINDS:
             macros["VR_W"] = vr
             for i, (n, _) in enumerate(model.outputs):
                 vs.append(Variable(f"w.{n}", vr + i, "output", "continuous",
                                    f"servo integrator of {n}: the integral of r - y", initial="calculated"))
             vr += len(model.outputs)
-        variants = tuple((g.label, i, "continuous design, integrated with the plant" if g.Ts is None else
-                          f"discrete design, sampled every {g.Ts!r} s") for i, g in enumerate(design.variants))
+        items = tuple((label, i, "continuous design, integrated with the plant" if ts is None else
+                       f"discrete design, sampled every {ts!r} s") for i, (label, ts) in enumerate(variants(design)))
+        has_full = spec.constrained and not servo
         enums = (EnumType(f"{model.name}.Plant", (("reduced", 0, "reduced plant x = [x_c; dx_c/dt]"),)
                           + ((("full", 1, "full constrained plant z = [q; dq/dt], Baumgarte-stabilised"),)
-                             if spec.constrained else ())),
+                             if has_full else ())),
                  EnumType(f"{model.name}.Law", tuple((f"law_{n}", v, f"feedback law {n} of kind {design.kind}")
                                                      for n, v in laws)),
-                 EnumType(f"{model.name}.Variant", variants))
-        discrete = [i for i, g in enumerate(design.variants) if g.Ts is not None]
+                 EnumType(f"{model.name}.Variant", items))
+        discrete = [i for i, (_, ts) in enumerate(variants(design)) if ts is not None]
         variant_default = discrete[-1] if discrete else 0
         macros.update(VR_PLANT=vr, VR_LAW=vr + 1, VR_VARIANT=vr + 2, VR_STATUS=vr + 3,
                       LAW_DEFAULT=laws[0][1], VARIANT_DEFAULT=variant_default)
         vs += [Variable("plant", vr, "parameter", "fixed", "which plant the controller drives", type="Enumeration",
-                        initial="exact", start=str(int(spec.constrained)), declared_type=f"{model.name}.Plant"),
+                        initial="exact", start=str(int(has_full)), declared_type=f"{model.name}.Plant"),
                Variable("law", vr + 1, "parameter", "fixed", "feedback law", type="Enumeration", initial="exact",
                         start=str(laws[0][1]), declared_type=f"{model.name}.Law"),
                Variable("variant", vr + 2, "parameter", "fixed", "design: continuous or sampled at its Ts",
@@ -233,7 +268,9 @@ def build_spec(model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec, 
         vr += 4
     macros.setdefault("VR_W", -1)
     macros.setdefault("VR_UOUT", -1)
-    macros["FMU_FULL_DEFAULT"] = int(full or (role == "closed_loop" and spec.constrained))
+    macros.setdefault("VR_SERVO", -1)
+    servo_loop = role == "closed_loop" and CLOSED_LOOP_KINDS[design.kind] == "servo"
+    macros["FMU_FULL_DEFAULT"] = int(full or (role == "closed_loop" and spec.constrained and not servo_loop))
     step = scenario.step
     interval = max(step, round(scenario.duration / 500 / step) * step)
     return FmuSpec(identifier=f"{model.name}_{role}", role=role, model=model, design=design, spec=spec,
@@ -245,5 +282,6 @@ def build_spec(model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec, 
 def _description(model: ModelArtefact, design: DesignArtefact, role: str) -> str:
     what = {"plant": "reduced plant x = [x_c; dx_c/dt]",
             "plant_full": "full constrained plant z = [q; dq/dt], Baumgarte-stabilised",
-            "closed_loop": f"closed loop: plant and the generated {design.kind} controller"}[role]
+            "closed_loop": f"closed loop: plant and the generated {design.kind} controller"
+            + (" through the servo actuators" if CLOSED_LOOP_KINDS.get(design.kind) == "servo" else "")}[role]
     return f"{model.title} ({model.name}): {what}. {model.source}."

@@ -1,7 +1,8 @@
 """FMI 2.0 export (fmu/): FMPy validates every FMU, and FMPy's simulation agrees with the native C.
 
 - Co-Simulation of the closed loop against the generated simulation driver (same plant step, same controller
-  sampling): final states agree to 1e-9 (measured: bit-identical or a few ulps).
+  sampling), every model with a closed loop, each law: final states agree to 1e-9 (measured: bit-identical
+  for every sampled design and the oscillator's servo loop, at most 4.6e-16 for the continuous designs).
 - Co-Simulation of the plant against the ctypes binding's RK4 with the same held input: to 1e-12.
 - Model Exchange of the plant (FMPy's CVode, rtol 1e-10) against the binding's RK4 at 1 ms: to 1e-6 relative.
 - Rebuilds are byte-identical; bad requests are one line, exit 2, nothing written.
@@ -35,8 +36,10 @@ GENERATED = ROOT / "generated"
 MODELS = ("ball_beam", "cart_pole")
 #: Every model with generated C (the registry's models, as generated/ holds them).
 EVERY = tuple(sorted(p.parent.name for p in GENERATED.glob("*/c")))
-STATE_FEEDBACK = tuple(m for m in EVERY if json.loads((GENERATED / m / "design.json").read_text())["kind"]
-                       in CLOSED_LOOP_KINDS)
+KINDS = {m: json.loads((GENERATED / m / "design.json").read_text())["kind"] for m in EVERY}
+CLOSED = tuple(m for m in EVERY if KINDS[m] in CLOSED_LOOP_KINDS)
+STATE_FEEDBACK = tuple(m for m in CLOSED if CLOSED_LOOP_KINDS[KINDS[m]] == "state_feedback")
+SERVO_LOOPS = tuple(m for m in CLOSED if CLOSED_LOOP_KINDS[KINDS[m]] == "servo")
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +77,7 @@ def _fmu(out: Path, model: str, role: str) -> Path:
 def test_every_fmu_is_valid_and_complete(fmus: Path, model: str) -> None:
     m = load_model(GENERATED / model / "model.json")
     expected = {f"{model}_plant.fmu"} | ({f"{model}_plant_full.fmu"} if spec_of(m).constrained else set()) \
-        | ({f"{model}_closed_loop.fmu"} if model in STATE_FEEDBACK else set())
+        | ({f"{model}_closed_loop.fmu"} if model in CLOSED else set())
     paths = sorted((fmus / model / "fmu").glob("*.fmu"))
     assert {p.name for p in paths} == expected
     for p in paths:
@@ -152,6 +155,26 @@ def test_closed_loop_cs_matches_the_generated_driver(fmus: Path, native: dict[st
     print(f"{model} {plant} law {law} {variant}: max |x_FMU - x_driver| at t = {scenario.duration} s: {err:.3g}")
     assert err <= 1e-9 * max(1.0, float(np.max(np.abs(want))))
     assert np.all(res["ctrl_status"] == 0) or variant == "continuous"
+
+
+@pytest.mark.parametrize("model", SERVO_LOOPS)
+def test_servo_loop_cs_matches_the_generated_driver(fmus: Path, native: dict[str, Any], tmp_path: Path,
+                                                    model: str) -> None:
+    """The oscillator kind's loop (servo-actuated plant), default scenario, against its driver's last CSV row."""
+    m, _, sim = native[model]
+    out = tmp_path / "run.csv"
+    scenario = spec_of(m).scenarios[0]
+    subprocess.run([str(sim), scenario.name, str(out)], check=True, capture_output=True)
+    with out.open() as f:
+        last = list(csv.DictReader(f))[-1]  # the state at the last sample, before its command acts
+    T = float(last["t"])
+    res = fmpy.simulate_fmu(str(_fmu(fmus, model, "closed_loop")), stop_time=T, output_interval=0.02)
+    names = [f"x.{s.name}" for s in (*m.x, *m.xd)]
+    got = np.array([res[n][-1] for n in names])
+    want = np.array([float(last[n]) for n in names])
+    err = float(np.max(np.abs(got - want)))
+    print(f"{model} {scenario.name}: max |x_FMU - x_driver| at t = {T:.4g} s: {err:.3g}")
+    assert err <= 1e-9 * max(1.0, float(np.max(np.abs(want))))
 
 
 def _native_plant(lib: Library, m: Any, x0: np.ndarray, u: np.ndarray, h: float, n: int) -> np.ndarray:
@@ -234,8 +257,6 @@ def _one_line_refusal(capsys: pytest.CaptureFixture[str], argv: list[str], out: 
 def test_bad_requests_are_one_line_and_write_nothing(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     out = tmp_path / "out"
     _one_line_refusal(capsys, ["--generated", str(GENERATED), "no_such_model"], out, "no model 'no_such_model'")
-    _one_line_refusal(capsys, ["--generated", str(GENERATED), "--role", "closed_loop", "swing"], out,
-                      "kind 'oscillator'")
     _one_line_refusal(capsys, ["--generated", str(GENERATED), "--role", "plant_full", "cart_pole"], out,
                       "no constraints")
     # cart_pole is fine, but the second model has no generated C: nothing is written for either.
@@ -243,13 +264,19 @@ def test_bad_requests_are_one_line_and_write_nothing(capsys: pytest.CaptureFixtu
     shutil.copytree(GENERATED / "cart_pole", broken / "cart_pole")
     shutil.copytree(GENERATED / "acrobot", broken / "acrobot", ignore=shutil.ignore_patterns("c"))
     _one_line_refusal(capsys, ["--generated", str(broken), "cart_pole", "acrobot"], out, "acrobot_real.h is missing")
+    # A controller kind no closed-loop FMU is built for (a design.json of another kind): refused, naming it.
+    design = json.loads((broken / "cart_pole" / "design.json").read_text())
+    design["kind"] = "mpc"
+    (broken / "cart_pole" / "design.json").write_text(json.dumps(design))
+    _one_line_refusal(capsys, ["--generated", str(broken), "--role", "closed_loop", "cart_pole"], out, "kind 'mpc'")
+    shutil.copy(GENERATED / "cart_pole" / "design.json", broken / "cart_pole" / "design.json")
     # C generated from another design.json (stale): refused.
     stale = broken / "cart_pole" / "c" / "cart_pole_plant.c"
     stale.write_text(stale.read_text().replace(load_model(broken / "cart_pole" / "model.json").sha256, "0" * 64))
     _one_line_refusal(capsys, ["--generated", str(broken), "cart_pole"], out, "another model.json")
 
 
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", (*MODELS, *SERVO_LOOPS))
 def test_wrapper_sources_compile_warning_free(fmus: Path, tmp_path: Path, model: str) -> None:
     """The sources/ of each FMU under gcc and clang, double and float, with the project's strict flags."""
     for p in sorted((fmus / model / "fmu").glob("*.fmu")):
