@@ -116,12 +116,12 @@ def build(spec: FmuSpec, c_dir: Path, *, cc: str = "gcc") -> bytes:
     headers = fmi_headers()
     guid = spec.guid(wrapper_source(spec))
     wrapper = render(spec, guid=guid)
-    xml = model_description(spec, guid, tool=tool_name())
     ident = spec.identifier
-    files: dict[str, bytes] = {"modelDescription.xml": xml.encode("utf-8"),
-                               f"sources/{ident}_fmi2.c": wrapper.encode("utf-8")}
+    files: dict[str, bytes] = {f"sources/{ident}_fmi2.c": wrapper.encode("utf-8")}
     for src in c_sources(spec, c_dir):
         files[f"sources/{src.name}"] = src.read_bytes()
+    c_names = tuple(sorted(n.removeprefix("sources/") for n in files if n.endswith(".c")))
+    files["modelDescription.xml"] = model_description(spec, guid, tool=tool_name(), sources=c_names).encode("utf-8")
     for h in FMI_HEADERS:
         files[f"sources/{h}"] = (headers / h).read_bytes()
     with tempfile.TemporaryDirectory(prefix="underact-fmu-") as tmp:
@@ -129,9 +129,8 @@ def build(spec: FmuSpec, c_dir: Path, *, cc: str = "gcc") -> bytes:
         for name, data in files.items():
             if name.startswith("sources/"):
                 (work / name.removeprefix("sources/")).write_bytes(data)
-        c_files = sorted(n.removeprefix("sources/") for n in files if n.endswith(".c"))
         out = f"{ident}.so"
-        cmd = [cc, *CFLAGS, "-fvisibility=hidden", "-I.", *c_files, "-o", out, "-lm"]
+        cmd = [cc, *CFLAGS, "-fvisibility=hidden", "-I.", *c_names, "-o", out, "-lm"]
         res = subprocess.run(cmd, cwd=work, capture_output=True, text=True, check=False)
         if res.returncode != 0:
             raise CompileError(f"{' '.join(cmd)} failed in the FMU build of {ident}:\n{res.stderr}")

@@ -29,8 +29,8 @@ def _variable(v: Variable, index_of: dict[str, int]) -> str:
     return f"    <ScalarVariable{head}>\n      <{v.type}{_attrs([('start', v.start)])}/>\n    </ScalarVariable>"
 
 
-def model_description(spec: FmuSpec, guid: str, *, tool: str) -> str:
-    """The text of modelDescription.xml."""
+def model_description(spec: FmuSpec, guid: str, *, tool: str, sources: tuple[str, ...] = ()) -> str:
+    """The text of modelDescription.xml; ``sources``: the C files under sources/ (a source FMU's SourceFiles)."""
     index_of = {v.name: i + 1 for i, v in enumerate(spec.variables)}
     ident = spec.identifier
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
@@ -38,10 +38,11 @@ def model_description(spec: FmuSpec, guid: str, *, tool: str) -> str:
                  ("fmiVersion", "2.0"), ("modelName", ident), ("guid", guid), ("description", spec.description),
                  ("generationTool", tool), ("variableNamingConvention", "structured"),
                  ("numberOfEventIndicators", "0")]) + ">"]
-    if spec.model_exchange:
-        lines.append(f"  <ModelExchange{_attrs([('modelIdentifier', ident)])}/>")
-    cs = _attrs([("modelIdentifier", ident), ("canHandleVariableCommunicationStepSize", "true")])
-    lines.append(f"  <CoSimulation{cs}/>")
+    files = ["    <SourceFiles>", *(f"      <File{_attrs([('name', f)])}/>" for f in sources), "    </SourceFiles>"] \
+        if sources else []
+    for tag, attrs in ((("ModelExchange", _attrs([("modelIdentifier", ident)])),) if spec.model_exchange else ()) + (
+            ("CoSimulation", _attrs([("modelIdentifier", ident), ("canHandleVariableCommunicationStepSize", "true")])),):
+        lines += [f"  <{tag}{attrs}>", *files, f"  </{tag}>"] if files else [f"  <{tag}{attrs}/>"]
     units = sorted({v.unit for v in spec.variables if v.unit})
     if units:
         lines += ["  <UnitDefinitions>", *(f"    <Unit{_attrs([('name', u)])}/>" for u in units),
