@@ -40,8 +40,10 @@ def model_description(spec: FmuSpec, guid: str, *, tool: str, sources: tuple[str
                  ("numberOfEventIndicators", "0")]) + ">"]
     files = ["    <SourceFiles>", *(f"      <File{_attrs([('name', f)])}/>" for f in sources), "    </SourceFiles>"] \
         if sources else []
-    for tag, attrs in ((("ModelExchange", _attrs([("modelIdentifier", ident)])),) if spec.model_exchange else ()) + (
-            ("CoSimulation", _attrs([("modelIdentifier", ident), ("canHandleVariableCommunicationStepSize", "true")])),):
+    interfaces = [("ModelExchange", _attrs([("modelIdentifier", ident)]))] if spec.model_exchange else []
+    interfaces.append(("CoSimulation", _attrs([("modelIdentifier", ident),
+                                               ("canHandleVariableCommunicationStepSize", "true")])))
+    for tag, attrs in interfaces:
         lines += [f"  <{tag}{attrs}>", *files, f"  </{tag}>"] if files else [f"  <{tag}{attrs}/>"]
     units = sorted({v.unit for v in spec.variables if v.unit})
     if units:
