@@ -98,7 +98,7 @@ bench: $(STAMP)
 
 # FMI 2.0 FMUs of every model's plant and closed loop, compiled from generated/<model>/c/ with gcc.
 fmu: $(STAMP)
-	$(PY) -m fmu --generated generated --out build $(MODELS)
+	$(UNDERACT) fmu $(MODELS)
 
 check-generated: $(STAMP)
 	$(UNDERACT) derive --check generated $(MODELS)

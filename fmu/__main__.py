@@ -1,4 +1,4 @@
-"""``python -m fmu [--generated DIR] [--out DIR] [--role ROLE]… MODEL…``: FMI 2.0 FMUs from the generated C.
+"""``underact fmu [--generated DIR] [--out DIR] [--role ROLE]… MODEL…``: FMI 2.0 FMUs from the generated C.
 
 For each model, from ``<generated>/<model>/`` (model.json, design.json, c/): ``<model>_plant.fmu`` (reduced plant,
 Model Exchange and Co-Simulation), ``<model>_plant_full.fmu`` (constrained models: the full plant with Baumgarte
@@ -15,16 +15,17 @@ from pathlib import Path
 
 from fmu import export
 from fmu.spec import ROLES
-from underact import cli
+from underact import cli, project
 
 
 def main(argv: list[str] | None = None) -> int:
     """Build the FMUs of each model."""
     ap = cli.parser("fmu", prog="python -m fmu", description=__doc__)
     ap.add_argument("models", nargs="+", help="model names (folders under the artefact root)")
-    ap.add_argument("--generated", type=Path, default=Path("generated"),
-                    help="artefact root with <model>/model.json, design.json, c/ (default ./generated)")
-    ap.add_argument("--out", type=Path, default=Path("build"), help="output root: <out>/<model>/fmu/ (default ./build)")
+    ap.add_argument("--generated", type=Path, default=project.generated(),
+                    help="artefact root with <model>/model.json, design.json, c/ (default <project>/generated)")
+    ap.add_argument("--out", type=Path, default=project.build(),
+                    help="output root: <out>/<model>/fmu/ (default <project>/build)")
     ap.add_argument("--role", action="append", choices=ROLES, default=None,
                     help="build only this FMU (repeatable; default: every role the model has)")
     args = ap.parse_args(argv)

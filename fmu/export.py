@@ -37,8 +37,8 @@ def plan(name: str, generated: Path, *, roles: tuple[str, ...] | None = None) ->
     folder = generated / name
     if not (folder / "model.json").is_file():
         raise FmuError(f"no model {name!r} in {generated} (no {folder / 'model.json'}; models there: "
-                       f"{_models_in(generated)}); run `make derive synth codegen MODELS={name}` first, or give the "
-                       "artefact root with --generated")
+                       f"{_models_in(generated)}); run `underact derive {name}`, `underact synth {name}` and "
+                       f"`underact codegen {name}` first, or give the artefact root with --generated")
     model = load_model(folder / "model.json")
     design = load_design_for(folder / "design.json", model)
     spec = spec_of(model)
@@ -48,12 +48,12 @@ def plan(name: str, generated: Path, *, roles: tuple[str, ...] | None = None) ->
     for s in specs:
         for src in c_sources(s, c_dir):
             if not src.is_file():
-                raise FmuError(f"{src} is missing: the FMU is compiled from the generated C; run `make codegen "
-                               f"MODELS={name}` first")
+                raise FmuError(f"{src} is missing: the FMU is compiled from the generated C; run `underact codegen "
+                               f"{name}` first")
             head = src.read_text(encoding="utf-8")[:2000]
             if model.sha256 not in head or design.sha256 not in head:
                 raise FmuError(f"{src} was generated from another model.json or design.json than {folder}'s; run "
-                               f"`make codegen MODELS={name}` to regenerate it")
+                               f"`underact codegen {name}` to regenerate it")
     return [(s, c_dir, Path(name) / "fmu" / f"{s.identifier}.fmu") for s in specs]
 
 

@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "build": ("underact.build", "compile generated/<model>/c: gcc and clang, double and float, strict warnings"),
     "sim": ("sim.run", "run the closed loops: CSV, figures and metrics.json in build/<model>/"),
     "firmware": ("firmware.__main__", "cross-compile the controllers for a Cortex-M4F, run them under QEMU"),
+    "fmu": ("fmu.__main__", "FMI 2.0 FMUs (Model Exchange, Co-Simulation) of the plant and the closed loop"),
     "bench": ("bench.__main__", "time derive, the generated C and the closed loop against SymPy, CasADi, SciPy"),
     "pipeline": ("underact.pipeline", "derive -> synth -> codegen -> build -> sim -> firmware, seconds per stage"),
 }
