@@ -35,6 +35,7 @@ from synth.lqr import ContinuousServo
 from synth.paper import PrintedModelDesign
 from synth.params import DesignParameters, declared
 from synth.state_feedback import StateFeedback
+from synth.units import Units
 
 #: The controller kinds synth designs (the oscillator kind has its own module, :mod:`synth.oscillator`).
 KINDS = ("lq_servo", "lqr")
@@ -85,6 +86,8 @@ class Design:
     linear: LinearModel
     synthesis: Synthesis | StateFeedback
     paper: tuple[PrintedModelDesign, ...]
+    #: Units of the state, inputs, outputs and coordinates (:mod:`synth.units`), when known.
+    units: Units | None = None
 
 
 def synthesise(lin: LinearModel, names: Names, params: DesignParameters) -> Synthesis:
@@ -175,4 +178,4 @@ def design(plant: PlantModel, overrides: DesignParameters | None = None) -> Desi
                           state_names=names.state, input_names=names.inputs, output_names=names.outputs)
     return Design(model=plant.name, model_sha256=plant.model_sha256, kind=kind, defaults=defaults,
                   parameters=params, plant_parameters=dict(plant.parameters), names=names, reduction=red,
-                  x_eq=plant.x_eq, u_eq=plant.u_eq, linear=lin, synthesis=syn, paper=audit)
+                  x_eq=plant.x_eq, u_eq=plant.u_eq, linear=lin, synthesis=syn, paper=audit, units=plant.units)

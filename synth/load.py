@@ -16,6 +16,7 @@ from derive import spec_json
 from derive.serialise import load_expr
 from derive.spec import Controller, PrintedLinearisation, ServoActuator
 from synth.errors import DimensionError, ModelFileError
+from synth.units import Units, infer
 
 _REQUIRED = ("parameters", "x_c", "xd_c", "u", "xc_ddot", "linearisation")
 _REQUIRED_LIN = ("state", "inputs", "outputs", "x_eq", "u_eq", "A", "B", "C", "D")
@@ -51,6 +52,8 @@ class PlantModel:
     #: The model's actuators (derive.spec.ServoActuator) and the energy E(x_c, ẋ_c) (model.json energy_c).
     actuators: tuple[ServoActuator, ...] = ()
     energy: sp.Expr | None = None
+    #: Units of the state, inputs, outputs and coordinates, inferred from the mechanics (:mod:`synth.units`).
+    units: Units | None = None
 
     @property
     def state(self) -> tuple[sp.Symbol, ...]:
@@ -134,7 +137,7 @@ def load(path: Path, name: str) -> PlantModel:
         C_sym=_matrix(lin["C"], "linearisation C", (p, n)), D_sym=_matrix(lin["D"], "linearisation D", (p, m)),
         x_kinematics=x_kin, controller=controller, printed=spec_json.read_printed(doc), reference_values=ref_values,
         actuators=spec_json.read_actuators(doc, by_name),
-        energy=load_expr(doc["energy_c"]) if "energy_c" in doc else None,
+        energy=load_expr(doc["energy_c"]) if "energy_c" in doc else None, units=infer(doc),
     )
     x_eq = plant.numeric(_matrix(lin["x_eq"], "linearisation x_eq", (n, 1))).ravel()
     u_eq = plant.numeric(_matrix(lin["u_eq"], "linearisation u_eq", (m, 1))).ravel()

@@ -105,6 +105,7 @@ def to_json(d: Design) -> dict[str, Any]:
                   "model_state": list(d.reduction.model_state), "design_state_indices": list(d.reduction.kept),
                   "excluded": dict(sorted(d.reduction.excluded.items()))},
         "operating_point": {"x": w.exact(d.x_eq), "u_g": w.exact(d.u_eq)},
+        "units": None if d.units is None else d.units.as_json(),
         "linear": {
             "source": "CasADi jacobian of [x_c_dot; xc_ddot(x_c, x_c_dot, u)] at the operating point (xc_ddot "
                       "from model.json, parameters substituted exactly, numerator and denominator expanded)",

@@ -159,6 +159,7 @@ def design(plant: PlantModel) -> dict[str, Any]:
                   "measured": list(observe), "commands": [act.coordinate.name]},
         "parameters": {k: float(v) for k, v in sorted(plant.parameters.items())},
         "operating_point": {"x": Writer.exact(plant.x_eq), "u_g": Writer.exact(plant.u_eq)},
+        "units": None if plant.units is None else plant.units.as_json(),
         "controller": {
             "sample_times": list(sample_times),
             "laws": [[n, s] for n, s in LAWS],

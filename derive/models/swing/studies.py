@@ -143,7 +143,7 @@ model.json was integrated (DOP853, rtol 1e-12) over one period T(θ_max) with l 
 ratio_printed = measured / printed eq. 15 (3 m g δ ω b₁² cos φ). The residual of `ratio` is O(δ/l0)
 (it halves with δ) and grows near the separatrix (170°), where the period is most sensitive to energy.
 
-| θ_max [°] | φ [rad] | measured/exact | measured/printed |
+| θ_max [°] | φ [rad] | measured/exact [1] | measured/printed [1] |
 |---:|---:|---:|---:|
 """
 
@@ -159,7 +159,7 @@ def design_studies_markdown(doc: dict[str, Any]) -> str:
     for r in e15["rows"]:
         out.append(f"| {r['theta_max_deg']:g} | {r['phi_rad']:.4f} | {r['ratio']:.5f} | {r['ratio_printed']:.5f} |")
     out.append("\nFourier coefficients of sin(θ/2), closed form (nome) against FFT of the simulated swing:\n")
-    out.append("| θ_max [°] | b₁ closed | b₁ FFT | c₂ closed | c₂ FFT |\n|---:|---:|---:|---:|---:|")
+    out.append("| θ_max [°] | b₁ closed [1] | b₁ FFT [1] | c₂ closed [1] | c₂ FFT [1] |\n|---:|---:|---:|---:|---:|")
     for r in e15["fourier_check"]:
         out.append(f"| {r['theta_max_deg']:g} | {r['b1_closed']:.10f} | {r['b1_fft']:.10f} | "
                    f"{r['c2_closed']:.10f} | {r['c2_fft']:.10f} |")
@@ -168,12 +168,14 @@ def design_studies_markdown(doc: dict[str, Any]) -> str:
                f"{en['a1_rad']} rad. Lock criterion: {en['lock_criterion']}. Figure: "
                "build/swing/arnold_tongue.png. Grid points where simulation and eq. 27 with eq. 24 agree: "
                f"{100 * en['grid_agreement_eq24']:.1f} %.\n")
-    out.append("| ω/Ω | K_lock (eq. 24) | K_lock (eq. 28) | K_lock simulated (grid) |\n|---:|---:|---:|---:|")
+    out.append("| ω/Ω [1] | K_lock (eq. 24) [1] | K_lock (eq. 28) [1] | K_lock simulated (grid) [1] |\n"
+               "|---:|---:|---:|---:|")
     for b in en["boundary"][::2]:
         sim = "—" if b["K_lock_simulated"] is None else f"{b['K_lock_simulated']:.2f}"
         out.append(f"| {b['ratio']:.3f} | {b['K_lock_eq24']:.3f} | {b['K_lock_eq28']:.3f} | {sim} |")
     out.append(f"\nPhase ψ of x ≈ β sin(ωt + ψ) at K = {en['phase_at_K']} (locked points):\n")
-    out.append("| ω/Ω | ψ simulated | ψ eq. 21 + eq. 24 | ψ eq. 29 | β eq. 24 |\n|---:|---:|---:|---:|---:|")
+    out.append("| ω/Ω [1] | ψ simulated [rad] | ψ eq. 21 + eq. 24 [rad] | ψ eq. 29 [rad] | β eq. 24 [1] |\n"
+               "|---:|---:|---:|---:|---:|")
     for r in en["phase"]:
         out.append(f"| {r['ratio']:.3f} | {r['psi_simulated']:.4f} | {r['psi_eq21_exact']:.4f} | "
                    f"{r['psi_eq29']:.4f} | {r['beta_eq24']:.4f} |")
