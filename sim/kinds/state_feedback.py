@@ -19,6 +19,7 @@ from derive import registry
 from sim import metrics as sim_metrics
 from sim import plots
 from sim.kinds import SimContext
+from synth import units as synth_units
 
 #: The laws each kind's driver knows, by the name its command line takes.
 LAWS = {"lq_servo": ("44", "46"), "lqr": ("lqr",)}
@@ -83,7 +84,9 @@ def run(ctx: SimContext) -> dict[str, Any]:
         print(f"  {r.name:24s} {status['status']:12s} final |x - x_eq|max = "
               f"{'-' if dev is None else f'{dev:.3g}'}", flush=True)
     if ctx.figures:
-        units = {p.name: p.unit for p in m.parameters}
+        inferred = synth_units.infer(m.doc)
+        units = {n: inferred.of(n) for n in (*inferred.state, *inferred.inputs, *inferred.outputs,
+                                              *inferred.coordinates)}
         q_names = [s.name for s in m.q] if spec.constrained else None
         for name, cols in data.items():
             plots.run_figures(cols, run=name, q_names=q_names, x_names=[s.name for s in state],

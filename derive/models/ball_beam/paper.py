@@ -23,6 +23,7 @@ from matplotlib.artist import Artist  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 
 from sim.metrics import sinusoid_fit, wrap_deg  # noqa: E402  (a plug-in of the sim stage: sim calls it)
+from sim.plots import run_styles  # noqa: E402
 
 Cols = Mapping[str, np.ndarray]
 
@@ -85,21 +86,35 @@ def sim_figures(runs: Mapping[str, Cols], out: Path, parameters: Mapping[str, fl
 
 
 def tracking_comparison(runs: Mapping[str, Cols], *, x_name: str, out: Path) -> Path:
-    """α_F against its reference for every run, and |p_O|, on one page."""
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    """α_F against its reference for every run, |p_O|, and each run's α_F minus its law's continuous run.
+
+    The sampled runs of one law lie within a millimetre of its continuous run, so the third panel shows that
+    difference; colour is the law, line style and markers the design variant (:func:`sim.plots.run_styles`).
+    """
+    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True,
+                                     gridspec_kw={"height_ratios": (1.2, 1.0, 0.8)})
     first = next(iter(runs.values()))
-    a1.plot(first["t"], first[f"ref.{x_name}"], "k:", lw=1.5, label="reference")
+    styles = run_styles(list(runs), points=len(first["t"]))
+    a1.plot(first["t"], first[f"ref.{x_name}"], color="k", ls=(0, (1, 1)), lw=1.2, label="reference")
     for name, c in runs.items():
-        a1.plot(c["t"], c[f"x.{x_name}"], lw=1.0, label=name)
-        a2.semilogy(c["t"], np.maximum(np.hypot(c["x.p_Ox"], c["x.p_Oy"]) * 1e3, 1e-3), lw=1.0, label=name)
-    a2.axhline(5.0, color="k", lw=0.5, ls="--")
+        st = styles[name]
+        a1.plot(c["t"], c[f"x.{x_name}"], label=name, **st)
+        a2.semilogy(c["t"], np.maximum(np.hypot(c["x.p_Ox"], c["x.p_Oy"]) * 1e3, 1e-3), **st)
+        base = runs.get(name.rsplit("_", 1)[0] + "_continuous")
+        if base is not None and not name.endswith("_continuous") and len(base["t"]) == len(c["t"]):
+            a3.plot(c["t"], (c[f"x.{x_name}"] - base[f"x.{x_name}"]) * 1e3, **st)
+    a2.axhline(PO_BAND_M * 1e3, color="k", lw=0.6, ls="--", label=f"{PO_BAND_M * 1e3:g} mm band")
     a1.set_ylabel(r"$\alpha_F$ [m]")
     a2.set_ylabel(r"$|p_O|$ [mm]")
-    a2.set_xlabel("t [s]")
-    a1.legend(fontsize=7, ncol=2)
-    for a in (a1, a2):
+    a3.set_ylabel(r"$\alpha_F$ − same law's continuous run [mm]", fontsize=8)
+    a3.set_xlabel("t [s]")
+    for a in (a1, a2, a3):
         a.grid(True, lw=0.3)
-    fig.tight_layout()
+    a3.axhline(0.0, color="k", lw=0.5)
+    fig.tight_layout(rect=(0, 0, 0.8, 1))
+    h1, l1 = a1.get_legend_handles_labels()
+    h2, l2 = a2.get_legend_handles_labels()
+    fig.legend(h1 + h2, l1 + l2, loc="center left", bbox_to_anchor=(0.805, 0.55), fontsize=8, frameon=False)
     path = out / "tracking_comparison.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -133,7 +148,11 @@ def snapshot_strip(c: Cols, *, times: Sequence[float], l_F: float, r_O: float, p
         ax.set_aspect("equal")
         ax.set_title(f"t = {t[k]:.0f} s", fontsize=8)
         ax.tick_params(labelsize=6)
-    fig.suptitle(title, fontsize=9)
+    for ax in axes[-1, :]:
+        ax.set_xlabel("x [m]", fontsize=7)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("y [m]", fontsize=7)
+    fig.suptitle(title + "; + marks the origin", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -149,6 +168,9 @@ def animation(c: Cols, *, l_F: float, r_O: float, path: Path, fps: int = 10, tit
     ax.set_xlim(-0.4, 0.4)
     ax.set_ylim(-0.3, 0.25)
     ax.set_aspect("equal")
+    ax.set_xlabel("x [m]", fontsize=7)
+    ax.set_ylabel("y [m]", fontsize=7)
+    ax.tick_params(labelsize=6)
     ax.plot(0.0, 0.0, "k+", ms=8)
     (beam,) = ax.plot([], [], color="C0", lw=3, solid_capstyle="butt")
     ball = plt.Circle((0.0, 0.0), r_O, fill=False, color="C3", lw=1.5)

@@ -23,9 +23,15 @@ def scenario_figures(runs: dict[str, dict[str, np.ndarray]], extra: dict[str, An
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    def theta_plot(a: dict[str, np.ndarray], name: str, title: str) -> None:
+    def theta_plot(a: dict[str, np.ndarray], name: str, title: str, mark: tuple[float, str] | None = None) -> None:
         fig, ax = plt.subplots(figsize=(8, 3))
         ax.plot(a["t"], np.degrees(np.angle(np.exp(1j * a["theta"]))), ".", ms=1.2)
+        if mark is not None:
+            ax.axvline(mark[0], color="C3", lw=1.2, ls="--")
+            ax.annotate(mark[1], xy=(mark[0], 150.0), xytext=(mark[0] - 1.0, 150.0), color="C3", fontsize=8,
+                        ha="right", va="center", arrowprops={"arrowstyle": "->", "color": "C3"},
+                        bbox={"boxstyle": "round", "fc": "white", "ec": "C3", "lw": 0.6})
+        ax.set_ylim(-195.0, 195.0)
         ax.set_xlabel("t [s]")
         ax.set_ylabel("θ [deg], wrapped to ±180")
         ax.set_title(title, fontsize=9)
@@ -40,39 +46,67 @@ def scenario_figures(runs: dict[str, dict[str, np.ndarray]], extra: dict[str, An
     t20, t90 = extra["locking_window_s"]
     w = (b["t"] >= (t20 or 0)) & (b["t"] <= (t20 or 0) + 3.0)
     fig, ax = plt.subplots(figsize=(8, 3))
-    ax.plot(b["t"][w], b["theta_dot"][w] / np.abs(b["theta_dot"][w]).max(), label="dθ/dt, gyro (normalised)")
-    ax.plot(b["t"][w], b["x"][w] / np.abs(b["x"][w]).max(), label="x of eq. 18 (normalised)")
+    ax.plot(b["t"][w], b["theta_dot"][w] / np.abs(b["theta_dot"][w]).max(), color="C0",
+            label=f"dθ/dt, gyro ÷ {np.abs(b['theta_dot'][w]).max():.3g} rad/s")
+    ax.plot(b["t"][w], b["x"][w] / np.abs(b["x"][w]).max(), color="C1", ls="--",
+            label=f"x of eq. 18 ÷ {np.abs(b['x'][w]).max():.3g}")
     ax.set_xlabel("t [s]")
-    ax.legend(fontsize=8)
+    ax.set_ylabel("signal ÷ its largest |value| [1]", fontsize=8)
+    ax.grid(alpha=0.3)
     ax.set_title("(c) oscillator output against gyro: phase π/2 (Fig. 3c)", fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 0.74, 1))
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     fig.savefig(out / "fig3c.png", dpi=110)
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(8, 3))
-    ax.plot(b["t"][w], np.degrees(b["theta"][w]) / np.degrees(np.abs(b["theta"][w])).max(), label="θ (normalised)")
+    th_max = float(np.degrees(np.abs(b["theta"][w])).max())
+    ax.plot(b["t"][w], np.degrees(b["theta"][w]) / th_max, color="C0", label=f"θ ÷ {th_max:.3g}°")
     lw = b["l"][w] - b["l"][w].mean()
-    ax.plot(b["t"][w], lw / np.abs(lw).max(), label="l − mean (normalised)")
+    ax.plot(b["t"][w], lw / np.abs(lw).max(), color="C1", ls="--",
+            label=f"(l − mean) ÷ {1e3 * float(np.abs(lw).max()):.3g} mm")
     ax.set_xlabel("t [s]")
-    ax.legend(fontsize=8)
+    ax.set_ylabel("signal ÷ its largest |value| [1]", fontsize=8)
+    ax.grid(alpha=0.3)
     ax.set_title("(d) weight position against swing: 1 : 2 (Fig. 3d)", fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 0.74, 1))
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     fig.savefig(out / "fig3d.png", dpi=110)
     plt.close(fig)
     theta_plot(runs["d_damp"], "fig4a.png", "(d) damping, s = −1, from 120° (Fig. 4a)")
+    imp = extra["impulse"]
     theta_plot(runs["e_disturbance"], "fig4b.png",
-               f"(e) impulse Δ(dθ/dt) = {extra['impulse']['delta_theta_dot']:.2f} rad/s at "
-               f"t = {extra['impulse']['t_s']:.2f} s during pump-up (Fig. 4b)")
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    for k, a in runs.items():
-        if k.startswith("f_") or k == "b_pump":
-            ax.plot(a["t"], np.clip(np.degrees(np.abs(a["theta"])), 0, 200), lw=0.7, label=k)
+               f"(e) impulse Δ(dθ/dt) = {imp['delta_theta_dot']:.2f} rad/s at t = {imp['t_s']:.2f} s during "
+               "pump-up (Fig. 4b)", mark=(float(imp["t_s"]), f"impulse Δθ̇ = {imp['delta_theta_dot']:.2f} rad/s"))
+    fig, ax = plt.subplots(figsize=(9.5, 4))
+    robust = [k for k in runs if k.startswith("f_") or k == "b_pump"]
+    styles = ("-", "--", "-.", ":", (0, (5, 1, 1, 1)), (0, (3, 1)), (0, (1, 2)))
+    markers = (None, "o", "s", "^", "v", "D", "x")
+    for i, k in enumerate(robust):
+        a = runs[k]
+        every = max(1, len(a["t"]) // 10)
+        ax.semilogy(a["t"], np.clip(_envelope(np.degrees(np.abs(a["theta"])), a["t"]), 1e-4, 400), color=f"C{i}",
+                    ls=styles[i % len(styles)], lw=1.3, marker=markers[i % len(markers)], ms=4, mfc="none",
+                    markevery=(every * i // len(robust), every), label=k)
+    ax.axhline(180.0, color="k", lw=0.6)
+    ax.text(ax.get_xlim()[1], 170.0, "over the top: |θ| ≥ 180° (revolving; clipped at 400°)", fontsize=7,
+            va="top", ha="right")
+    ax.set_ylim(top=1000.0)
     ax.set_xlabel("t [s]")
-    ax.set_ylabel("|θ| [deg] (clipped at 200)")
-    ax.legend(fontsize=7, ncol=2)
-    ax.set_title("(f) robustness: Ω mistuned, gyro noise and bias, slower servo", fontsize=9)
-    fig.tight_layout()
+    ax.set_ylabel("swing amplitude: max |θ| over the last 1 s [deg]", fontsize=8)
+    ax.grid(alpha=0.3, which="both", lw=0.3)
+    ax.set_title("(f) robustness: Ω mistuned, gyro noise and bias, slower servo (from θ(0) = 0.01 rad)", fontsize=9)
+    fig.tight_layout(rect=(0, 0, 0.78, 1))
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     fig.savefig(out / "robustness.png", dpi=110)
     plt.close(fig)
+
+
+def _envelope(y: np.ndarray, t: np.ndarray, window_s: float = 1.0) -> np.ndarray:
+    """The largest value over the preceding ``window_s`` at each sample (the swing amplitude, period < 1 s)."""
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else window_s
+    n = max(1, int(round(window_s / dt)))
+    padded = np.concatenate([np.full(n - 1, y[0]), y])
+    return np.lib.stride_tricks.sliding_window_view(padded, n).max(axis=1)
 
 
 def tongue_figure(design: dict[str, Any], path: Path) -> None:
@@ -94,12 +128,16 @@ def tongue_figure(design: dict[str, Any], path: Path) -> None:
     ax.plot(rr, [entrainment.k_lock_eq28(osc, r * osc.Omega, e["a1_rad"]) for r in rr], "k--",
             label="eq. 27 with β of eq. 28")
     ax.set_ylim(gains[0], gains[-1])
-    ax.set_xlabel("ω/Ω")
-    ax.set_ylabel("K")
-    ax.set_title(f"Arnold tongue of eq. 18 (ε = {osc.eps}, Ω = {osc.Omega} rad/s, a₁ = {e['a1_rad']} rad); "
-                 "blue: simulated lock", fontsize=9)
-    ax.legend(loc="upper center", fontsize=8)
-    fig.tight_layout()
+    ax.set_xlabel("ω/Ω [1] (forcing frequency over the observer's Ω)")
+    ax.set_ylabel("K [1] (input gain of eq. 18)")
+    ax.set_title(f"Arnold tongue of eq. 18 (ε = {osc.eps}, Ω = {osc.Omega} rad/s, a₁ = {e['a1_rad']} rad)",
+                 fontsize=9)
+    from matplotlib.patches import Patch
+    handles, labels = ax.get_legend_handles_labels()
+    handles.append(Patch(facecolor=plt.get_cmap("Blues")(1 / 1.6), label="simulated: locked"))
+    labels.append("simulated: locked")
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
