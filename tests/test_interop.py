@@ -205,3 +205,18 @@ def test_units_anchor_cases() -> None:
     assert units.dims_of(units.parse("N m s/rad")) == units.dims_of(units.parse("kg m^2/s"))
     with pytest.raises(units.UnitParseError, match="unknown symbol 'furlong'"):
         units.parse("furlong/s")
+
+
+@pytest.mark.parametrize("model", [m for m in FEEDBACK if "reference_response" in _doc(m)["continuous"]])
+def test_reference_responses_of_laws_44_and_46_are_design_jsons(model: str) -> None:
+    """r → y at the reference frequency: law 44 from r alone, law 46 from r and ṙ = jω r (design.json's analysis)."""
+    doc = _doc(model)
+    resp = doc["continuous"]["reference_response"]
+    loops = interop.closed_loops(interop.from_files(ROOT / "generated" / model / "design.json"))
+    w = 2 * np.pi * resp["frequency_hz"]
+    p = len(resp["outputs"])
+    for law, key in (("law44", "eq44"), ("law46", "eq46")):
+        H = np.asarray(loops[f"{law}_continuous"](1j * w))[:p]
+        T = H[:, :p] + (1j * w * H[:, p:2 * p] if law == "law46" else 0.0)
+        np.testing.assert_allclose(np.abs(np.diag(T)), resp[f"gain_{key}"], rtol=1e-8)
+        np.testing.assert_allclose(np.degrees(np.angle(np.diag(T))), resp[f"phase_deg_{key}"], rtol=0, atol=1e-7)
