@@ -79,7 +79,7 @@ def _grid(cols: Cols, names: Sequence[str], prefix: str, title: str, path: Path,
         ax.set_ylabel(label(name, units.get(name, "")), fontsize=8)
         ax.grid(True, lw=0.3)
     axes[-1, 0].set_xlabel("t [s]")
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle(title + (" (desired state dotted)" if desired else ""), fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 1 - 0.35 / fig.get_figheight()))
     if desired:
         handles, labels = axes[0, 0].get_legend_handles_labels()
@@ -101,7 +101,7 @@ def run_figures(cols: Cols, *, run: str, q_names: Sequence[str] | None, x_names:
     if q_names:
         paths.append(_grid(cols, q_names, "q", f"{run}: generalised coordinates", out / f"{run}_coordinates.png",
                            units=units))
-    paths.append(_grid(cols, x_names, "x", f"{run}: reduced state (desired state dotted)", out / f"{run}_state.png",
+    paths.append(_grid(cols, x_names, "x", f"{run}: reduced state", out / f"{run}_state.png",
                        units=units, ref_prefix="ref"))
     paths.append(_grid(cols, u_names, "u", f"{run}: inputs", out / f"{run}_inputs.png", units=units))
     if frame is not None:
