@@ -7,7 +7,7 @@ model). Signals carry the artefacts' names: states ``p_Ox, …`` (design.json ``
 (δx = x − x_eq, δu = u − u_g), in the units of ``names``/``units`` in design.json.
 
 Closed loops, one per law × design variant, named like the simulation's runs (``law44_continuous``,
-``law46_Ts0.02``, ``lqr_Ts0.01``; the system's own name replaces the dot: ``ball_beam_law44_Ts0_02``):
+``law46_Ts0.02``, ``lqr_Ts0.01``; the system's own name is ``<model>_law44_Ts0_02``, with no dot):
 
 * ``lq_servo`` (seed 001 eqs 40–46), state [x; w]: inputs the references ``r_<output>`` (law 46 also their rates
   ``r_dot_<output>``, since x_d = E_p r + E_v ṙ), outputs y and the command δu. Continuous: ẇ = r − y; discrete

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `make codegen`.
  * Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
  * Input generated/acrobot/model.json sha256 26b17243d6716c39348f6a4d7fd54ed1d6f2133e617167e722f75d58edf97fdf
- * Input generated/acrobot/design.json sha256 d4c89832a712a5ed5e76aeb61c3188b778fcbc68c5e9986a0cbe3ceeca1ca5b6
+ * Input generated/acrobot/design.json sha256 6cb1afa90c4ba45761661d066ad99032e15cfdd01259e3fe92c894de4fa9b4d2
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef ACROBOT_REAL_H

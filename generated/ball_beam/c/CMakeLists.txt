@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `make codegen`.
 # Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
 # Input generated/ball_beam/model.json sha256 ee4e704ce8924e25560ed153c99386a0912d99f1294832f480a1c7d6e473f7e0
-# Input generated/ball_beam/design.json sha256 200d68d657a6cbdec7f8ef3556b50d1134e130b2613553a3139a04c2e5352500
+# Input generated/ball_beam/design.json sha256 b93c4e8dddb97a1d2669a49c377fe5071cd964332fa5636535a663f4136f7f7e
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 cmake_minimum_required(VERSION 3.10)
 project(ball_beam C)

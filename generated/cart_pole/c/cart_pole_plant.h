@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `make codegen`.
  * Model: Cart–pole balanced upright (cart_pole); Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg.
  * Input generated/cart_pole/model.json sha256 9a407a21409f0437d846868e73dd7ddefd8e3b111d58b1a455d428d9791a2345
- * Input generated/cart_pole/design.json sha256 e6f85e496a9a6e13dca1cd52a77bb7b1299fc0c7d9448c3ef94fba30acd1b026
+ * Input generated/cart_pole/design.json sha256 9747f0f6a090e92c469274486c048df794355f823ad535b9ac388256c32c0bc1
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef CART_POLE_PLANT_H

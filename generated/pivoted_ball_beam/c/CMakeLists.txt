@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `make codegen`.
 # Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
 # Input generated/pivoted_ball_beam/model.json sha256 9b85001204582096e8cbc081304676ee86ab01795299d1f9c187e6aca7aa06a2
-# Input generated/pivoted_ball_beam/design.json sha256 98d13df8c0d845ae7576466630eea2386b158d6d77bd4be68813574d09e2f513
+# Input generated/pivoted_ball_beam/design.json sha256 4b9687535b5809a6e58533e5a0f9577dd767759e52ee2398b3fbacf0e0d23f3b
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 cmake_minimum_required(VERSION 3.10)
 project(pivoted_ball_beam C)

@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `make codegen`.
 # Model: Two-wheeled inverted pendulum (wheeled_pendulum); Y. Kim, S. H. Kim, Y. K. Kwak, 'Dynamic Analysis of a Nonholonomic Two-Wheeled Inverted Pendulum Robot', J. Intelligent and Robotic Systems 44:25–46 (2005): the 3-DOF model (forward, yaw, pitch) with rolling constraints; the parameters here are a small hobby robot's, not the paper's.
 # Input generated/wheeled_pendulum/model.json sha256 3fc3106e85cf9dcca75d160812b5cdf4ee68cf649977875bd5fda4a6a3ce54fe
-# Input generated/wheeled_pendulum/design.json sha256 8caef57b36257e40654594f90f78b17597050a8afab31ae35e8534ac3f8cea37
+# Input generated/wheeled_pendulum/design.json sha256 2a0c1a2a6537468e6236c3d07a6d75be679abfc4d6f033e98e348b0dbd750943
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 cmake_minimum_required(VERSION 3.10)
 project(wheeled_pendulum C)
