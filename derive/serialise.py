@@ -9,7 +9,7 @@ from typing import Any
 
 import sympy as sp
 
-from derive import safe_expr, spec_json
+from derive import safe_expr, spec_json, units
 from derive.audit import AuditRow
 from derive.engine import DerivedModel
 
@@ -23,7 +23,7 @@ def sha256_file(path: Path) -> str:
 
 #: The modules whose code determines model.json and equations.md (not the CLI, discovery or check helpers).
 ENGINE_MODULES = ("algebra.py", "audit.py", "engine.py", "latex.py", "model.py", "nonholonomic.py", "report.py",
-                  "safe_expr.py", "serialise.py", "spec.py", "spec_check.py", "spec_json.py", "trig.py")
+                  "safe_expr.py", "serialise.py", "spec.py", "spec_check.py", "spec_json.py", "trig.py", "units.py")
 
 
 def engine_sha256() -> str:
@@ -110,6 +110,7 @@ def to_json(d: DerivedModel, audit: list[AuditRow], *, inputs: dict[str, Path]) 
     }
     doc.update(spec_json.to_json(m))
     doc["quantities"] = spec_json.quantities(d)
+    units.complete(doc)  # undeclared units from the mechanics; a declared one they contradict is refused
     if lin is not None:
         doc["linearisation"] = {
             "state": [ex(s) for s in lin.state], "inputs": [ex(s) for s in lin.inputs],

@@ -17,9 +17,10 @@ modelDescription.xml, so the C wrapper and the XML are rendered from the same li
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from codegen.artefacts import DesignArtefact, ModelArtefact
+from derive import units
 from codegen.spec import CodegenSpec
 from fmu.errors import FmuError
 
@@ -274,9 +275,35 @@ def build_spec(model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec, 
     step = scenario.step
     interval = max(step, round(scenario.duration / 500 / step) * step)
     return FmuSpec(identifier=f"{model.name}_{role}", role=role, model=model, design=design, spec=spec,
-                   model_exchange=role != "closed_loop", variables=tuple(vs), enum_types=enums, macros=macros,
+                   model_exchange=role != "closed_loop", variables=tuple(_with_units(model, vs)), enum_types=enums,
+                   macros=macros,
                    stop_time=scenario.duration, step=interval,
                    description=_description(model, design, role))
+
+
+def _with_units(model: ModelArtefact, vs: list[Variable]) -> list[Variable]:
+    """Each signal's unit from model.json's ``quantities`` (declared, or inferred by derive.units)."""
+    table = model.doc.get("quantities") or {}
+    known = {**table.get("symbols", {}), **table.get("outputs", {})}
+
+    def unit(name: str) -> str | None:
+        entry = known.get(name) or {}
+        return str(entry["unit"]) if entry.get("unit") else None
+
+    out = []
+    for v in vs:
+        got = v.unit
+        if (got is None and v.causality != "parameter") or v.name.startswith("x0."):
+            inner = v.name[4:-1] if v.name.startswith("der(") else v.name
+            prefix, _, name = inner.partition(".")
+            base = unit(name) if name else None
+            if base is not None and prefix == "w":
+                base = units.product(base, "s")  # the integral of r - y
+            if base is not None and v.name.startswith("der("):
+                base = units.ratio(base, "s")
+            got = base
+        out.append(replace(v, unit=got) if got != v.unit else v)
+    return out
 
 
 def _description(model: ModelArtefact, design: DesignArtefact, role: str) -> str:

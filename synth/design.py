@@ -35,7 +35,7 @@ from synth.lqr import ContinuousServo
 from synth.paper import PrintedModelDesign
 from synth.params import DesignParameters, declared
 from synth.state_feedback import StateFeedback
-from synth.units import Units
+from derive.units import Units
 
 #: The controller kinds synth designs (the oscillator kind has its own module, :mod:`synth.oscillator`).
 KINDS = ("lq_servo", "lqr")
@@ -86,7 +86,7 @@ class Design:
     linear: LinearModel
     synthesis: Synthesis | StateFeedback
     paper: tuple[PrintedModelDesign, ...]
-    #: Units of the state, inputs, outputs and coordinates (:mod:`synth.units`), when known.
+    #: Units of the state, inputs, outputs and coordinates (:mod:`derive.units`), when known.
     units: Units | None = None
 
 

@@ -16,7 +16,7 @@ from derive import spec_json
 from derive.serialise import load_expr
 from derive.spec import Controller, PrintedLinearisation, ServoActuator
 from synth.errors import DimensionError, ModelFileError
-from synth.units import Units, infer
+from derive.units import Units, infer
 
 _REQUIRED = ("parameters", "x_c", "xd_c", "u", "xc_ddot", "linearisation")
 _REQUIRED_LIN = ("state", "inputs", "outputs", "x_eq", "u_eq", "A", "B", "C", "D")
@@ -52,7 +52,7 @@ class PlantModel:
     #: The model's actuators (derive.spec.ServoActuator) and the energy E(x_c, ẋ_c) (model.json energy_c).
     actuators: tuple[ServoActuator, ...] = ()
     energy: sp.Expr | None = None
-    #: Units of the state, inputs, outputs and coordinates, inferred from the mechanics (:mod:`synth.units`).
+    #: Units of the state, inputs, outputs and coordinates, inferred from the mechanics (:mod:`derive.units`).
     units: Units | None = None
 
     @property

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from synth import units as un
+from derive import units as un
 
 DIGITS = 6
 
@@ -136,7 +136,7 @@ def _header(doc: dict[str, Any]) -> list[str]:
                 [[f"`{k}`", v, U(k)] for k, v in zip(ins, doc["operating_point"]["u_g"], strict=True)]),
         *_table(["state", "operating value x_eq", "unit"],
                 [[f"`{k}`", v, U(k)] for k, v in zip(n["model_state"], doc["operating_point"]["x"], strict=True)]),
-        "Units of the state, inputs and outputs are inferred from the mechanics (synth.units: every term of T and "
+        "Units of the state, inputs and outputs are inferred from the mechanics (derive.units: every term of T and "
         "V in J, the work of B u in J); an entry of a matrix is in [row]/[column].",
         "",
         "## Linear model: CasADi Jacobian of the nonlinear reduced ODE",

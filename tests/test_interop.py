@@ -2,7 +2,7 @@
 
 The gains of design.json are reproduced by ``control.lqr``/``control.dlqr`` on the interop systems and the same
 weights, the closed loops' poles are synth's, ``feedback`` and ``step_response`` run on them, and the signal
-names are the artefacts'. Also: synth.units on every model, and the refusals of bad input.
+names are the artefacts'. Also: derive.units on every model, and the refusals of bad input.
 """
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from derive import registry
-from synth import discrete, interop, units
+from derive import units
+from synth import discrete, interop
 from synth.design import Design, Synthesis, design
 from synth.load import load
 from synth.state_feedback import StateFeedback

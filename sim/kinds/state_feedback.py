@@ -20,7 +20,7 @@ from sim import metrics as sim_metrics
 from sim import plots
 from sim.kinds import SimContext
 from underact import fmt
-from synth import units as synth_units
+from derive import units as synth_units
 
 #: The laws each kind's driver knows, by the name its command line takes.
 LAWS = {"lq_servo": ("44", "46"), "lqr": ("lqr",)}

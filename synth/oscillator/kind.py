@@ -158,7 +158,6 @@ def design(plant: PlantModel) -> dict[str, Any]:
                   "design_state_indices": list(range(len(plant.state))), "excluded": {},
                   "measured": list(observe), "commands": [act.coordinate.name]},
         "parameters": {k: float(v) for k, v in sorted(plant.parameters.items())},
-        "parameter_units": dict(plant.units),
         "operating_point": {"x": Writer.exact(plant.x_eq), "u_g": Writer.exact(plant.u_eq)},
         "units": None if plant.units is None else plant.units.as_json(),
         "controller": {

@@ -1,7 +1,9 @@
-"""Units of the state, inputs and outputs, inferred from model.json by dimensional analysis of the mechanics.
+"""Units of the state, inputs and outputs: declared by the model, or inferred by dimensional analysis of the mechanics.
 
-A model declares a unit for every parameter ("kg m^2", "N s/m", ...) but none for its coordinates, velocities
-or inputs; they follow from the physics. Every term of the kinetic and potential energy is in J, the virtual work
+A model declares a unit for every parameter ("kg m^2", "N s/m", ...); it may declare those of its coordinates,
+velocities, inputs and outputs (``MechanicalModel.quantities``), and whatever it leaves out follows from the physics
+(derive fills it into model.json's ``quantities`` with :func:`complete`, which also refuses a declared unit the
+mechanics contradict). Every term of the kinetic and potential energy is in J, the virtual work
 (B u)ᵢ δqᵢ and the dissipation Qᵢ δqᵢ too, the terms of each constraint row A(q) q̇ agree, q = q(x_c) and
 q̇ = S ν hold dimensionally, and the argument of sin, cos, exp is dimensionless. Written as exponents of
 (kg, m, s), each of these is a linear equation in the unknown exponents of the coordinates, speeds and inputs;
@@ -24,7 +26,7 @@ from typing import Any
 
 import sympy as sp
 
-from derive.serialise import load_expr
+from derive.errors import ModelError
 
 #: Base dimensions (kg, m, s) of the unit symbols the parser knows; rad and 1 are dimensionless.
 BASE: dict[str, tuple[int, int, int]] = {
@@ -252,11 +254,60 @@ class Units:
 
 
 def _names(doc: Mapping[str, Any], key: str) -> list[str]:
-    return [load_expr(s).name for s in doc.get(key) or []]
+    return [_load_expr(s).name for s in doc.get(key) or []]
 
 
 def infer(doc: Mapping[str, Any]) -> Units:
-    """The units of a model.json document (see the module docstring)."""
+    """The units of a model.json document: those its ``quantities`` give, the rest inferred (module docstring)."""
+    found = mechanics(doc)
+    given = {**(doc.get("quantities") or {}).get("symbols", {}), **(doc.get("quantities") or {}).get("outputs", {})}
+
+    def pick(table: dict[str, str]) -> dict[str, str]:
+        return {n: (given[n]["unit"] if n in given and given[n].get("unit") else u) for n, u in table.items()}
+
+    return Units(state=pick(found.state), inputs=pick(found.inputs), outputs=pick(found.outputs),
+                 coordinates=pick(found.coordinates), parameters=found.parameters)
+
+
+class UnitMismatchError(ModelError):
+    """A declared unit that the mechanics contradict."""
+
+
+def complete(doc: dict[str, Any]) -> None:
+    """Check model.json's ``quantities`` against the mechanics and fill the units it leaves open.
+
+    A declared unit whose dimensions differ from those the energy, the input work and the constraints fix is
+    refused (:class:`UnitMismatchError`, naming both); an entry with no unit gets the inferred one (``inferred``
+    true) when the equations fix it, and stays ``None`` otherwise.
+    """
+    found = mechanics(doc)
+    q = doc.get("quantities")
+    if not q:
+        return
+    for group in ("symbols", "outputs"):
+        for name, entry in q.get(group, {}).items():
+            derived = found.of(name)
+            entry["inferred"] = False
+            if entry.get("unit") is None:
+                if derived != UNKNOWN:
+                    entry["unit"], entry["inferred"] = derived, True
+                continue
+            if derived == UNKNOWN:
+                continue
+            try:
+                same = dims_of(parse(str(entry["unit"]))) == dims_of(parse(derived))
+            except UnitParseError:
+                continue  # a unit this module cannot read is taken as declared
+            if not same:
+                what = "declared" if entry.get("declared") else "taken from its coordinate"
+                raise UnitMismatchError(
+                    f"quantities[{name!r}]: unit {entry['unit']!r} ({what}) contradicts the mechanics, which give "
+                    f"{derived!r} (every term of T and V in J, the work of B u in J); fix the unit in the model's "
+                    "quantities= declaration, or the parameter units it is derived from")
+
+
+def mechanics(doc: Mapping[str, Any]) -> Units:
+    """The units that the mechanics of a model.json document fix (see the module docstring), nothing declared."""
     known: dict[str, Dims] = {}
     declared = {name: str(p["unit"]) for name, p in doc["parameters"].items()}
     for name, p in doc["parameters"].items():
@@ -272,7 +323,7 @@ def infer(doc: Mapping[str, Any]) -> Units:
     energy = _Form(J)
 
     def expr(key: str) -> Any:
-        return load_expr(doc[key]) if doc.get(key) is not None else None
+        return _load_expr(doc[key]) if doc.get(key) is not None else None
 
     try:
         for key in ("T", "V"):
@@ -301,7 +352,7 @@ def infer(doc: Mapping[str, Any]) -> Units:
     except _Unsupported:
         return Units(dict.fromkeys(x + xd, UNKNOWN), dict.fromkeys(u, UNKNOWN),
                      dict.fromkeys(doc.get("outputs") or {}, UNKNOWN), dict.fromkeys(q + qd, UNKNOWN), declared)
-    outs = {k: load_expr(v) for k, v in (doc.get("outputs") or {}).items()}
+    outs = {k: _load_expr(v) for k, v in (doc.get("outputs") or {}).items()}
     out_forms: dict[str, _Form | None] = {}
     for k, e in outs.items():
         try:
@@ -332,3 +383,9 @@ def infer(doc: Mapping[str, Any]) -> Units:
                    else show(value(out_forms[k]), angle=True)) for k, e in outs.items()}
     coords = {n: show(value(an.symbol(n)), angle=True) for n in q + qd}
     return Units(state=state, inputs=inputs, outputs=outputs, coordinates=coords, parameters=declared)
+
+
+def _load_expr(text: str) -> Any:
+    from derive.serialise import load_expr  # here, not at the top: serialise uses this module
+
+    return load_expr(text)
