@@ -232,6 +232,9 @@ CASES: list[tuple[str, str, str, Setup]] = [
     ("quantity text ends a C comment", "derive", r"quantities\['theta'\]\.meaning is 'angle \*/ up'; give one line of "
      r"text without '\*/' \(it is quoted in C comments\)",
      model_file(*declaring_quantities('{"theta": Quantity("rad", "angle */ up")}'))),
+    ("unit the mechanics contradict", "derive", r"quantities\['tau'\]: unit 'N' \(declared\) contradicts the "
+     r"mechanics, which give 'N m' .*; fix the unit in the model's quantities= declaration",
+     model_file(*declaring_quantities('{"tau": Quantity("N", "motor torque")}'))),
     ("unknown controller kind", "derive", r"controller kind 'pid' is unknown; use one of lq_servo, lqr, oscillator",
      model_file(*declaring('controller=Controller(kind="pid")'))),
     ("Q wrong size", "derive", r"controller\.Q has shape \(2,\), expected \(3,\); give one diagonal value",
