@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import sympy as sp
 
-from derive.spec import Controller, PrintedLinearisation, Scenario, ServoActuator
+from derive.spec import Controller, PrintedLinearisation, Scenario, ServoActuator, Sweep
 
 if TYPE_CHECKING:
     from derive.engine import DerivedModel
@@ -154,6 +154,7 @@ class MechanicalModel:
         printed_linearisations: a paper's printed linear models, to design on and close around the exact one.
         actuators: actuators driving coordinates of the reduced state (:class:`derive.spec.ServoActuator`);
             a simulation then computes the inputs they supply from the equations of motion.
+        sweeps: robustness sweeps of ``make sweep`` (:class:`derive.spec.Sweep`); none by default.
     """
 
     name: str
@@ -181,6 +182,7 @@ class MechanicalModel:
     scenarios: tuple[Scenario, ...] = ()
     printed_linearisations: tuple[PrintedLinearisation, ...] = ()
     actuators: tuple[ServoActuator, ...] = ()
+    sweeps: tuple[Sweep, ...] = ()
 
     def symbol(self, name: str) -> sp.Symbol:
         """The declared symbol called ``name``: a parameter, coordinate, velocity, input or control variable."""

@@ -37,8 +37,13 @@ from derive.model import MechanicalModel
 #: ``sim_studies(*, simulate, runs, design, out, figures) -> dict`` (sim, oscillator kind: further runs and the
 #: paper's metrics, documents and figures; ``simulate(name, scenario, overrides)`` runs the compiled driver and
 #: returns its columns; the result has ``metrics`` (merged into metrics.json), ``documents`` (file name → JSON
-#: document written beside it) and ``runs`` (name → columns of the further runs)).
-HOOKS = ("sim_metrics", "sim_figures", "design_studies", "design_studies_markdown", "sim_studies")
+#: document written beside it) and ``runs`` (name → columns of the further runs));
+#: ``sweep_metrics(columns: dict[str, ndarray], case: dict[str, float], design: dict) -> dict[str, float | bool]``
+#: (sweep: further columns of one run's row in the results table, computed in the worker);
+#: ``sweep_figures(sweep: str, table: pyarrow.Table, out: Path, design: dict) -> list[Path]`` (sweep: the
+#: model's own figures of a sweep's results).
+HOOKS = ("sim_metrics", "sim_figures", "design_studies", "design_studies_markdown", "sim_studies",
+         "sweep_metrics", "sweep_figures")
 
 
 #: The package under which models from UNDERACT_MODEL_PATH folders are imported.

@@ -161,3 +161,67 @@ class ServoActuator:
     def parameters(self) -> tuple[Parameter, ...]:
         """ω_n, ζ, rate limit and half-stroke, in this order."""
         return (self.natural_frequency, self.damping, self.rate_limit, self.stroke)
+
+
+@dataclass(frozen=True)
+class Uniform:
+    """Values drawn uniformly from [low, high]; ``relative``: factors of the nominal value (0.7, 1.3 is ±30 %)."""
+
+    low: float
+    high: float
+    relative: bool = False
+
+
+@dataclass(frozen=True)
+class Normal:
+    """Values drawn from N(mean, std²); ``relative``: factors of the nominal value."""
+
+    mean: float
+    std: float
+    relative: bool = False
+
+
+@dataclass(frozen=True)
+class Choice:
+    """Values drawn with equal probability from ``values`` (all of them, crossed, in a grid sweep)."""
+
+    values: tuple[float, ...]
+    relative: bool = False
+
+
+#: What a sweep may draw a value from.
+Distribution = Uniform | Normal | Choice
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A robustness sweep of ``make sweep``: many closed loops of one scenario with perturbed plants and controllers.
+
+    Each run draws, from its own seeded stream: the plant's parameters (``parameters``: a mismatch between the
+    plant simulated and the nominal one the controller was designed on; a relative value multiplies the value the
+    parameter's declaration gives with the other drawn parameters, so J = m l²/12 follows a drawn m unless J is
+    drawn too), the controller's sample time (``sample_times``: the controller kind's discrete design is made at
+    each distinct value), controller options (``controller_options``, relative to the declared option),
+    measurement noise (``noise``: state → standard deviation of white noise per sample added to what the
+    controller reads, not to the plant) and the initial state (``initial``: relative to the scenario's value, or
+    absolute). With ``runs`` None every distribution must be a :class:`Choice` and the sweep is their full grid.
+
+    ``success``: output name → the largest |y − r| over the last 10 % of the run that still counts as a success
+    (a run that diverges or loses contact never does). ``law``: the controller law by the kind's driver name
+    (``"46"``, ``"lqr"``, ``"DAMP"``); empty: the scenario's (or the kind's first). ``scenario``: empty, the
+    first scenario. ``units``: output or state name → unit, for the summary and the figures.
+    """
+
+    name: str
+    parameters: Mapping[sp.Symbol, Distribution] = field(default_factory=dict)
+    sample_times: Choice | None = None
+    controller_options: Mapping[str, Distribution] = field(default_factory=dict)
+    noise: Mapping[sp.Symbol, Distribution | float] = field(default_factory=dict)
+    initial: Mapping[sp.Symbol, Distribution] = field(default_factory=dict)
+    runs: int | None = 100
+    seed: int = 1
+    scenario: str = ""
+    law: str = ""
+    success: Mapping[str, float] = field(default_factory=dict)
+    units: Mapping[str, str] = field(default_factory=dict)
+    description: str = ""

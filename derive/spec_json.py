@@ -11,7 +11,19 @@ from typing import Any
 import sympy as sp
 
 from derive.model import MechanicalModel, Parameter
-from derive.spec import Controller, Impulse, PrintedLinearisation, Reference, Scenario, ServoActuator
+from derive.spec import (
+    Choice,
+    Controller,
+    Distribution,
+    Impulse,
+    Normal,
+    PrintedLinearisation,
+    Reference,
+    Scenario,
+    ServoActuator,
+    Sweep,
+    Uniform,
+)
 
 
 def _ex(e: sp.Basic) -> str:
@@ -78,6 +90,30 @@ def _printed(p: PrintedLinearisation) -> dict[str, Any]:
             "input_matrix": _ex(p.input_matrix), "note": p.note}
 
 
+def _distribution(d: Distribution | float) -> dict[str, Any]:
+    if isinstance(d, (int, float)):
+        return {"kind": "fixed", "value": float(d)}
+    if isinstance(d, Uniform):
+        body: dict[str, Any] = {"kind": "uniform", "low": float(d.low), "high": float(d.high)}
+    elif isinstance(d, Normal):
+        body = {"kind": "normal", "mean": float(d.mean), "std": float(d.std)}
+    else:
+        body = {"kind": "choice", "values": [float(v) for v in d.values]}
+    return body | {"relative": bool(d.relative)}
+
+
+def _sweep(s: Sweep) -> dict[str, Any]:
+    return {"name": s.name, "description": s.description, "runs": s.runs, "seed": int(s.seed),
+            "scenario": s.scenario, "law": s.law,
+            "parameters": {k.name: _distribution(v) for k, v in sorted(s.parameters.items(), key=lambda i: i[0].name)},
+            "sample_times": None if s.sample_times is None else _distribution(s.sample_times),
+            "controller_options": {k: _distribution(v) for k, v in sorted(s.controller_options.items())},
+            "noise": {k.name: _distribution(v) for k, v in sorted(s.noise.items(), key=lambda i: i[0].name)},
+            "initial": {k.name: _distribution(v) for k, v in sorted(s.initial.items(), key=lambda i: i[0].name)},
+            "success": {k: float(v) for k, v in sorted(s.success.items())},
+            "units": {k: str(v) for k, v in sorted(s.units.items())}}
+
+
 def to_json(m: MechanicalModel) -> dict[str, Any]:
     """The declarations' part of model.json."""
     x_of_q = m.control.x_of_q if m.control is not None else None
@@ -87,7 +123,8 @@ def to_json(m: MechanicalModel) -> dict[str, Any]:
         "contact_normals": {k: int(v) for k, v in sorted(m.contact_normals.items())},
         "x_of_q": None if x_of_q is None else _ex(x_of_q),
         "printed_linearisations": [_printed(p) for p in m.printed_linearisations],
-    } | ({"actuators": [_actuator(a) for a in m.actuators]} if m.actuators else {})
+    } | ({"actuators": [_actuator(a) for a in m.actuators]} if m.actuators else {}) \
+      | ({"sweeps": [_sweep(s) for s in m.sweeps]} if m.sweeps else {})
 
 
 # --- reading, for the later stages -------------------------------------------------------------------------------
@@ -169,3 +206,46 @@ def read_printed(doc: dict[str, Any]) -> tuple[PrintedLinearisation, ...]:
                                       stiffness=sp.Matrix(_load(p["stiffness"])),
                                       input_matrix=sp.Matrix(_load(p["input_matrix"])), note=p["note"])
                  for p in doc.get("printed_linearisations", []))
+
+
+def _read_distribution(d: dict[str, Any]) -> Distribution | float:
+    kind = d["kind"]
+    rel = bool(d.get("relative", False))
+    if kind == "fixed":
+        return float(d["value"])
+    if kind == "uniform":
+        return Uniform(float(d["low"]), float(d["high"]), rel)
+    if kind == "normal":
+        return Normal(float(d["mean"]), float(d["std"]), rel)
+    if kind == "choice":
+        return Choice(tuple(float(v) for v in d["values"]), rel)
+    raise ValueError(f"unknown distribution kind {kind!r}")
+
+
+def _dist(d: dict[str, Any]) -> Distribution:
+    v = _read_distribution(d)
+    if isinstance(v, float):
+        raise ValueError("a fixed value where a distribution is needed")
+    return v
+
+
+def read_sweeps(doc: dict[str, Any], state: dict[str, sp.Symbol]) -> tuple[Sweep, ...]:
+    """The sweeps of a model.json (possibly none), parameters and states resolved by name."""
+    params = _parameter_symbols(doc)
+    out = []
+    for s in doc.get("sweeps", []):
+        st = s.get("sample_times")
+        ts = _dist(st) if st is not None else None
+        if ts is not None and not isinstance(ts, Choice):
+            raise ValueError("sample_times must be a choice")
+        out.append(Sweep(
+            name=s["name"], description=s.get("description", ""), runs=None if s["runs"] is None else int(s["runs"]),
+            seed=int(s["seed"]), scenario=s.get("scenario", ""), law=s.get("law", ""),
+            parameters={params[k]: _dist(v) for k, v in s.get("parameters", {}).items()},
+            sample_times=ts,
+            controller_options={k: _dist(v) for k, v in s.get("controller_options", {}).items()},
+            noise={state[k]: _read_distribution(v) for k, v in s.get("noise", {}).items()},
+            initial={state[k]: _dist(v) for k, v in s.get("initial", {}).items()},
+            success={k: float(v) for k, v in s.get("success", {}).items()},
+            units={k: str(v) for k, v in s.get("units", {}).items()}))
+    return tuple(out)

@@ -19,7 +19,7 @@ from derive.model import (
     rotation,
     velocity_of,
 )
-from derive.spec import Controller, PrintedLinearisation, Reference, Scenario
+from derive.spec import Choice, Controller, PrintedLinearisation, Reference, Scenario, Sweep, Uniform
 
 SOURCE = "seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University)"
 
@@ -104,6 +104,26 @@ def model() -> MechanicalModel:
         step=1e-3, description="seed 001 §4.1: p_F(0) = 0, φ_F(0) = −5°, α_F(0) = 0.1 m, α_O(0) = −90°, at rest, "
                                "20 s",
     )
+    # make sweep: law 46 on the full constrained plant of §4.1 under ±30 % mismatch of the ball's mass and radius
+    # and of the beam's mass and inertia (the controller keeps the nominal design), each sample time redesigned
+    # (discrete LQ servo at that Ts), and white measurement noise of up to 1 mm / 0.1° on the positions and
+    # 1 cm/s / 1°/s on the velocities per sample. Success: the ball stays within 3 cm of the origin and α_F
+    # within 5 cm of its reference over the last 2 s (nominal law 46: 8 mm and 1.5 cm).
+    mm, deg = 1e-3, math.pi / 180
+    mismatch = Sweep(
+        name="mismatch",
+        parameters={p.symbol: Uniform(0.7, 1.3, relative=True) for p in (m_O, r_O, J_F, m_F)},
+        sample_times=Choice((0.001, 0.002, 0.005, 0.01, 0.02, 0.03)),
+        noise={p_Ox: Uniform(0, mm), p_Oy: Uniform(0, mm), a_F: Uniform(0, mm), phi_F: Uniform(0, 0.1 * deg),
+               velocity_of(p_Ox): Uniform(0, 10 * mm), velocity_of(p_Oy): Uniform(0, 10 * mm),
+               velocity_of(a_F): Uniform(0, 10 * mm), velocity_of(phi_F): Uniform(0, deg)},
+        runs=10_000, seed=2026, scenario="paper41", law="46",
+        success={"p_Ox": 0.03, "p_Oy": 0.03, "alpha_F": 0.05},
+        units={"p_Ox": "m", "p_Oy": "m", "alpha_F": "m", "phi_F": "rad", "p_Ox_dot": "m/s", "p_Oy_dot": "m/s",
+               "alpha_F_dot": "m/s", "phi_F_dot": "rad/s"},
+        description="law 46, §4.1 on the full constrained plant: m_O, r_O, J_F, m_F each ±30 % (uniform), sample "
+                    "time 1-30 ms (redesigned at each), measurement noise up to 1 mm, 0.1°, 1 cm/s, 1°/s",
+    )
     printed = tuple(_printed_linearisation(name, label, m11, mF, rO, gg, JF, JO)
                     for name, label, m11 in (("appendix_C_mass", "(m_F + m_O) I2", mF + mO),
                                              ("eq32_list_mass", "m_F I2", mF)))
@@ -130,6 +150,7 @@ def model() -> MechanicalModel:
         operating_point=OperatingPoint(state=state0, inputs={f_Fx: 0, f_Fy: u_g, tau_F: 0}),
         controller=controller,
         scenarios=(paper41,),
+        sweeps=(mismatch,),
         printed_linearisations=printed,
         notes=(
             "λ is the contact force exerted by the beam on the ball, in Σ_B (eq. 18); the frame 'contact_F' "

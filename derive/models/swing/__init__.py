@@ -28,7 +28,7 @@ from typing import Any
 import sympy as sp
 
 from derive.model import MechanicalModel, OperatingPoint, coordinates, parameter, velocity_of
-from derive.spec import Controller, Scenario, ServoActuator
+from derive.spec import Choice, Controller, Scenario, ServoActuator, Sweep
 
 SOURCE = ("seed 000: H. Kajiwara, Y. Hashimoto, T. Matsuda, T. Tsuchiya, 'Control of Swing Using Entrainment' "
           "(J. Robotics Society of Japan)")
@@ -115,6 +115,26 @@ def _scenarios(theta: sp.Symbol, omega: float, servo: ServoActuator) -> tuple[Sc
     )
 
 
+#: The locking sweep's grid: the observer's Ω over 0.6–1.4 × Table 1's, and the swing's initial amplitude [rad].
+LOCKING_OMEGA_FACTORS = tuple(round(0.6 + 0.05 * i, 2) for i in range(17))
+LOCKING_AMPLITUDES = (0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5, 2.0, 2.5)
+
+
+def _locking_sweep(theta: sp.Symbol) -> Sweep:
+    """Entrainment of the observer by the free swing over Ω mismatch × amplitude (the weight held at l0)."""
+    return Sweep(
+        name="locking",
+        controller_options={"Omega": Choice(LOCKING_OMEGA_FACTORS, relative=True),
+                            "open_loop_amplitude": Choice((0.0,))},
+        initial={theta: Choice(LOCKING_AMPLITUDES)}, runs=None, scenario="b_pump", law="OPEN_LOOP",
+        units={"theta": "rad", "theta_dot": "rad/s", "l": "m"},
+        description="eq. 18 driven by the gyro's θ̇ of the freely swinging, lightly damped pendulum (law OPEN_LOOP "
+                    "with zero amplitude: the weight stays at l0), 40 s from rest at each amplitude, the observer's "
+                    "Ω from 0.6 to 1.4 × Table 1's; locked when the observer's x keeps the swing's frequency over "
+                    "the last 20 s (the model's sweep_metrics plug-in), drawn over eq. 27 with β of eq. 24",
+    )
+
+
 def model() -> MechanicalModel:
     """The swing of seed 000 §2 (eqs 1–4) with its servo (§5.1) and the entrainment controller (§4, Table 1)."""
     m_value, g_value, l0_value, stroke_value = 0.2, 9.81, 0.1, 0.01
@@ -189,6 +209,7 @@ def model() -> MechanicalModel:
         ),
         controller=controller,
         scenarios=_scenarios(theta, omega_table, servo),
+        sweeps=(_locking_sweep(theta),),
         actuators=(servo,),
         notes=(
             "f is the radial force on the mass, positive outward (increasing l); at rest at l = l0 it is −m g. "
