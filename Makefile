@@ -11,7 +11,7 @@ MODELS ?= $(ALL_MODELS)
 MODEL ?=
 
 .PHONY: help venv derive synth codegen build sim demo test lint check-generated clang clean \
-	firmware firmware-tools firmware-tools-or-skip bench pipeline models
+	firmware firmware-tools firmware-tools-or-skip bench sweep pipeline models
 
 help:
 	@echo "make demo             set up, then the pipeline (derive, synth, codegen, build, sim, plots) for every model"
@@ -24,6 +24,8 @@ help:
 	@echo "make sim              run the closed-loop scenarios, write CSV, figures and metrics to build/<model>/"
 	@echo "make firmware         cross-compile the controllers for a Cortex-M4F, run them under QEMU, report"
 	@echo "make bench            time derive, generated C and the closed loop against SymPy, CasADi, SciPy (build/bench/)"
+	@echo "make sweep            run every sweep the models declare on a Dask LocalCluster (build/<model>/sweep/)"
+	@echo "                      SWEEP_ARGS='--runs 500 --scheduler tcp://host:8786 --workers 2' to change it"
 	@echo "make check-generated  regenerate every stage into a temporary folder and diff against generated/"
 	@echo "make models           list the models"
 	@echo "make venv             create .venv from pyproject.toml"
@@ -93,13 +95,20 @@ firmware: $(STAMP) firmware-tools
 bench: $(STAMP)
 	$(PY) -m bench
 
+# Robustness sweeps (derive.spec.Sweep) of the models that declare them; the others are skipped.
+SWEEP_ARGS ?=
+sweep: $(STAMP)
+	@for m in $(MODELS); do $(MAKE) --no-print-directory -C generated/$$m/c BUILD="$(CURDIR)/build/$$m/sweep/c" \
+	  >/dev/null || exit 1; done
+	$(PY) -m sweep $(SWEEP_ARGS) $(MODELS)
+
 check-generated: $(STAMP)
 	$(PY) -m derive --check generated $(MODELS)
 	$(PY) -m synth --check generated $(MODELS)
 	$(PY) -m codegen --check $(MODELS)
 
 lint: $(STAMP)
-	$(PY) -m ruff check derive synth codegen sim firmware bench underact tests
+	$(PY) -m ruff check derive synth codegen sim sweep firmware bench underact tests
 	$(PY) -m mypy
 
 # valgrind is a system tool too: installed here when absent; without root or network its tests skip, and say why.

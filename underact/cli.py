@@ -1,7 +1,7 @@
 """What every stage's command line does with an error: one line on stderr, a documented exit code, ``--debug``.
 
-Every ``python -m <stage>`` (derive, synth, codegen, sim, firmware, bench, underact.pipeline) runs its body through
-:func:`run` and builds its parser with :func:`parser`. An error is printed as exactly one line,
+Every ``python -m <stage>`` (derive, synth, codegen, sim, sweep, firmware, bench, underact.pipeline) runs its body
+through :func:`run` and builds its parser with :func:`parser`. An error is printed as exactly one line,
 
     error: <stage>: <cause>; <fix>
 
@@ -45,7 +45,7 @@ EXIT_TERMINATED = 143
 
 #: (module, class) of the domain exceptions of every stage: an input the stage refuses, with cause and fix.
 DOMAIN_ERRORS = (("derive.errors", "ModelError"), ("derive.safe_expr", "ArtefactParseError"),
-                 ("synth.errors", "SynthError"), ("codegen.errors", "CodegenError"))
+                 ("synth.errors", "SynthError"), ("codegen.errors", "CodegenError"), ("sweep.errors", "SweepError"))
 
 #: Longest line quoted from a multi-line message (a compiler's or a driver's output; ``--debug`` shows all of it).
 MAX_LINE = 400
