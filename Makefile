@@ -98,8 +98,6 @@ bench: $(STAMP)
 # Robustness sweeps (derive.spec.Sweep) of the models that declare them; the others are skipped.
 SWEEP_ARGS ?=
 sweep: $(STAMP)
-	@for m in $(MODELS); do $(MAKE) --no-print-directory -C generated/$$m/c BUILD="$(CURDIR)/build/$$m/sweep/c" \
-	  >/dev/null || exit 1; done
 	$(PY) -m sweep $(SWEEP_ARGS) $(MODELS)
 
 check-generated: $(STAMP)

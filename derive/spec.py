@@ -209,7 +209,8 @@ class Sweep:
     ``success``: output name → the largest |y − r| over the last 10 % of the run that still counts as a success
     (a run that diverges or loses contact never does). ``law``: the controller law by the kind's driver name
     (``"46"``, ``"lqr"``, ``"DAMP"``); empty: the scenario's (or the kind's first). ``scenario``: empty, the
-    first scenario. ``units``: output or state name → unit, for the summary and the figures.
+    first scenario. ``duration``: the runs' length [s]; None, the scenario's. ``units``: output or state name →
+    unit, for the summary and the figures.
     """
 
     name: str
@@ -222,6 +223,7 @@ class Sweep:
     seed: int = 1
     scenario: str = ""
     law: str = ""
+    duration: float | None = None
     success: Mapping[str, float] = field(default_factory=dict)
     units: Mapping[str, str] = field(default_factory=dict)
     description: str = ""

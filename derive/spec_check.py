@@ -13,7 +13,7 @@ import sympy as sp
 
 from derive.engine import DerivedModel
 from derive.errors import DimensionError, ModelError, UnboundSymbolError
-from derive.spec import CONTROLLER_KINDS, Choice, Distribution, Normal, Sweep, Uniform
+from derive.spec import DEFAULT_STEP, CONTROLLER_KINDS, Choice, Distribution, Normal, Sweep, Uniform
 from derive.trig import is_zero
 
 #: C keywords (C99 and C11) and names the generated C itself uses as identifiers: a model may not be called so.
@@ -316,6 +316,16 @@ def _check_sweeps(d: DerivedModel) -> None:
             raise ModelError(f"{what}: seed must be a whole number >= 0, not {sw.seed!r}")
         if sw.scenario and sw.scenario not in scenarios:
             raise ModelError(f"{what}: scenario {sw.scenario!r} is not declared ({', '.join(scenarios) or 'none'})")
+        sc = next((x for x in m.scenarios if x.name == sw.scenario), m.scenarios[0] if m.scenarios else None)
+        step = sc.step if sc is not None else DEFAULT_STEP
+        if sw.duration is not None and not (isinstance(sw.duration, (int, float)) and step <= sw.duration < 1e7):
+            raise ModelError(f"{what}: duration {sw.duration!r} must be a number of seconds from the plant step "
+                             f"({step:g} s) to 1e7")
+        if sw.sample_times is not None:
+            off = [t for t in sw.sample_times.values if abs(round(t / step) * step - t) > 1e-4 * t or t < step]
+            if off:
+                raise ModelError(f"{what}: sample_times {off} are not whole multiples of the scenario's plant step "
+                                 f"{step:g} s; choose multiples of it")
         if sw.law and not re.match(r"^[A-Za-z0-9_]+$", sw.law):
             raise ModelError(f"{what}: law {sw.law!r} must be the driver's law name (letters, digits, '_')")
         names = {*m.outputs, *(s.name for s in [*d.x, *d.xd])}

@@ -104,7 +104,7 @@ def _distribution(d: Distribution | float) -> dict[str, Any]:
 
 def _sweep(s: Sweep) -> dict[str, Any]:
     return {"name": s.name, "description": s.description, "runs": s.runs, "seed": int(s.seed),
-            "scenario": s.scenario, "law": s.law,
+            "scenario": s.scenario, "law": s.law, "duration": None if s.duration is None else float(s.duration),
             "parameters": {k.name: _distribution(v) for k, v in sorted(s.parameters.items(), key=lambda i: i[0].name)},
             "sample_times": None if s.sample_times is None else _distribution(s.sample_times),
             "controller_options": {k: _distribution(v) for k, v in sorted(s.controller_options.items())},
@@ -241,6 +241,7 @@ def read_sweeps(doc: dict[str, Any], state: dict[str, sp.Symbol]) -> tuple[Sweep
         out.append(Sweep(
             name=s["name"], description=s.get("description", ""), runs=None if s["runs"] is None else int(s["runs"]),
             seed=int(s["seed"]), scenario=s.get("scenario", ""), law=s.get("law", ""),
+            duration=None if s.get("duration") is None else float(s["duration"]),
             parameters={params[k]: _dist(v) for k, v in s.get("parameters", {}).items()},
             sample_times=ts,
             controller_options={k: _dist(v) for k, v in s.get("controller_options", {}).items()},

@@ -169,6 +169,8 @@ def console(title: str, doc: Mapping[str, Any], meta: Mapping[str, Any]) -> str:
     lines = [head]
     for o, e in doc["outputs"].items():
         m = e["max_error_last_10pct"]
+        if not e["finished_runs"]:
+            continue
         lines.append(f"  {o}: max |error| last 10 %: median {g4(m['median'], e['unit'])}, 95 % "
                      f"{g4(m['p95'], e['unit'])}, worst {g4(m['worst'], e['unit'])}")
     lines += [f"  {f}" for f in doc["findings"]]

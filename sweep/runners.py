@@ -47,6 +47,7 @@ class Chunk:
     scenario: str = ""
     law: str = ""
     overridable: tuple[str, ...] = ()
+    duration: float = 0.0
 
 
 @functools.lru_cache(maxsize=8)
@@ -114,6 +115,7 @@ def _oscillator(chunk: Chunk) -> list[dict[str, Any]]:
             settings = [f"{k}={v!r}" for k, v in case.items() if k.split(".")[0] in ("param", "opt", "x0", "noise")
                         and k in chunk.overridable]
             settings += [f"seed={int(case['seed'])}"] + ([f"law={chunk.law}"] if chunk.law else [])
+            settings += [f"duration={chunk.duration!r}"] if chunk.duration > 0 else []
             res = subprocess.run([chunk.driver, chunk.scenario, str(csv), *settings], capture_output=True, text=True,
                                  check=False)
             if res.returncode not in (0, 3):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -123,6 +124,8 @@ def run_sweep(name: str, sw: Sweep, settings: Settings, *,
     spec = spec_of(model)
     scen = {s.name: s for s in spec.scenarios}
     sc = scen[sw.scenario] if sw.scenario else spec.scenarios[0]
+    if sw.duration is not None:
+        sc = dataclasses.replace(sc, duration=float(sw.duration))
     by_name = {s.name: s for s in (*model.x, *model.xd)}
     ctl = spec_json.read_controller(model.doc, by_name)
     options = dict(ctl.options) if ctl is not None else {}
@@ -143,7 +146,7 @@ def run_sweep(name: str, sw: Sweep, settings: Settings, *,
         keys = tuple(sorted({k for c in cases for k in c if k.split(".")[0] in ("param", "opt", "x0", "noise")}))
         chunks = [Chunk(model=name, model_json=str(model_json), design_json=str(folder / "design.json"),
                         kind=design.kind, cases=c, success=success, driver=str(bdir / f"{name}_sim"),
-                        scenario=sc.name, law=sw.law, overridable=keys) for c in _chunks(cases, size)]
+                        scenario=sc.name, law=sw.law, overridable=keys, duration=sc.duration) for c in _chunks(cases, size)]
         designs_hash, backend_name = design.sha256, "the compiled driver <p>_sim, one process per run"
     else:
         job, designs_hash = _state_feedback_job(sw, model, design, spec, sc, cases, bdir / f"lib{name}.so",

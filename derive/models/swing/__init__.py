@@ -126,12 +126,12 @@ def _locking_sweep(theta: sp.Symbol) -> Sweep:
         name="locking",
         controller_options={"Omega": Choice(LOCKING_OMEGA_FACTORS, relative=True),
                             "open_loop_amplitude": Choice((0.0,))},
-        initial={theta: Choice(LOCKING_AMPLITUDES)}, runs=None, scenario="b_pump", law="OPEN_LOOP",
+        initial={theta: Choice(LOCKING_AMPLITUDES)}, runs=None, scenario="b_pump", law="OPEN_LOOP", duration=20.0,
         units={"theta": "rad", "theta_dot": "rad/s", "l": "m"},
         description="eq. 18 driven by the gyro's θ̇ of the freely swinging, lightly damped pendulum (law OPEN_LOOP "
-                    "with zero amplitude: the weight stays at l0), 40 s from rest at each amplitude, the observer's "
+                    "with zero amplitude: the weight stays at l0), 20 s from rest at each amplitude, the observer's "
                     "Ω from 0.6 to 1.4 × Table 1's; locked when the observer's x keeps the swing's frequency over "
-                    "the last 20 s (the model's sweep_metrics plug-in), drawn over eq. 27 with β of eq. 24",
+                    "the last 10 s (the model's sweep_metrics plug-in), drawn over eq. 27 with β of eq. 24",
     )
 
 

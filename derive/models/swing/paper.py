@@ -33,3 +33,17 @@ def sim_studies(**kw: Any) -> dict[str, Any]:
     from derive.models.swing.runs import sim_studies as studies
 
     return studies(**kw)
+
+
+def sweep_metrics(columns: Any, case: dict[str, float], design: dict[str, Any]) -> dict[str, Any]:
+    """Locking of one run of the locking sweep (:func:`derive.models.swing.locking.sweep_metrics`)."""
+    from derive.models.swing import locking
+
+    return locking.sweep_metrics(columns, case, design)
+
+
+def sweep_figures(sweep: str, table: Any, out: Any, design: dict[str, Any]) -> list[Any]:
+    """The locking map over the harmonic-balance boundary (:func:`derive.models.swing.locking.sweep_figures`)."""
+    from derive.models.swing import locking
+
+    return locking.sweep_figures(sweep, table, out, design)
