@@ -13,7 +13,7 @@ import sympy as sp
 
 from derive.engine import DerivedModel
 from derive.errors import DimensionError, ModelError, UnboundSymbolError
-from derive.spec import DEFAULT_STEP, CONTROLLER_KINDS, Choice, Distribution, Normal, Sweep, Uniform
+from derive.spec import CONTROLLER_KINDS, DEFAULT_STEP, Choice, Distribution, Normal, Sweep, Uniform
 from derive.trig import is_zero
 
 #: C keywords (C99 and C11) and names the generated C itself uses as identifiers: a model may not be called so.

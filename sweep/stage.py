@@ -146,7 +146,8 @@ def run_sweep(name: str, sw: Sweep, settings: Settings, *,
         keys = tuple(sorted({k for c in cases for k in c if k.split(".")[0] in ("param", "opt", "x0", "noise")}))
         chunks = [Chunk(model=name, model_json=str(model_json), design_json=str(folder / "design.json"),
                         kind=design.kind, cases=c, success=success, driver=str(bdir / f"{name}_sim"),
-                        scenario=sc.name, law=sw.law, overridable=keys, duration=sc.duration) for c in _chunks(cases, size)]
+                        scenario=sc.name, law=sw.law, overridable=keys, duration=sc.duration)
+                  for c in _chunks(cases, size)]
         designs_hash, backend_name = design.sha256, "the compiled driver <p>_sim, one process per run"
     else:
         job, designs_hash = _state_feedback_job(sw, model, design, spec, sc, cases, bdir / f"lib{name}.so",
