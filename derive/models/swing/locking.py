@@ -4,7 +4,8 @@ Per run (``sweep_metrics``), over the last half of the run: the swing's amplitud
 points) and frequency ω (from the spacing of the turning points), the observer's frequency, and the phase drift
 of the observer's x against θ (analytic signals, unwrapped; its least-squares trend over the inner 80 % of the
 window, times the window): locked when it drifts by less than π (no phase slip) over the window. The
-harmonic-balance prediction at the same (ω, a₁) and the run's Ω: locked when K ≥ K_lock = √(2/3) √(D² + ε²/4)/(ω a₁) (eq. 27 with β of eq. 24, :func:`synth.oscillator.harmonic.k_lock`).
+harmonic-balance prediction at the same (ω, a₁) and the run's Ω: locked when
+K ≥ K_lock = √(2/3) √(D² + ε²/4)/(ω a₁) (eq. 27 with β of eq. 24, :func:`synth.oscillator.harmonic.k_lock`).
 The figure (``sweep_figures``) draws the simulated map over Ω/Ω_declared × a₁ with the predicted boundary.
 """
 
