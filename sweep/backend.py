@@ -97,7 +97,8 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
     nx, nu = len(names), lib.nu
     p = lib.params({k: case[f"param.{k}"] for k in (q.name for q in model.parameters)})
     h = job.step
-    bg = lib.baumgarte_for_step(h)
+    full = job.plant == "full"
+    bg = lib.baumgarte_for_step(h) if full else None
     cfg = lib.ctrl_config(job.variant, job.law)
     ts = float(case["Ts"])
     kf, ki = job.gains[ts]
@@ -108,13 +109,11 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
             for j in range(len(ki[i]) if ki else 0):
                 cfg.K_I[i][j] = ki[i][j]
         cfg.Ts = ts
-    elif abs(float(getattr(cfg, "Ts", ts)) - ts) > 1e-12 * ts:  # opaque lqr config: the variant's own Ts only
-        raise ValueError(f"sample time {ts} is not the variant's; an lqr sweep runs the designed sample times")
+    # Otherwise (lqr: an opaque configuration) the variant's own gains and Ts, which the stage chose to be the case's.
     st = lib.ctrl_state(cfg)
     ratio = int(round(ts / h))
     if ratio < 1 or abs(ratio * h - ts) > 1e-4 * ts:
         raise ValueError(f"sample time {ts} s is no multiple of the plant step {h} s; choose sample times that are")
-    full = job.plant == "full"
     nz = 2 * len(model.q) if full else nx
     x0 = np.array([case[f"x0.{n}"] for n in names])
     noise = np.array([case.get(f"noise.{n}", 0.0) for n in names])
@@ -123,13 +122,14 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
     ptr = lambda a: a.ctypes.data_as(dbl)  # noqa: E731
     z, x, u, xm = np.zeros(nz), np.zeros(nx), np.zeros(nu), np.zeros(nx)
     force, ref = np.zeros(max(lib.nl, 1)), np.zeros(nx)
-    pr, bgr = ct.byref(p), ct.byref(bg)
+    pr = ct.byref(p)
+    bgr = ct.byref(bg) if bg is not None else None
     to_red = _fn(lib, "full_to_reduced") if full else None
     step = _fn(lib, "full_rk4_step" if full else "reduced_rk4_step")
     contact = _fn(lib, "full_contact_force" if full else "reduced_contact_force") \
         if job.normal_index is not None else None
     ctrl_step = _fn(lib, "ctrl_step", ct.c_int)
-    reference = _fn(lib, "ctrl_reference")
+    reference = _fn(lib, "ctrl_reference") if hasattr(lib._lib, f"{lib.prefix}_ctrl_reference") else None
     if full:
         _fn(lib, "reduced_to_full")(pr, ptr(x0), ptr(z))
     else:
@@ -155,14 +155,18 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
                 raise RuntimeError(f"ctrl_step returned {rc} at t = {t}")
         bad = not bool(np.all(np.abs(x - x0) < DIVERGE_LIMIT))
         if contact is not None and not bad:
-            contact(pr, bgr, ptr(z), ptr(u), ptr(force))
+            if full:
+                contact(pr, bgr, ptr(z), ptr(u), ptr(force))
+            else:
+                contact(pr, ptr(z), ptr(u), ptr(force))
         logged = k % job.log_every == 0 or k == n_steps
         if bad:
             status = "diverged"
         elif contact is not None and not force[k_normal] > 0:
             status = "contact_lost"
         if logged or status != "ok":
-            reference(cfgr, ct.c_double(t), ptr(ref))
+            if reference is not None:
+                reference(cfgr, ct.c_double(t), ptr(ref))
             rows_t.append(t)
             rows_x.append(x.copy())
             rows_r.append(ref.copy())
@@ -184,7 +188,8 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
     X, R = np.array(rows_x), np.array(rows_r)
     for i, n in enumerate(names):
         cols[f"x.{n}"] = X[:, i]
-        cols[f"ref.{n}"] = R[:, i]
+        if reference is not None:
+            cols[f"ref.{n}"] = R[:, i]
     st_doc = {"status": status, "t_end": t_end, "steps": k,
               "fn_min": fn_min if math.isfinite(fn_min) else None,
               "mu_required": mu if contact is not None else None}

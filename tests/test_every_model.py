@@ -31,7 +31,7 @@ from sim.run import simulate
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = registry.available()
 #: Folders of stage code: no file in them may name a model (the models folder is the only place).
-STAGES = ("derive", "synth", "codegen", "sim", "firmware", "bench", "underact")
+STAGES = ("derive", "synth", "codegen", "sim", "sweep", "firmware", "bench", "underact")
 SUFFIXES = (".py", ".in", ".c", ".h", ".ld", ".txt")
 
 
