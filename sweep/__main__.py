@@ -65,6 +65,10 @@ def main(argv: list[str] | None = None) -> int:
                         workers=args.workers, processes=not args.threads, chunk=args.chunk, only=args.sweep)
 
     def body() -> int:
+        if args.scheduler is not None:  # before any build or design: an unreachable scheduler is refused at once
+            from sweep import cluster
+
+            cluster.connect(args.scheduler).close()
         for name in args.models:
             sws = sweeps_to_run(name, args.generated, args.sweep)
             if not sws:

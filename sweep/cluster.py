@@ -10,6 +10,7 @@ at once, with the address and what to start.
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -38,8 +39,13 @@ def connect(scheduler: str) -> Any:
 
 
 def run(chunks: Sequence[Chunk], *, scheduler: str | None = None, workers: int | None = None,
-        processes: bool = True, progress: Callable[[int], None] | None = None) -> list[dict[str, Any]]:
-    """Every chunk's rows, in run order; ``progress(n)`` is called as each chunk of n runs completes."""
+        processes: bool = True, progress: Callable[[int], None] | None = None,
+        timing: dict[str, float] | None = None) -> list[dict[str, Any]]:
+    """Every chunk's rows, in run order; ``progress(n)`` is called as each chunk of n runs completes.
+
+    ``timing``, when given, receives ``compute_s``: the seconds from the first task submitted to the last result
+    (the cluster's start-up excluded).
+    """
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -51,6 +57,7 @@ def run(chunks: Sequence[Chunk], *, scheduler: str | None = None, workers: int |
                                silence_logs=40)
         client = Client(cluster, set_as_default=False)
     try:
+        t0 = time.perf_counter()
         futures = client.map(run_chunk, list(chunks), pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         results: list[list[dict[str, Any]] | None] = [None] * len(futures)
@@ -59,6 +66,8 @@ def run(chunks: Sequence[Chunk], *, scheduler: str | None = None, workers: int |
             results[index[fut.key]] = rows
             if progress is not None:
                 progress(len(rows))
+        if timing is not None:
+            timing["compute_s"] = time.perf_counter() - t0
         return [r for rows in results for r in (rows or [])]
     finally:
         client.close()

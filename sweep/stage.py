@@ -157,8 +157,9 @@ def run_sweep(name: str, sw: Sweep, settings: Settings, *,
         backend_name = BACKEND
     t0 = time.perf_counter()
     tick = progress(n, workers) if progress is not None else None
+    clock: dict[str, float] = {}
     rows = cluster.run(chunks, scheduler=settings.scheduler, workers=workers, processes=settings.processes,
-                       progress=tick)
+                       progress=tick, timing=clock)
     wall = time.perf_counter() - t0
     rows.sort(key=lambda r: int(r["run"]))
     meta = {"model": name, "sweep": sw.name, "model_sha256": model.sha256, "design_sha256": design.sha256,
@@ -169,7 +170,7 @@ def run_sweep(name: str, sw: Sweep, settings: Settings, *,
     outputs = [o for o, _ in model.outputs]
     swept = _swept(sw, model)
     doc = report.summarise(rows, swept=swept, outputs=outputs, units=sw.units, success=sw.success)
-    timing = {"wall_s": wall, "runs_per_s": n / wall if wall > 0 else 0.0,
+    timing = {"wall_s": wall, "runs_per_s": n / wall if wall > 0 else 0.0, "compute_s": clock.get("compute_s"),
               "workers": "scheduler " + settings.scheduler if settings.scheduler else workers,
               "chunk_runs": size}
     full = {"meta": meta | timing, "summary": doc}

@@ -184,13 +184,15 @@ def test_fifty_run_sweep_through_a_local_cluster(tmp_path: Path) -> None:
 
 def test_results_are_deterministic_for_a_seed(tmp_path: Path) -> None:
     sw = _short("ball_beam", 6, duration=1.0)
-    one = stage.Settings(generated=GENERATED, out_root=tmp_path / "a", workers=1, processes=False, chunk=6)
-    two = stage.Settings(generated=GENERATED, out_root=tmp_path / "b", workers=2, processes=False, chunk=1)
+    one = stage.Settings(generated=GENERATED, out_root=tmp_path, workers=1, processes=False, chunk=6)
+    two = stage.Settings(generated=GENERATED, out_root=tmp_path, workers=2, processes=False, chunk=1)
+    path = tmp_path / "ball_beam" / "sweep" / f"{sw.name}.parquet"
     stage.run_sweep("ball_beam", sw, one)
+    a, meta_a = results.read(path)
     stage.run_sweep("ball_beam", sw, two)
-    a, _ = results.read(tmp_path / "a" / "ball_beam" / "sweep" / f"{sw.name}.parquet")
-    b, _ = results.read(tmp_path / "b" / "ball_beam" / "sweep" / f"{sw.name}.parquet")
+    b, meta_b = results.read(path)
     assert a.to_pylist() == b.to_pylist()
+    assert meta_a == meta_b
 
 
 def test_failed_runs_are_recorded_not_dropped(tmp_path: Path) -> None:
