@@ -2,28 +2,34 @@
 
 This is the one place the sweep touches a simulation backend for the state-feedback kinds (``lq_servo``,
 ``lqr``). :func:`run` takes a :class:`StateFeedbackJob` (everything the runs share) and a list of cases
-(:mod:`sweep.sample`: ``param.<name>`` for every plant parameter, ``Ts``, ``noise.<state>``, ``x0.<state>``,
-``seed``) and returns per case a :class:`Trajectory`: the status the generated driver would report (``ok``,
-``diverged``, ``contact_lost``; ``t_end``, ``fn_min``, ``mu_required``, ``residual_max``) and the columns
-``t``, ``x.<state>``, ``ref.<state>`` every ``log_every`` plant steps and at the end, which :mod:`sim.metrics`
-reads as it reads a driver's CSV.
+(:mod:`sweep.sample`: ``param.<name>`` for every plant parameter, all of them resolved, ``Ts``,
+``noise.<state>``, ``x0.<state>``, ``seed``) and returns per case an :class:`Outcome`: the status the generated
+driver reports (``ok``, ``diverged``, ``contact_lost``; ``t_end``, ``fn_min``, ``mu_required``), per output
+y the final error and the max and RMS of |y − r| over the last :data:`TAIL_FRACTION` of the run, and, when the
+backend records them, the columns ``t``, ``x.<state>``.
 
 The loop is the generated driver's (``<p>_sim``, codegen/templates/state_feedback_sim.c.in), sampled: at
 every plant step k (t = k h) the reduced state x; divergence when any |x − x0| ≥ DIVERGE_LIMIT or x is not
-finite; every Ts = ratio·h the controller step on x plus white noise (N(0, noise²) per state and sample, from
-the case's seed) with the case's gains in the configuration; the contact's normal force at every step (contact
-lost when it is not > 0); then one RK4 step of the plant (``<p>_full_rk4_step``, Baumgarte-stabilised, or
-``<p>_reduced_rk4_step``) with the drawn parameters.
+finite; every Ts = ratio·h the controller step on x plus white noise (std ``noise.<state>`` per state and
+sample, from the case's seed) with the case's gains in the configuration; the contact's normal force at every
+step (contact lost when it is not > 0); then one RK4 step of the plant (``<p>_full_rk4_step``,
+Baumgarte-stabilised, or ``<p>_reduced_rk4_step``) with the case's parameters.
 
-Interim backend: the ctypes binding (:mod:`codegen.binding`), one C call per plant step and quantity, driven
-from Python. The batched ``<p>_sim_batch`` with its NumPy binding ``sim/batch.py`` replaces the body of
-:func:`run` at merge, with the same job, cases and trajectories.
+Two backends, chosen when the module is imported:
+
+* **batch** (``sim.batch``: the generated ``<p>_sim_batch``, every run of a chunk in one C call, errors
+  accumulated online at every step) when that module exists;
+* **interim** (:mod:`codegen.binding`: one ctypes call per plant step and quantity, driven from Python; the
+  noise from NumPy's generator; errors on rows every ``log_every`` steps) otherwise.
+
+Both follow the same loop; their noise streams differ (so do noisy runs), noise-free runs agree to rounding.
 """
 
 from __future__ import annotations
 
 import ctypes as ct
 import functools
+import importlib
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -35,6 +41,22 @@ import numpy as np
 from codegen.artefacts import ModelArtefact, load_model
 from codegen.binding import CtrlStatus, Library
 from codegen.emit_common import DIVERGE_LIMIT
+from sim import metrics as sim_metrics
+
+
+def _load_batch() -> Any:
+    """sim.batch (the batched closed loops), or None when this checkout has no such module."""
+    try:
+        return importlib.import_module("sim.batch")
+    except ModuleNotFoundError as e:
+        if e.name != "sim.batch":
+            raise
+        return None
+
+
+_batch: Any = _load_batch()
+#: Which backend :func:`run` uses: "batch" (sim.batch) or "interim" (codegen.binding from Python).
+BACKEND = "batch" if _batch is not None else "interim"
 
 
 @dataclass(frozen=True)
@@ -52,6 +74,8 @@ class StateFeedbackJob:
         gains: Ts → (K_F rows over the whole reduced state, K_I rows), the designs at each sample time.
         normal_index: the normal component of the contact force, or None without a contact.
         log_every: a column row every this many plant steps (and the last).
+        x_eq: the operating point (the reference of a controller without one).
+        columns: whether the outcomes must carry the columns (a model's ``sweep_metrics`` plug-in reads them).
     """
 
     library: str
@@ -64,14 +88,44 @@ class StateFeedbackJob:
     gains: dict[float, tuple[tuple[tuple[float, ...], ...], tuple[tuple[float, ...], ...]]]
     normal_index: int | None
     log_every: int
+    x_eq: tuple[float, ...] = ()
+    columns: bool = False
 
 
 @dataclass(frozen=True)
-class Trajectory:
-    """One run: the driver's status fields and the logged columns."""
+class Outcome:
+    """One run: the driver's status fields, the output errors, the columns (when recorded)."""
 
     status: dict[str, Any]
-    columns: dict[str, np.ndarray]
+    outputs: dict[str, dict[str, float | None]]
+    columns: dict[str, np.ndarray] | None = None
+
+
+#: The error window: the last tenth of the run (:data:`sim.metrics.TAIL_FRACTION`).
+TAIL_FRACTION = sim_metrics.TAIL_FRACTION
+ERROR_KEYS = ("final_error", "max_error_last_10pct", "rms_error_last_10pct")
+
+
+def _errors(cols: dict[str, np.ndarray], model: ModelArtefact, x_eq: tuple[float, ...], ok: bool
+            ) -> dict[str, dict[str, float | None]]:
+    """Per output: y − r at the end, max |y − r| and its RMS over the last tenth (None for a run that stopped)."""
+    out: dict[str, dict[str, float | None]] = {o: dict.fromkeys(ERROR_KEYS) for o, _ in model.outputs}
+    if not ok:
+        return out
+    state = [*model.x, *model.xd]
+    y = sim_metrics.output_values(cols, model.outputs, state, {s.name: f"x.{s.name}" for s in state})
+    if all(f"ref.{s.name}" in cols for s in state):
+        r = sim_metrics.output_values(cols, model.outputs, state, {s.name: f"ref.{s.name}" for s in state})
+    else:
+        eq = {s.name: np.full_like(cols["t"], v) for s, v in zip(state, x_eq, strict=True)}
+        r = sim_metrics.output_values(eq | {"t": cols["t"]}, model.outputs, state, {s.name: s.name for s in state})
+    t = cols["t"]
+    tail = t >= t[-1] * (1 - TAIL_FRACTION)
+    for o, _ in model.outputs:
+        e = y[o] - r[o]
+        out[o] = {"final_error": float(e[-1]), "max_error_last_10pct": float(np.max(np.abs(e[tail]))),
+                  "rms_error_last_10pct": float(np.sqrt(np.mean(e[tail] ** 2)))}
+    return out
 
 
 @functools.lru_cache(maxsize=8)
@@ -86,13 +140,15 @@ def _fn(lib: Library, name: str, restype: Any = None) -> Any:
     return f
 
 
-def run(job: StateFeedbackJob, cases: Sequence[dict[str, float]]) -> list[Trajectory]:
-    """Every case's closed loop (see the module docstring)."""
+def run(job: StateFeedbackJob, cases: Sequence[dict[str, float]]) -> list[Outcome]:
+    """Every case's closed loop (see the module docstring), by the batch backend when there is one."""
+    if BACKEND == "batch":
+        return _run_batch(job, cases)
     lib, model = _library(job.library, job.model_json)
     return [_one(job, lib, model, c) for c in cases]
 
 
-def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[str, float]) -> Trajectory:
+def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[str, float]) -> Outcome:
     names = [s.name for s in (*model.x, *model.xd)]
     nx, nu = len(names), lib.nu
     p = lib.params({k: case[f"param.{k}"] for k in (q.name for q in model.parameters)})
@@ -190,7 +246,75 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
         cols[f"x.{n}"] = X[:, i]
         if reference is not None:
             cols[f"ref.{n}"] = R[:, i]
-    st_doc = {"status": status, "t_end": t_end, "steps": k,
-              "fn_min": fn_min if math.isfinite(fn_min) else None,
+    st_doc = {"status": status, "t_end": t_end, "fn_min": fn_min if math.isfinite(fn_min) else None,
               "mu_required": mu if contact is not None else None}
-    return Trajectory(status=st_doc, columns=cols)
+    errs = _errors(cols, model, job.x_eq, status == "ok")
+    return Outcome(status=st_doc, outputs=errs, columns={k: v for k, v in cols.items() if not k.startswith("ref.")})
+
+
+@functools.lru_cache(maxsize=8)
+def _simulator(path: str, model_json: str) -> Any:
+    from codegen.artefacts import load_design_for
+
+    model = load_model(Path(model_json))
+    design = load_design_for(Path(model_json).with_name("design.json"), model)
+    return _batch.BatchSimulator(Path(path), model, design)
+
+
+def _run_batch(job: StateFeedbackJob, cases: Sequence[dict[str, float]]) -> list[Outcome]:
+    """The cases in one ``<p>_sim_batch`` call (sim.batch); errors over the last tenth, online at every step."""
+    sim = _simulator(job.library, job.model_json)
+    model = sim.model
+    n = len(cases)
+    runs = sim.defaults(n, plant=job.plant, law=job.law, variant=job.variant)
+    names = sim.state_names
+    gains = []
+    for c in cases:
+        kf, ki = job.gains[float(c["Ts"])]
+        parts = {"K_F": np.asarray(kf, dtype=float), "K_I": np.asarray(ki, dtype=float)}
+        if sim.servo:
+            gains.append(np.concatenate([parts[k].reshape(-1) for k, _, _ in sim.gain_layout]))
+        else:  # lqr: K over the kept states
+            gains.append(parts["K_F"][:, list(sim.design.kept)].reshape(-1))
+    runs = runs.replace(
+        params=np.array([[c[f"param.{k}"] for k in sim.param_names] for c in cases]), keep_derived=True,
+        x0=np.array([[c[f"x0.{s}"] for s in names] for c in cases]),
+        Ts=np.array([float(c["Ts"]) for c in cases]), gains=np.array(gains),
+        noise_std=np.array([[c.get(f"noise.{s}", 0.0) for s in names] for c in cases]),
+        seed=np.array([int(c["seed"]) for c in cases], dtype=np.uint64),
+        h=job.step, duration=job.duration, window=TAIL_FRACTION * job.duration, monitor_dt=job.step,
+        traj_dt=job.step * job.log_every if job.columns or not sim.servo else 0.0)
+    rows = int(job.duration / (job.step * job.log_every)) + 2 if job.columns or not sim.servo else 0
+    res = sim.run(runs, traj_rows=rows)
+    out = []
+    names_status = {0: "ok", 1: "contact_lost", 2: "diverged"}
+    for i in range(n):
+        code = int(res.status[i])
+        if code not in names_status:
+            raise RuntimeError(f"batch run {i} ended {_batch.RunStatus(code).name} (reject code "
+                               f"{int(res.reject_code[i])}); the sweep's inputs should never be refused")
+        status = names_status[code]
+        fn = float(res.fn_min[i])
+        st = {"status": status, "t_end": float(res.t_end[i]), "fn_min": fn if math.isfinite(fn) else None,
+              "mu_required": float(res.mu_max[i]) if math.isfinite(float(res.mu_max[i])) else None}
+        cols = None
+        if rows:
+            k = int(res.traj_rows[i])
+            tr = res.traj[i, :k]
+            off = 1 + (2 * len(model.q) if sim.constrained else 0)
+            cols = {"t": tr[:, 0]} | {f"x.{s}": tr[:, off + j] for j, s in enumerate(names)}
+        if sim.servo:
+            errs: dict[str, dict[str, float | None]] = {o: dict.fromkeys(ERROR_KEYS) for o in sim.errors}
+            if status == "ok":
+                lib, _ = _library(job.library, job.model_json)
+                x_fin = res.x_final[i]
+                y = lib.ctrl_outputs(x_fin)
+                cfg = lib.ctrl_config(job.variant, job.law)
+                r = lib.ctrl_outputs(lib.ctrl_reference(cfg, float(res.t_end[i])))
+                for j, o in enumerate(sim.errors):
+                    errs[o] = {"final_error": float(y[j] - r[j]), "max_error_last_10pct": float(res.err_max[i, j]),
+                               "rms_error_last_10pct": float(res.err_rms[i, j])}
+        else:
+            errs = _errors(cols or {}, model, job.x_eq, status == "ok")
+        out.append(Outcome(status=st, outputs=errs, columns=cols))
+    return out

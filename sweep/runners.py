@@ -2,8 +2,7 @@
 
 A :class:`Chunk` is plain data (it travels to the workers). Per controller kind:
 
-* ``lq_servo``, ``lqr``: :func:`sweep.backend.run` (the adapter), then :func:`sim.metrics.run_metrics` on the
-  columns, as ``make sim`` computes them from a driver's CSV;
+* ``lq_servo``, ``lqr``: :func:`sweep.backend.run` (the adapter: status, contact extremes, output errors);
 * ``oscillator``: the compiled driver ``<p>_sim SCENARIO - KEY=VALUE…`` with the case as overrides
   (``param.``, ``opt.``, ``x0.``, ``noise.``, ``seed``, ``law``), then :func:`sim.kinds.oscillator.run_metrics`.
 
@@ -87,20 +86,14 @@ def _row(chunk: Chunk, case: dict[str, float], status: str, metrics: dict[str, A
 
 
 def _state_feedback(chunk: Chunk) -> list[dict[str, Any]]:
-    m, d = _artefacts(chunk.model_json, chunk.design_json)
+    _, d = _artefacts(chunk.model_json, chunk.design_json)
     if chunk.job is None:
         raise ValueError("a state-feedback chunk needs its job")
-    state = [*m.x, *m.xd]
-    from codegen.spec import spec_of
-
-    freq = spec_of(m).reference_frequency_hz
     rows = []
-    for case, tr in zip(chunk.cases, backend.run(chunk.job, chunk.cases), strict=True):
-        met = sim_metrics.run_metrics(tr.columns, tr.status, outputs=m.outputs, state=state, x_eq=list(d.x_op),
-                                      reference_frequency=freq, kept=d.kept)
-        met.pop("u_min", None)
-        met.pop("u_max", None)
-        rows.append(_row(chunk, case, str(tr.status["status"]), met, tr.columns, d))
+    for case, res in zip(chunk.cases, backend.run(chunk.job, chunk.cases), strict=True):
+        met = {"t_end_s": res.status["t_end"], "fn_min_N": res.status["fn_min"],
+               "mu_required": res.status["mu_required"], "outputs": res.outputs}
+        rows.append(_row(chunk, case, str(res.status["status"]), met, res.columns or {}, d))
     return rows
 
 

@@ -27,7 +27,8 @@ LAW_NUMBERS = {"lq_servo": {"44": 44, "46": 46}, "lqr": {"lqr": 0}}
 LOG_EVERY = 10
 #: Chunks per worker (several, so that the progress bar moves and the last chunk does not leave a core idle).
 CHUNKS_PER_WORKER = 8
-BACKEND = "ctypes (codegen.binding, interim: plant RK4 step and ctrl_step per call from Python)"
+BACKENDS = {"batch": "sim.batch (<p>_sim_batch: every run of a chunk in one C call)",
+            "interim": "ctypes (codegen.binding, interim: plant RK4 step and ctrl_step per call from Python)"}
 
 
 @dataclass(frozen=True)
@@ -110,7 +111,9 @@ def _state_feedback_job(sw: Sweep, model: ModelArtefact, design: DesignArtefact,
     job = backend.StateFeedbackJob(library=str(lib), model_json=str(model_json),
                                    plant="full" if spec.constrained else "reduced", law=laws[law], variant=variant,
                                    duration=sc.duration, step=sc.step, gains=gains, normal_index=spec.normal_index,
-                                   log_every=LOG_EVERY)
+                                   log_every=LOG_EVERY, x_eq=tuple(float(v) for v in design.x_op),
+                                   columns=registry.hook(model.name, "sweep_metrics") is not None
+                                   if model.name in registry.available() else False)
     return job, designs.designs_sha256(sampled) if design.kind == "lq_servo" else design.sha256
 
 
@@ -154,7 +157,7 @@ def run_sweep(name: str, sw: Sweep, settings: Settings, *,
                                                 model_json)
         chunks = [Chunk(model=name, model_json=str(model_json), design_json=str(folder / "design.json"),
                         kind=design.kind, cases=c, success=success, job=job) for c in _chunks(cases, size)]
-        backend_name = BACKEND
+        backend_name = BACKENDS[backend.BACKEND]
     t0 = time.perf_counter()
     tick = progress(n, workers) if progress is not None else None
     clock: dict[str, float] = {}

@@ -144,10 +144,11 @@ def test_adapter_is_the_generated_driver_bit_for_bit(tmp_path: Path) -> None:
         library=str(tmp_path / "libball_beam.so"), model_json=str(GENERATED / "ball_beam" / "model.json"),
         plant="full", law=46, variant=v, duration=duration, step=sc.step,
         gains={0.02: (tuple(map(tuple, g.K_F)), tuple(map(tuple, g.K_I)))}, normal_index=spec.normal_index,
-        log_every=100)
+        log_every=100, x_eq=tuple(d.x_op), columns=True)
     case = ({f"param.{p.name}": p.numeric for p in m.parameters} | {"Ts": 0.02, "seed": 1.0, "run": 0.0}
             | {f"x0.{s.name}": x for s, x in zip((*m.x, *m.xd), sc.x0, strict=True)})
     tr = backend.run(job, [case])[0]
+    assert tr.columns is not None
     csv = tmp_path / "run.csv"
     # the driver's SAMPLE_TIME argument is the only way to shorten it: run it whole and compare at t = duration
     subprocess.run([str(tmp_path / "ball_beam_sim"), "full", "46", "Ts0.02", str(csv), "100"], check=True,
