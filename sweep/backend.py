@@ -174,10 +174,11 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
     x0 = np.array([case[f"x0.{n}"] for n in names])
     noise = np.array([case.get(f"noise.{n}", 0.0) for n in names])
     rng = np.random.default_rng(int(case["seed"]))
-    dbl = ct.POINTER(ct.c_double)
-    ptr = lambda a: a.ctypes.data_as(dbl)  # noqa: E731
+    noisy = bool(noise.any())
     z, x, u, xm = np.zeros(nz), np.zeros(nx), np.zeros(nu), np.zeros(nx)
     force, ref = np.zeros(max(lib.nl, 1)), np.zeros(nx)
+    # one pointer per buffer, made once: the loop's calls then cost the C call alone
+    zp, xp, up, xmp, fp, rp = (a.ctypes.data_as(ct.POINTER(ct.c_double)) for a in (z, x, u, xm, force, ref))
     pr = ct.byref(p)
     bgr = ct.byref(bg) if bg is not None else None
     to_red = _fn(lib, "full_to_reduced") if full else None
@@ -187,7 +188,7 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
     ctrl_step = _fn(lib, "ctrl_step", ct.c_int)
     reference = _fn(lib, "ctrl_reference") if hasattr(lib._lib, f"{lib.prefix}_ctrl_reference") else None
     if full:
-        _fn(lib, "reduced_to_full")(pr, ptr(x0), ptr(z))
+        _fn(lib, "reduced_to_full")(pr, x0.ctypes.data_as(ct.POINTER(ct.c_double)), zp)
     else:
         z[:] = x0
     cfgr, str_ = ct.byref(cfg), ct.byref(st)
@@ -201,20 +202,20 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
     for k in range(n_steps + 1):
         t = k * h
         if to_red is not None:
-            to_red(pr, ptr(z), ptr(x))
+            to_red(pr, zp, xp)
         else:
             x[:] = z
         if k % ratio == 0 and k < n_steps:
-            xm[:] = x + noise * rng.standard_normal(nx) if noise.any() else x
-            rc = ctrl_step(cfgr, str_, ct.c_double(t), ptr(xm), ptr(u))
+            xm[:] = x + noise * rng.standard_normal(nx) if noisy else x
+            rc = ctrl_step(cfgr, str_, ct.c_double(t), xmp, up)
             if rc not in (CtrlStatus.OK, CtrlStatus.SATURATED, CtrlStatus.REJECTED_MEASUREMENT):
                 raise RuntimeError(f"ctrl_step returned {rc} at t = {t}")
         bad = not bool(np.all(np.abs(x - x0) < DIVERGE_LIMIT))
         if contact is not None and not bad:
             if full:
-                contact(pr, bgr, ptr(z), ptr(u), ptr(force))
+                contact(pr, bgr, zp, up, fp)
             else:
-                contact(pr, ptr(z), ptr(u), ptr(force))
+                contact(pr, zp, up, fp)
         logged = k % job.log_every == 0 or k == n_steps
         if bad:
             status = "diverged"
@@ -222,7 +223,7 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
             status = "contact_lost"
         if logged or status != "ok":
             if reference is not None:
-                reference(cfgr, ct.c_double(t), ptr(ref))
+                reference(cfgr, ct.c_double(t), rp)
             rows_t.append(t)
             rows_x.append(x.copy())
             rows_r.append(ref.copy())
@@ -237,9 +238,9 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
         if k == n_steps:
             break
         if full:
-            step(pr, bgr, ptr(z), ptr(u), hh, ptr(z))
+            step(pr, bgr, zp, up, hh, zp)
         else:
-            step(pr, ptr(z), ptr(u), hh, ptr(z))
+            step(pr, zp, up, hh, zp)
     cols: dict[str, np.ndarray] = {"t": np.array(rows_t)}
     X, R = np.array(rows_x), np.array(rows_r)
     for i, n in enumerate(names):

@@ -64,29 +64,40 @@ def _relative(dist: Distribution | float) -> bool:
     return not isinstance(dist, (int, float)) and dist.relative
 
 
-def _parameters(model: ModelArtefact, drawn: Mapping[str, float], relative: Mapping[str, bool]) -> dict[str, float]:
+def _resolution_order(model: ModelArtefact) -> list[tuple[str, Any, tuple[str, ...]]]:
+    """(name, f, dependencies) in dependency order: f(*values of dependencies) is the declared value."""
+    order: list[tuple[str, Any, tuple[str, ...]]] = []
+    done: set[sp.Symbol] = set()
+    pending = list(model.parameters)
+    for _ in range(len(pending) + 1):
+        left = []
+        for p in pending:
+            deps = sorted(p.value.free_symbols, key=lambda s: s.name)
+            if set(deps) <= done:
+                order.append((p.name, sp.lambdify(deps, p.value, modules="math"), tuple(s.name for s in deps)))
+                done.add(p.symbol)
+            else:
+                left.append(p)
+        pending = left
+    if pending:
+        raise ArtefactError(f"parameters {', '.join(p.name for p in pending)} of {model.name!r} cannot be resolved")
+    return order
+
+
+def _parameters(order: list[tuple[str, Any, tuple[str, ...]]], drawn: Mapping[str, float],
+                relative: Mapping[str, bool]) -> dict[str, float]:
     """Every parameter's value, resolved in dependency order.
 
     An absolute draw as drawn, a relative one times the value its declaration gives with the parameters resolved
     so far, the others from their declaration.
     """
-    values: dict[sp.Symbol, float] = {}
-    pending = list(model.parameters)
-    for _ in range(len(pending) + 1):
-        left = []
-        for p in pending:
-            if p.name in drawn and not relative[p.name]:
-                values[p.symbol] = drawn[p.name]
-                continue
-            v = p.value.subs(values) if p.value.free_symbols else p.value
-            if getattr(v, "free_symbols", set()):
-                left.append(p)
-            else:
-                values[p.symbol] = float(v) * (drawn[p.name] if p.name in drawn else 1.0)
-        pending = left
-    if pending:
-        raise ArtefactError(f"parameters {', '.join(p.name for p in pending)} of {model.name!r} cannot be resolved")
-    return {p.name: values[p.symbol] for p in model.parameters}
+    values: dict[str, float] = {}
+    for name, f, deps in order:
+        if name in drawn and not relative[name]:
+            values[name] = drawn[name]
+        else:
+            values[name] = float(f(*(values[d] for d in deps))) * (drawn[name] if name in drawn else 1.0)
+    return values
 
 
 def _fields(sw: Sweep) -> list[tuple[str, Distribution | float]]:
@@ -115,6 +126,7 @@ def cases(plan: SweepPlan, runs: int | None = None) -> list[Case]:
     base = {f"opt.{k}": v for k, v in plan.options.items()}
     base |= {f"x0.{k}": v for k, v in x0.items()}
     fields = _fields(sw)
+    order = _resolution_order(m)
     total = run_count(sw)
     n = total if runs is None else runs
     grid = (list(itertools.product(*[d.values if isinstance(d, Choice) else (0.0,) for _, d in fields]))
@@ -127,7 +139,7 @@ def cases(plan: SweepPlan, runs: int | None = None) -> list[Case]:
         # Parameters stay factors here: _parameters resolves them in dependency order.
         drawn = {col: raw[col] * base.get(col, 1.0) if _relative(dist) and not col.startswith("param.") else raw[col]
                  for col, dist in fields}
-        params = _parameters(m, {k[6:]: v for k, v in drawn.items() if k.startswith("param.")},
+        params = _parameters(order, {k[6:]: v for k, v in drawn.items() if k.startswith("param.")},
                              {s.name: d.relative for s, d in sw.parameters.items()})
         case: Case = {"run": float(i), "seed": float(rng.integers(1, 2**53))}
         case |= {f"param.{k}": v for k, v in params.items()}
