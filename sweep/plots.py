@@ -41,9 +41,11 @@ def outcomes(name: str, doc: Mapping[str, Any], swept: Sequence[Swept], out: Pat
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
     handles, labels = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="upper center", ncol=3, fontsize=8, frameon=False)
-    fig.suptitle(f"{name}: outcomes per swept quantity", fontsize=9, y=0.995)
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    top = 1 - 0.45 / fig.get_figheight()  # title and legend in the top 0.45 inch, above every panel
+    fig.tight_layout(rect=(0, 0, 1, top))
+    fig.suptitle(f"{name}: outcomes per swept quantity", fontsize=9, y=1 - 0.05 / fig.get_figheight(), va="top")
+    fig.legend(handles, labels, loc="upper center", ncol=3, fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 1 - 0.22 / fig.get_figheight()))
     path = out / f"{name}_outcomes.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -76,12 +76,12 @@ def summarise(rows: Sequence[Mapping[str, Any]], *, swept: Sequence[Swept], outp
         vals = np.array([abs(float(r[k])) for r in rows
                          if (k := f"m.outputs.{o}.max_error_last_10pct") in r and r[k] is not None])
         rms = np.array([float(r[k]) for r in rows
-                        if (k := f"m.outputs.{o}.rms_error_last_half") in r and r[k] is not None])
+                        if (k := f"m.outputs.{o}.rms_error_last_10pct") in r and r[k] is not None])
         errs[o] = {"unit": units.get(o, ""), "finished_runs": int(vals.size), "tolerance": success.get(o),
                    "max_error_last_10pct": {"median": float(np.median(vals)) if vals.size else None,
                                             "p95": float(np.percentile(vals, 95)) if vals.size else None,
                                             "worst": float(vals.max()) if vals.size else None},
-                   "rms_error_last_half_median": float(np.median(rms)) if rms.size else None}
+                   "rms_error_last_10pct_median": float(np.median(rms)) if rms.size else None}
     doc["outputs"] = errs
     by: dict[str, Any] = {}
     for s in swept:
@@ -141,12 +141,12 @@ def markdown(title: str, description: str, doc: Mapping[str, Any], meta: Mapping
     lines += [f"| {k} | {v} | {pct(v, n)} |" for k, v in others.items()]
     if doc["outputs"]:
         lines += ["", "Output errors over the finished runs, max |y − r| over the last 10 % of each run:", "",
-                  "| output | median | 95th percentile | worst | success tolerance | median RMS (last half) |",
+                  "| output | median | 95th percentile | worst | success tolerance | median RMS (last 10 %) |",
                   "|---|---|---|---|---|---|"]
         for o, e in doc["outputs"].items():
             u, m = e["unit"], e["max_error_last_10pct"]
             lines.append(f"| {o} | {g4(m['median'], u)} | {g4(m['p95'], u)} | {g4(m['worst'], u)} | "
-                         f"{g4(e['tolerance'], u)} | {g4(e['rms_error_last_half_median'], u)} |")
+                         f"{g4(e['tolerance'], u)} | {g4(e['rms_error_last_10pct_median'], u)} |")
     if doc["by_quantity"]:
         lines += ["", "| swept quantity | bin | runs | success | contact lost | diverged |",
                   "|---|---|---|---|---|---|"]
