@@ -130,7 +130,8 @@ def markdown(title: str, description: str, doc: Mapping[str, Any], meta: Mapping
     lines = [f"# Sweep {title}", "", description, "",
              f"model.json sha256 `{meta['model_sha256']}`, design.json sha256 `{meta['design_sha256']}`, "
              f"sampled designs sha256 `{meta.get('designs_sha256', '—')}`; {n} runs, seed {meta['seed']}; "
-             f"{meta.get('wall_s', 0):.4g} s wall on {meta.get('workers', '?')} workers "
+             f"{meta.get('wall_s', 0):.4g} s wall on "
+             f"{meta['workers'] if isinstance(meta.get('workers'), str) else str(meta.get('workers', '?')) + ' workers'} "
              f"({meta.get('runs_per_s', 0):.4g} runs/s, backend {meta.get('backend', '?')}).", "",
              "| outcome | runs | share |", "|---|---|---|",
              f"| success | {doc['success']} | {pct(doc['success'], n)} |",
@@ -163,8 +164,9 @@ def markdown(title: str, description: str, doc: Mapping[str, Any], meta: Mapping
 def console(title: str, doc: Mapping[str, Any], meta: Mapping[str, Any]) -> str:
     """A few lines for the terminal."""
     n = doc["runs"]
+    on = meta["workers"] if isinstance(meta["workers"], str) else f"{meta['workers']} workers"
     head = (f"sweep {title}: {n} runs in {meta['wall_s']:.4g} s ({meta['runs_per_s']:.4g} runs/s, "
-            f"{meta['workers']} workers): success {pct(doc['success'], n)}, contact lost {doc['contact_lost']}, "
+            f"{on}): success {pct(doc['success'], n)}, contact lost {doc['contact_lost']}, "
             f"diverged {doc['diverged']}, finished {doc['finished']}")
     lines = [head]
     for o, e in doc["outputs"].items():

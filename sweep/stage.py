@@ -174,7 +174,7 @@ def run_sweep(name: str, sw: Sweep, settings: Settings, *,
     swept = _swept(sw, model)
     doc = report.summarise(rows, swept=swept, outputs=outputs, units=sw.units, success=sw.success)
     timing = {"wall_s": wall, "runs_per_s": n / wall if wall > 0 else 0.0, "compute_s": clock.get("compute_s"),
-              "workers": "scheduler " + settings.scheduler if settings.scheduler else workers,
+              "workers": f"the cluster at {settings.scheduler}" if settings.scheduler else workers,
               "chunk_runs": size}
     full = {"meta": meta | timing, "summary": doc}
     title = f"{name}/{sw.name}"
