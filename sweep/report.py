@@ -127,11 +127,12 @@ def _findings(by: Mapping[str, Any]) -> list[str]:
 def markdown(title: str, description: str, doc: Mapping[str, Any], meta: Mapping[str, Any]) -> str:
     """The summary as markdown."""
     n = doc["runs"]
+    w = meta.get("workers", "?")
+    on = w if isinstance(w, str) else f"{w} workers"
     lines = [f"# Sweep {title}", "", description, "",
              f"model.json sha256 `{meta['model_sha256']}`, design.json sha256 `{meta['design_sha256']}`, "
              f"sampled designs sha256 `{meta.get('designs_sha256', '—')}`; {n} runs, seed {meta['seed']}; "
-             f"{meta.get('wall_s', 0):.4g} s wall on "
-             f"{meta['workers'] if isinstance(meta.get('workers'), str) else str(meta.get('workers', '?')) + ' workers'} "
+             f"{meta.get('wall_s', 0):.4g} s wall on {on} "
              f"({meta.get('runs_per_s', 0):.4g} runs/s, backend {meta.get('backend', '?')}).", "",
              "| outcome | runs | share |", "|---|---|---|",
              f"| success | {doc['success']} | {pct(doc['success'], n)} |",
