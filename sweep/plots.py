@@ -12,6 +12,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from sweep.report import Swept  # noqa: E402
 
@@ -62,15 +63,21 @@ def errors(name: str, rows: Sequence[Mapping[str, Any]], outputs: Sequence[str],
         return None
     fig, axes = plt.subplots(1, len(data), figsize=(3.6 * len(data), 2.9), squeeze=False)
     for ax, (o, v) in zip(axes[0], data.items(), strict=True):
-        edges = np.logspace(math.log10(v.min()), math.log10(max(v.max(), v.min() * 1.01)), 30)
-        ax.hist(v, bins=edges, color="tab:blue", alpha=0.8, label=f"{v.size} finished runs")
+        hi = max(float(v.max()), success.get(o, 0.0), float(v.min()) * 1.01)
+        wide = hi / float(v.min()) > 30  # more than ~1.5 decades: a log axis
+        edges = (np.logspace(math.log10(v.min()), math.log10(hi), 30) if wide
+                 else np.linspace(0.0, hi * 1.02, 30))
+        counts, _, _ = ax.hist(v, bins=edges, color="tab:blue", alpha=0.8, label=f"{v.size} finished runs")
+        ax.set_ylim(0, 1.45 * float(np.max(counts)))  # headroom: the legend sits above the bars
         if o in success:
             ax.axvline(success[o], color="tab:red", ls="--", label=f"tolerance {success[o]:.4g}")
-        ax.set_xscale("log")
+        if wide:
+            ax.set_xscale("log")
+            ax.xaxis.set_minor_formatter(NullFormatter())  # minor labels collide on a short log axis
         unit = units.get(o, "")
         ax.set_xlabel(f"max |{o} − r| last 10 % [{unit}]" if unit else f"max |{o} − r| last 10 %", fontsize=8)
         ax.set_ylabel("runs", fontsize=8)
-        ax.legend(fontsize=7, loc="upper left", framealpha=0.8)
+        ax.legend(fontsize=7, loc="upper left", framealpha=0.9)
         ax.grid(alpha=0.3)
     fig.suptitle(f"{name}: output errors", fontsize=9)
     fig.tight_layout()
