@@ -14,7 +14,7 @@ MODELS ?= $(ALL_MODELS)
 MODEL ?=
 
 .PHONY: help venv derive synth codegen build sim demo test lint check-generated clang clean \
-	firmware firmware-tools firmware-tools-or-skip bench pipeline models fmu
+	firmware firmware-tools firmware-tools-or-skip bench sweep pipeline models fmu
 
 help:
 	@echo "make demo             set up, then the pipeline (derive, synth, codegen, build, sim, plots) for every model"
@@ -28,6 +28,8 @@ help:
 	@echo "make firmware         cross-compile the controllers for a Cortex-M4F, run them under QEMU, report"
 	@echo "make fmu              FMI 2.0 FMUs (plant: ME + CS; closed loop: CS) from the generated C (build/<model>/fmu/)"
 	@echo "make bench            time derive, generated C and the closed loop against SymPy, CasADi, SciPy (build/bench/)"
+	@echo "make sweep            run every sweep the models declare on a Dask LocalCluster (build/<model>/sweep/)"
+	@echo "                      SWEEP_ARGS='--runs 500 --scheduler tcp://host:8786 --workers 2' to change it"
 	@echo "make check-generated  regenerate every stage into a temporary folder and diff against generated/"
 	@echo "make models           list the models"
 	@echo "make venv             create .venv from pyproject.toml"
@@ -100,13 +102,18 @@ bench: $(STAMP)
 fmu: $(STAMP)
 	$(UNDERACT) fmu $(MODELS)
 
+# Robustness sweeps (derive.spec.Sweep) of the models that declare them; the others are skipped.
+SWEEP_ARGS ?=
+sweep: $(STAMP)
+	$(UNDERACT) sweep $(SWEEP_ARGS) $(MODELS)
+
 check-generated: $(STAMP)
 	$(UNDERACT) derive --check generated $(MODELS)
 	$(UNDERACT) synth --check generated $(MODELS)
 	$(UNDERACT) codegen --check $(MODELS)
 
 lint: $(STAMP)
-	$(PY) -m ruff check derive synth codegen sim firmware bench underact fmu tests
+	$(PY) -m ruff check derive synth codegen sim sweep firmware bench underact fmu tests
 	$(PY) -m mypy
 
 # valgrind is a system tool too: installed here when absent; without root or network its tests skip, and say why.

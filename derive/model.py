@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import sympy as sp
 
-from derive.spec import Controller, PrintedLinearisation, Quantity, Scenario, ServoActuator
+from derive.spec import Controller, PrintedLinearisation, Quantity, Scenario, ServoActuator, Sweep
 
 if TYPE_CHECKING:
     from derive.engine import DerivedModel
@@ -157,6 +157,7 @@ class MechanicalModel:
         quantities: name of a coordinate (of q or x_c), velocity, quasi-velocity, input or output → its unit and
             meaning (:class:`derive.spec.Quantity`), for the generated headers and reports; optional, and what is
             left out is derived where it can be (velocities, outputs that are states) or stated as undeclared.
+        sweeps: robustness sweeps of ``make sweep`` (:class:`derive.spec.Sweep`); none by default.
     """
 
     name: str
@@ -185,6 +186,7 @@ class MechanicalModel:
     printed_linearisations: tuple[PrintedLinearisation, ...] = ()
     actuators: tuple[ServoActuator, ...] = ()
     quantities: Mapping[str, Quantity] = field(default_factory=dict)
+    sweeps: tuple[Sweep, ...] = ()
 
     def symbol(self, name: str) -> sp.Symbol:
         """The declared symbol called ``name``: a parameter, coordinate, velocity, input or control variable."""
