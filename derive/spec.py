@@ -61,7 +61,10 @@ class Controller:
         reference: what the outputs track (``lq_servo``); ``None`` regulates to the operating point.
         excluded: state coordinates left out of the design, each with the reason (cyclic coordinates: a position
             or heading no force depends on). The controller neither measures nor feeds them back.
-        options: numbers a controller kind needs beyond the weights (the oscillator's gains), name → value.
+        options: numbers a controller kind needs beyond the weights, name → value: the oscillator's gains;
+            for ``lq_servo``, ``feedforward = 1`` adds law 46+FF (the periodic stable inversion of the reference,
+            synth/inversion.py), with ``feedforward_max_harmonics`` (default 24) and ``feedforward_tolerance``
+            (default 1e-9, on the residual of the reduced dynamics).
         source: where the weights come from (a paper's section, or why they were chosen).
     """
 

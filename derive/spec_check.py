@@ -12,7 +12,7 @@ import sympy as sp
 
 from derive.engine import DerivedModel
 from derive.errors import DimensionError, ModelError, UnboundSymbolError
-from derive.spec import CONTROLLER_KINDS
+from derive.spec import CONTROLLER_KINDS, Controller
 from derive.trig import is_zero
 
 #: C keywords (C99 and C11) and names the generated C itself uses as identifiers: a model may not be called so.
@@ -70,6 +70,8 @@ def check(d: DerivedModel) -> None:
         if kind != "oscillator":
             _weight_shape("controller.Q", c.Q, kept + (ny if kind == "lq_servo" else 0))
             _weight_shape("controller.R", c.R, len(m.inputs))
+        if kind == "lq_servo":
+            _check_servo_options(c)
         if c.reference is not None:
             r = c.reference
             rparams = {p.symbol for p in r.parameters}
@@ -169,6 +171,32 @@ def _check_actuators(d: DerivedModel) -> None:
             if v.free_symbols or not v.is_finite or not (float(v) > 0 or (p is a.damping and float(v) >= 0)):
                 raise ModelError(f"{what}: parameter {p.symbol.name} = {v} must be a finite positive number "
                                  "(the damping may be 0)")
+
+
+#: The lq_servo kind's options (synth/inversion.py reads them): opt-in to the periodic stable inversion (law
+#: 46+FF), the most harmonics it may use, and the residual it must reach.
+SERVO_OPTIONS = ("feedforward", "feedforward_max_harmonics", "feedforward_tolerance")
+
+
+def _check_servo_options(c: Controller) -> None:
+    """The lq_servo options: known names, feedforward 0 or 1 with a reference, harmonics 1..64, 0 < tolerance < 1."""
+    unknown = sorted(set(c.options) - set(SERVO_OPTIONS))
+    if unknown:
+        raise ModelError(f"controller options {unknown} are not options of the lq_servo kind "
+                         f"({', '.join(SERVO_OPTIONS)}); remove them")
+    o = {k: float(v) for k, v in c.options.items()}
+    ff = o.get("feedforward", 0.0)
+    if ff not in (0.0, 1.0):
+        raise ModelError(f"controller option feedforward = {ff:g}: give 1 (law 46+FF, periodic stable inversion) or 0")
+    if ff == 1.0 and c.reference is None:
+        raise ModelError("controller option feedforward = 1 needs a periodic reference (Controller.reference); "
+                         "declare one or drop the option")
+    h = o.get("feedforward_max_harmonics", 24.0)
+    if not (h == int(h) and 1 <= h <= 64):
+        raise ModelError(f"controller option feedforward_max_harmonics = {h:g}: give an integer from 1 to 64")
+    tol = o.get("feedforward_tolerance", 1e-9)
+    if not (0.0 < tol < 1.0):
+        raise ModelError(f"controller option feedforward_tolerance = {tol:g}: give a number between 0 and 1")
 
 
 def _check_scenario_options(d: DerivedModel) -> None:

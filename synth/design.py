@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from synth import discrete, laws, lqr, paper, state_feedback
+from synth import discrete, inversion, laws, lqr, paper, state_feedback
 from synth.checks import (
     ControllabilityCheck,
     RankCheck,
@@ -28,6 +28,7 @@ from synth.checks import (
 )
 from synth.discrete import DiscreteServo, SampledGains
 from synth.errors import SynthError
+from synth.inversion import Inversion
 from synth.laws import LawAnalysis
 from synth.linearise import LinearModel, linearise
 from synth.load import PlantModel
@@ -85,6 +86,8 @@ class Design:
     linear: LinearModel
     synthesis: Synthesis | StateFeedback
     paper: tuple[PrintedModelDesign, ...]
+    #: The periodic stable inversion (law 46+FF), when the model's lq_servo controller asks for it.
+    feedforward: Inversion | None = None
 
 
 def synthesise(lin: LinearModel, names: Names, params: DesignParameters) -> Synthesis:
@@ -165,9 +168,12 @@ def design(plant: PlantModel, overrides: DesignParameters | None = None) -> Desi
     names = Names(state=state, inputs=plant.input_names, outputs=plant.output_names)
     servo = kind == "lq_servo"
     syn: Synthesis | StateFeedback
+    ff: Inversion | None = None
     if servo:
         syn = synthesise(lin, names, params)
         Q, R = syn.continuous.Q, syn.continuous.R
+        if inversion.requested(plant):
+            ff = inversion.invert(plant, lin_full)
     else:
         syn = state_feedback.synthesise(lin.A, lin.B, lin.residual, state_names=state, params=params)
         Q, R = syn.Q, syn.R
@@ -175,4 +181,4 @@ def design(plant: PlantModel, overrides: DesignParameters | None = None) -> Desi
                           state_names=names.state, input_names=names.inputs, output_names=names.outputs)
     return Design(model=plant.name, model_sha256=plant.model_sha256, kind=kind, defaults=defaults,
                   parameters=params, plant_parameters=dict(plant.parameters), names=names, reduction=red,
-                  x_eq=plant.x_eq, u_eq=plant.u_eq, linear=lin, synthesis=syn, paper=audit)
+                  x_eq=plant.x_eq, u_eq=plant.u_eq, linear=lin, synthesis=syn, paper=audit, feedforward=ff)

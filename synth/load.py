@@ -51,6 +51,8 @@ class PlantModel:
     #: The model's actuators (derive.spec.ServoActuator) and the energy E(x_c, ẋ_c) (model.json energy_c).
     actuators: tuple[ServoActuator, ...] = ()
     energy: sp.Expr | None = None
+    #: The outputs y(x_c, ẋ_c) as expressions (model.json outputs), in ``output_names`` order.
+    output_exprs: tuple[sp.Expr, ...] = ()
 
     @property
     def state(self) -> tuple[sp.Symbol, ...]:
@@ -135,6 +137,8 @@ def load(path: Path, name: str) -> PlantModel:
         x_kinematics=x_kin, controller=controller, printed=spec_json.read_printed(doc), reference_values=ref_values,
         actuators=spec_json.read_actuators(doc, by_name),
         energy=load_expr(doc["energy_c"]) if "energy_c" in doc else None,
+        output_exprs=tuple(load_expr(doc["outputs"][k], where=f"model.json['outputs'][{k!r}]")
+                           for k in outputs if k in doc.get("outputs", {})),
     )
     x_eq = plant.numeric(_matrix(lin["x_eq"], "linearisation x_eq", (n, 1))).ravel()
     u_eq = plant.numeric(_matrix(lin["u_eq"], "linearisation u_eq", (m, 1))).ravel()

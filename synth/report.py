@@ -190,6 +190,8 @@ def _servo(doc: dict[str, Any]) -> list[str]:
                                                            c["reference_response"]["gain_eq46"],
                                                            c["reference_response"]["phase_deg_eq46"], strict=True)]),
         ]
+    if "feedforward" in doc:
+        L += _feedforward(doc["feedforward"], outs)
     L += [
         "## Sample times",
         "",
@@ -206,4 +208,52 @@ def _servo(doc: dict[str, Any]) -> list[str]:
         L += [f"### Ts = {ts} s ({d['plant']}; integrator `{d['integrator']}`; weights: {d['weights']})", "",
               "K_F:", "", *_matrix(d["K_F"], ins, st), "K_I:", "", *_matrix(d["K_I"], ins, [f"w_{o}" for o in outs]),
               "Closed-loop eigenvalues as s = ln(z)/Ts: " + _poles(d["poles_s_equivalent"]) + ".", ""]
+    return L
+
+
+def _feedforward(ff: dict[str, Any], outs: Sequence[str]) -> list[str]:
+    """The periodic stable inversion (law 46+FF): method, convergence study, coefficients, linear check."""
+    xd, uf = ff["x_d"], ff["u_ff"]
+    nh = ff["harmonics"]
+    cols = ["c0"] + [f"{ab}{k}" for k in range(1, nh + 1) for ab in ("a", "b")]
+    res = ff["residual"]
+    L = [
+        "## Periodic stable inversion: law 46+FF (beyond seed 001)",
+        "",
+        f"{ff['method']}: {ff['equations']}. Law: `{ff['law']}`.",
+        "",
+        f"Period {_f(ff['period_s'])} s (ω = {_f(ff['omega_rad_s'])} rad/s; the reference has "
+        f"{ff['reference_harmonics']} harmonic(s)); {nh} harmonics kept. Residual on the check grid "
+        f"({res['grid']}): dynamics {_f(res['dynamics_max_abs'])} (state-derivative units), outputs "
+        f"{_f(res['outputs_max_abs'])}, tolerance {_f(res['tolerance'])}. Internal dynamics (invariant zeros of "
+        f"(A, B, C)): {_poles(ff['internal_dynamics_eigenvalues']) or 'none'}.",
+        "",
+        "Convergence study (each row solved by Newton from the previous one; the first from the linear solution):",
+        "",
+        *_table(["harmonics N", "max abs(x'' - f) on the check grid", "max abs(y - r_y)", "Newton iterations"],
+                [[c["harmonics"], c["dynamics_residual"], c["outputs_residual"], c["newton_iterations"]]
+                 for c in ff["convergence"]]),
+        f"Linear check (one complex solve per harmonic on the linearisation): max abs(x_d − x_d,lin) = "
+        f"{_f(ff['linear_check']['x_d_max_abs_diff'])}, max abs(u_ff − u_ff,lin) = "
+        f"{_f(ff['linear_check']['u_ff_max_abs_diff'])} (the nonlinear terms).",
+        "",
+        f"x_d coefficients ({ff['layout']}):",
+        "",
+        *_matrix(xd["coefficients"], xd["names"], cols),
+        "u_ff coefficients:",
+        "",
+        *_matrix(uf["coefficients"], uf["names"], cols),
+    ]
+    if "law46_linear_error" in ff:
+        e = ff["law46_linear_error"]
+        L += ["Why law 46 drifts and 46+FF does not (linear closed loop, periodic steady state): law 46's "
+              "x_d = [r; ṙ] holds the other coordinates at their operating values, which the dynamics do not "
+              "allow while the outputs follow r; the output error it leaves, amplitude per output:", "",
+              *_table(["output", "law 46 error amplitude", "law 46+FF"],
+                      [[f"`{o}`", a, 0.0] for o, a in zip(outs, e["amplitude"], strict=True)]),
+              f"x_d of law 46 differs from the consistent one by up to {_f(e['x_d_mismatch_max_abs'])} "
+              f"(in `{e['x_d_mismatch_worst']}`).", ""]
+    hold = ff["hold"]
+    L += [f"Sampled designs hold u_ff as one of {', '.join(hold['options'])} (law 46+FF: {hold['default']}; the "
+          "others are laws 46+FF:tk and 46+FF:mid of the simulation driver).", ""]
     return L

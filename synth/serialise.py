@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from synth import state_feedback
+from synth import inversion, laws, state_feedback
 from synth.design import Design, Synthesis
 from synth.discrete import DiscreteServo
 from synth.state_feedback import StateFeedback
@@ -149,7 +149,8 @@ def _servo(d: Design, s: Synthesis, w: Writer) -> dict[str, Any]:
             "dc_gain_error_eq44": w.num(resp.dc_error_eq44, 1.0),
             "dc_gain_error_eq46": w.num(resp.dc_error_eq46, 1.0),
         }
-    return {
+    out: dict[str, Any] = {} if d.feedforward is None else {"feedforward": _feedforward(d, s, w)}
+    return out | {
         "checks": _checks(d, s, w),
         "continuous": cont,
         "discrete": {repr(ds.Ts): _discrete(ds, w) for ds in s.discrete},
@@ -161,6 +162,81 @@ def _servo(d: Design, s: Synthesis, w: Writer) -> dict[str, Any]:
             for g in s.sampled
         },
     }
+
+
+#: How a sampled controller holds u_ff over [t_k, t_k + Ts) (law 46+FF; codegen prints one table per option):
+#: its value at t_k, at the middle of the hold, or its mean over the hold (the middle value, harmonic k scaled by
+#: sinc(k ω Ts / 2)). The law "46+FF" uses HOLD_DEFAULT, chosen by measurement on the full plant (design.md).
+HOLD_OPTIONS = ("sampled", "midpoint", "average")
+HOLD_DEFAULT = "average"
+
+
+def hold_coefficients(u: np.ndarray, omega: float, Ts: float) -> dict[str, np.ndarray]:
+    """u_ff's coefficients for each hold option at sample time Ts (all equal to u for the continuous design)."""
+    return {"sampled": u, "midpoint": inversion.shifted(u, omega, 0.5 * Ts),
+            "average": inversion.shifted(u, omega, 0.5 * Ts, average_over=Ts)}
+
+
+def _feedforward(d: Design, s: Synthesis, w: Writer) -> dict[str, Any]:
+    ff = d.feedforward
+    assert ff is not None
+    kept = list(d.reduction.kept)
+    dx, du = ff.linear_difference()
+    return {
+        "method": "periodic stable inversion by trigonometric collocation (harmonic balance), CasADi Newton "
+                  "rootfinder from the linear solution (synth/inversion.py)",
+        "equations": "x_d'' = f(x_d, x_d', u_ff) (the reduced ODE, seed 001 eq. 30) and y(x_d) = y(x_d of law 46) "
+                     "at 2N+1 equally spaced times of one period",
+        "law": "u = u_ff(t) - K_F (x - x_d(t)) - K_I w,  dw/dt = r - y  (law 46+FF; u_ff includes u_g)",
+        "layout": "[c0, a1, b1, ..., aN, bN]: s(t) = c0 + sum_k a_k cos(k omega t) + b_k sin(k omega t)",
+        "omega_rad_s": w.num(ff.omega), "period_s": w.num(ff.period), "harmonics": ff.harmonics,
+        "reference_harmonics": ff.reference_harmonics,
+        "x_d": {"names": [d.names.state[i] for i in range(len(kept))],
+                "coefficients": w.mat(ff.x[kept, :])},
+        "u_ff": {"names": list(d.names.inputs), "coefficients": w.mat(ff.u)},
+        "hold": {"options": list(HOLD_OPTIONS), "default": HOLD_DEFAULT,
+                 "sample_times": {repr(ds.Ts): {k: w.mat(v) for k, v in
+                                                hold_coefficients(ff.u, ff.omega, ds.Ts).items()}
+                                  for ds in s.discrete}},
+        "residual": {"dynamics_max_abs": w.num(ff.residual), "outputs_max_abs": w.num(ff.output_residual),
+                     "tolerance": w.num(ff.tolerance),
+                     "grid": f"{inversion.CHECK_OVERSAMPLING} x (2N+1) points, offset from the collocation points"},
+        "convergence": [{"harmonics": c.harmonics, "dynamics_residual": w.num(c.residual),
+                         "outputs_residual": w.num(c.output_residual), "newton_iterations": c.newton_iterations}
+                        for c in ff.convergence],
+        "linear_check": {"x_d_max_abs_diff": w.num(dx), "u_ff_max_abs_diff": w.num(du),
+                         "x_d_coefficients": w.mat(ff.linear_x[kept, :]), "u_ff_coefficients": w.mat(ff.linear_u)},
+        "internal_dynamics_eigenvalues": w.cplx(ff.zeros),
+        **({"law46_linear_error": _law46_error(d, s, w)} if laws.reads_positions(d.linear.C) else {}),
+    }
+
+
+def _law46_error(d: Design, s: Synthesis, w: Writer) -> dict[str, Any]:
+    """Law 46's periodic output error on the linear closed loop, and how far its x_d is from the consistent one."""
+    ff = d.feedforward
+    assert ff is not None
+    C, cont = d.linear.C, s.continuous
+    x = ff.x[list(d.reduction.kept), :]
+    Y = C @ x  # the outputs' reference coefficients
+    p, n = C.shape
+    Ae, Be = cont.Ae, cont.Be
+    Acl = Ae - Be @ cont.K
+    Ce = np.hstack([C, np.zeros((p, p))])
+    Gr = np.vstack([np.zeros((n, p)), np.eye(p)])
+    Ep, Ev = laws.reference_maps(C)
+    amp = np.zeros(p)
+    for k in range(1, ff.harmonics + 1):
+        jw = 1j * k * ff.omega
+        T = Ce @ np.linalg.solve(jw * np.eye(Acl.shape[0]) - Acl, Gr + Be @ cont.K_F @ Ep + jw * (Be @ cont.K_F @ Ev))
+        Yk = Y[:, 2 * k - 1] - 1j * Y[:, 2 * k]
+        amp += np.abs((T - np.eye(p)) @ Yk)
+    xd46 = Ep @ Y + Ev @ inversion.derivative_coefficients(Y, ff.omega)
+    t = np.linspace(0.0, ff.period, 512, endpoint=False)
+    diff = np.abs(inversion.evaluate(xd46 - x, ff.omega, t)).max(axis=1)
+    worst = int(np.argmax(diff))
+    return {"amplitude": w.vec(amp), "x_d_mismatch_max_abs": w.num(float(diff[worst])),
+            "x_d_mismatch_worst": d.names.state[worst],
+            "note": "sum over harmonics k of abs((T46(jk omega) - I) Y_k): the linear closed loop's periodic error"}
 
 
 def _checks(d: Design, s: Synthesis, w: Writer) -> dict[str, Any]:

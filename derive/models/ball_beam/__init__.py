@@ -93,6 +93,8 @@ def model() -> MechanicalModel:
         R=(1.0, 1.0, 1.0),
         sample_times=(0.001, 0.02),
         reference=reference,
+        # Beyond the paper (issue 15): law 46+FF, the periodic stable inversion of the α_F reference.
+        options={"feedforward": 1.0},
         source="§4.1: Q = blockdiag(Q_p, Q_v, Q_y), Q_p = diag(100, 100, 100, 1), Q_v = I₄, Q_y = 100 I₃; the "
                "paper gives no R, R = I₃ is this project's choice; sample times 1 ms and the 20 ms of a typical "
                "vision loop",
