@@ -77,6 +77,10 @@ class Library:
         cfg_fields: list[tuple[str, Any]] = [("K_F", real * nxx * nu), ("K_I", real * ny * nu), ("u_g", real * nu),
                                              ("Ts", real)]
         cfg_fields += [(n, real) for n in self._ref_names] + [("law", ct.c_int)]
+        #: law 46+FF (codegen.kinds.feedforward): its coefficients follow the law in the config.
+        self.feedforward_harmonics = self._feedforward_harmonics(cfg_fields)
+        if self.feedforward_harmonics:
+            cfg_fields += [("ff_omega", real), ("ff_u", real * (2 * self.feedforward_harmonics + 1) * nu)]
         self._Config = type("CtrlConfig", (ct.Structure,), {"_fields_": cfg_fields})
         nk = max(len(self._reference_angles()), 1)
         self._State = type("CtrlState", (ct.Structure,), {"_fields_": [
@@ -88,6 +92,25 @@ class Library:
             if ct.sizeof(typ) != int(size()):
                 raise ValueError(f"{path}: the controller {what} struct has {int(size())} bytes, the binding lays out "
                                  f"{ct.sizeof(typ)}; regenerate the C (`make codegen`) and rebuild the library")
+
+    def _feedforward_harmonics(self, base: list[tuple[str, Any]]) -> int:
+        """N of law 46+FF's Fourier series: the N whose config layout has the library's size (0 without 46+FF)."""
+        if not hasattr(self._lib, f"{self.prefix}_ctrl_feedforward"):
+            return 0
+        size = self._fn("ctrl_config_size")
+        size.restype = ct.c_size_t
+        for n in range(1, 65):
+            fields = base + [("ff_omega", self._real), ("ff_u", self._real * (2 * n + 1) * self.nu)]
+            if ct.sizeof(type("C", (ct.Structure,), {"_fields_": fields})) == int(size()):
+                return n
+        raise ValueError(f"{self.path}: no law 46+FF config layout has the library's {int(size())} bytes; regenerate "
+                         "the C (`make codegen`) and rebuild the library")
+
+    def feedforward(self, cfg: Any, t: float) -> tuple[_Arr, _Arr]:
+        """``<model>_ctrl_feedforward``: x_d(t) and u_ff(t) of law 46+FF."""
+        xd, uff = self._out(self.n_state), self._out(self.nu)
+        self._fn("ctrl_feedforward")(ct.byref(cfg), self._real(t), self._p(xd), self._p(uff))
+        return xd.astype(float), uff.astype(float)
 
     def _reference_fields(self) -> list[str]:
         from codegen.spec import spec_of

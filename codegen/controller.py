@@ -16,6 +16,7 @@ import sympy as sp
 from codegen.artefacts import DesignArtefact, ModelArtefact
 from codegen.errors import ArtefactError
 from codegen.functions import CFunction, Names, outputs
+from codegen.kinds import feedforward
 from codegen.plant import CNames
 from codegen.printer import real_literal
 from codegen.program import cse_program
@@ -116,13 +117,18 @@ class ReferenceTrig:
 def reference_trig(model: ModelArtefact, spec: CodegenSpec) -> ReferenceTrig:
     """The time-only trigonometric arguments of the law and the integrand (see :class:`ReferenceTrig`)."""
     _, u, wdot = servo_symbols(model, spec)
-    return _time_only_trig(spec, u, wdot)
+    return _time_only_trig(spec, u, wdot, feedforward=feedforward.requested(model))
 
 
-def _time_only_trig(spec: CodegenSpec, u: sp.Matrix, wdot: sp.Matrix) -> ReferenceTrig:
+def feedforward_angle(spec: CodegenSpec) -> sp.Expr:
+    """The angle ff_omega·t of law 46+FF's Fourier series (one of the reference angles when the model opts in)."""
+    return feedforward.FF_OMEGA * spec.time
+
+
+def _time_only_trig(spec: CodegenSpec, u: sp.Matrix, wdot: sp.Matrix, *, feedforward: bool = False) -> ReferenceTrig:
     t = spec.time
     allowed = {t} | {s for s, *_ in spec.reference_parameters}
-    found: set[sp.Expr] = set()
+    found: set[sp.Expr] = {feedforward_angle(spec)} if feedforward else set()
     for e in list(u) + list(wdot):
         for f in e.atoms(sp.sin, sp.cos):
             arg = f.args[0]
@@ -144,7 +150,8 @@ def servo_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunc
     of x_d(t) that are identically zero and the loop and branch overhead.
     """
     names, u, wdot = servo_symbols(model, spec)
-    trig = _time_only_trig(spec, u, wdot)
+    ff = feedforward.requested(model)
+    trig = _time_only_trig(spec, u, wdot, feedforward=ff)
     u, wdot = trig.substitute(u), trig.substitute(wdot)
     names.array("sc", list(trig.symbols))
     nx, nu, ny = 2 * len(model.x), len(model.u), len(model.outputs)
@@ -153,6 +160,8 @@ def servo_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunc
     cfg, t_arg, sc_arg = f"const {c.prefix}_ctrl_config_t *cfg", f"{rt} t", f"const {rt} sc[{nsc}]"
     x_arg, w_arg = f"const {rt} x[{nx}]", f"const {rt} w[{ny}]"
     tn = Names().fields("cfg", [s for s, *_ in spec.reference_parameters]).scalar(spec.time, "t")
+    if ff:
+        tn.fields("cfg", [feedforward.FF_OMEGA])
     angles = CFunction(
         name=f"{c.prefix}_ctrl_ref_angles", args=(cfg, t_arg, f"{rt} th[{max(trig.size, 1)}]"), static=True,
         names=tn.table(), doc="The arguments th_i(t) of the reference's sines and cosines.",

@@ -10,7 +10,7 @@ from __future__ import annotations
 from codegen import controller
 from codegen.emit_common import template
 from codegen.functions import CFunction, prototype, render
-from codegen.kinds import KindContext
+from codegen.kinds import KindContext, feedforward
 from codegen.kinds.state_feedback import sim_driver
 from codegen.printer import real_literal
 
@@ -34,6 +34,11 @@ def emit(ctx: KindContext) -> dict[str, str]:
     ref_defaults = "\n".join(f"  cfg->{s.name} = {c.ctrl_macro}R({real_literal(v)});"
                              for s, v, *_ in spec.reference_parameters)
     trig = controller.reference_trig(m, spec)
+    ff = feedforward.load(m, d, n_x=nx, n_u=nu)
+    ffs = feedforward.substitutions(
+        ff, prefix=p, PREFIX=P, macro=c.ctrl_macro, ctrl_real=c.ctrl_real, n_x=nx, n_u=nu,
+        variants=tuple(g.label for g in variants), nsc=max(2 * trig.size, 1),
+        angle_index=trig.angles.index(controller.feedforward_angle(spec)) if ff is not None else 0)
     cc = dict(prefix=p, PREFIX=P, NX=nx, NU=nu, NY=ny, NV=len(variants), NANGLES=trig.size,
               NK=max(trig.size, 1), NSC=max(2 * trig.size, 1),
               **{f"c{k}": real_literal(1.0 / k) for k in (6, 24, 120, 720, 5040, 40320, 362880)})
@@ -41,12 +46,13 @@ def emit(ctx: KindContext) -> dict[str, str]:
         f"{p}_ctrl.h": template("lq_servo_ctrl.h.in").substitute(
             cc, provenance=ctx.prov("codegen.kinds.lq_servo", "lq_servo_ctrl.h.in"), variant_defines=variant_defines,
             ref_fields=ref_fields, integrator_doc="w_{k+1} = w_k + Ts (r(t_k) - y(x_k)) (eq. 39, forward Euler)",
-            prototypes="\n".join(prototype(f) for f in cfns)),
+            prototypes="\n".join(prototype(f) for f in cfns), **ffs),
         f"{p}_ctrl.c": template("lq_servo_ctrl.c.in").substitute(
             cc, provenance=ctx.prov("codegen.kinds.lq_servo", "lq_servo_ctrl.c.in"),
             tables=controller.gain_tables(d, c), ref_defaults=ref_defaults,
             functions="\n".join(render(f, macro_prefix=c.ctrl_macro, real_t=c.ctrl_real)
-                                for f in cfns + controller.servo_laws(m, spec, c))),
+                                for f in cfns + controller.servo_laws(m, spec, c)), **ffs),
     }
-    files[f"{p}_sim.c"] = sim_driver(ctx, laws=LAWS, integrators=True, reference=True)
+    laws = LAWS + (tuple(feedforward.LAW_NUMBERS.items()) if ff is not None else ())
+    files[f"{p}_sim.c"] = sim_driver(ctx, laws=laws, integrators=True, reference=True)
     return files

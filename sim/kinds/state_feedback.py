@@ -35,14 +35,27 @@ class Run:
     scenario: str
 
 
-def plan(kind: str, variants: list[str], scenarios: list[str], *, plant: str) -> list[Run]:
+#: lq_servo's law 46+FF (a design with ``feedforward``), and the two other holds of u_ff measured beside it on the
+#: sampled designs (the continuous design has no hold: they would repeat 46+FF).
+FF_LAWS = ("46+FF",)
+FF_HOLD_LAWS = ("46+FF:tk", "46+FF:mid")
+
+
+def run_name(law: str) -> str:
+    """``44`` → ``law44``, ``46+FF:tk`` → ``law46ff_tk``, ``lqr`` → ``lqr``."""
+    return f"law{law.lower().replace('+', '').replace(':', '_')}" if law[:1].isdigit() else law
+
+
+def plan(kind: str, variants: list[str], scenarios: list[str], *, plant: str,
+         feedforward: bool = False) -> list[Run]:
     """Every law of the kind with every design, for every scenario."""
     runs = []
     for sc in scenarios:
         stem = f"{sc}_" if len(scenarios) > 1 else ""
-        for law in LAWS[kind]:
-            lname = f"law{law}" if law.isdigit() else law
-            runs += [Run(f"{stem}{lname}_{v}", law, v, plant, sc) for v in variants]
+        for law in LAWS[kind] + (FF_LAWS if feedforward else ()):
+            runs += [Run(f"{stem}{run_name(law)}_{v}", law, v, plant, sc) for v in variants]
+        for law in FF_HOLD_LAWS if feedforward else ():
+            runs += [Run(f"{stem}{run_name(law)}_{v}", law, v, plant, sc) for v in variants if v != "continuous"]
     return runs
 
 
@@ -63,7 +76,8 @@ def run(ctx: SimContext) -> dict[str, Any]:
     """All runs of one model; the ``runs`` part of metrics.json (and the figures, unless disabled)."""
     m, d, spec = ctx.model, ctx.design, ctx.spec
     state = [*m.x, *m.xd]
-    runs = plan(d.kind, [g.label for g in d.variants], [s.name for s in spec.scenarios], plant=ctx.plant)
+    runs = plan(d.kind, [g.label for g in d.variants], [s.name for s in spec.scenarios], plant=ctx.plant,
+                feedforward="feedforward" in d.doc)
     params = {p.name: p.numeric for p in m.parameters} | {s.name: v for s, v, *_ in spec.reference_parameters}
     extra_metrics = registry.hook(m.name, "sim_metrics")
     out: dict[str, Any] = {}
