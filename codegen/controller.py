@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
 from codegen.artefacts import DesignArtefact, ModelArtefact
@@ -235,3 +236,55 @@ def check_design(model: ModelArtefact, design: DesignArtefact) -> None:
     if max(abs(a - b) for a, b in zip(want, design.u_g, strict=True)) > 1e-9 * max(1.0, max(map(abs, want))):
         raise ArtefactError(f"design.json u_g = {list(design.u_g)} but model.json's operating input is {want}; "
                             "regenerate design.json with `make synth`")
+
+
+def feedforward_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames, ff: feedforward.FeedForward) -> list[CFunction]:
+    """Law 46+FF printed as straight-line code (static helpers), like law 46 (:func:`servo_laws`).
+
+    ``<p>_ctrl_ff_sc``: x_d and u_ff from the reference angles' sines and cosines ``sc`` (harmonics of
+    ff_omega·t by angle addition, the x_d coefficients from the ``static const`` table, u_ff's from the config,
+    entries that are zero left out); ``<p>_ctrl_law46ff_sc``: u = u_ff − K_F (x − x_d) − K_I w and w' = r − y.
+    """
+    names, _, wdot = servo_symbols(model, spec)
+    trig = _time_only_trig(spec, sp.Matrix([]), wdot, feedforward=True)
+    wdot = trig.substitute(wdot)
+    names.array("sc", list(trig.symbols))
+    i = trig.angles.index(feedforward_angle(spec))
+    basis = feedforward.harmonic_basis(trig.symbols[2 * i], trig.symbols[2 * i + 1], ff.harmonics)
+    nx, nu, ny = 2 * len(model.x), len(model.u), len(model.outputs)
+    nff = 2 * ff.harmonics + 1
+    X = feedforward.coefficient_symbols("ff_x", nx, nff)
+    U = feedforward.coefficient_symbols("ff_u", nu, nff)
+    for r in range(nx):
+        for k in range(nff):
+            names.scalar(X[r, k], f"{c.prefix}_ctrl_ff_x[{r}][{k}]")
+    for r in range(nu):
+        for k in range(nff):
+            names.scalar(U[r, k], f"cfg->ff_u[{r}][{k}]")
+    u_any = np.any(np.array([h for v in ff.u.values() for h in v.values()]) != 0.0, axis=0)
+    xd = sp.Matrix(feedforward.series(ff.x, X, basis))
+    uff = sp.Matrix(feedforward.series(u_any.astype(float), U, basis))
+    KF = sp.Matrix(nu, nx, lambda a, b: sp.Symbol(f"K_F_{a}_{b}", real=True))
+    KI = sp.Matrix(nu, ny, lambda a, b: sp.Symbol(f"K_I_{a}_{b}", real=True))
+    w = integrator_symbols(ny)
+    xs = sp.Matrix(list(model.x) + list(model.xd))
+    u = uff - KF * (xs - xd) - KI * w
+    rt = c.ctrl_real
+    nsc = max(2 * trig.size, 1)
+    cfg, sc_arg = f"const {c.prefix}_ctrl_config_t *cfg", f"const {rt} sc[{nsc}]"
+    ff_sc = CFunction(
+        name=f"{c.prefix}_ctrl_ff_sc", args=(cfg, sc_arg, f"{rt} xd[{nx}]", f"{rt} uff[{nu}]"), static=True,
+        names=names.table(), doc="x_d and u_ff of law 46+FF from the reference angles' sines and cosines sc.",
+        program=cse_program(outputs("xd", list(xd)) + outputs("uff", list(uff)), reserved=names.symbols),
+    )
+    law = CFunction(
+        name=f"{c.prefix}_ctrl_law46ff_sc",
+        args=(cfg, f"{rt} t", sc_arg, f"const {rt} x[{nx}]", f"const {rt} w[{ny}]", f"{rt} u[{nu}]",
+              f"{rt} wdot[{ny}]"),
+        static=True, names=names.table(),
+        doc="Law 46+FF: u = u_ff(t) - K_F (x - x_d(t)) - K_I w and the integrand w' = r(t) - y(x) of eq. 39;\n"
+            "x_d, u_ff: the periodic stable inversion (design.json feedforward); sc: the reference's sines and\n"
+            "cosines at t.",
+        program=cse_program(outputs("u", list(u)) + outputs("wdot", list(wdot)), reserved=names.symbols),
+    )
+    return [ff_sc, law]

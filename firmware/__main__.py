@@ -50,6 +50,12 @@ def run_model(fw: targets.ModelFirmware, out: Path, *, laws: str = "all",
                                         "images": sorted(r.image for r in rp.results)}
     if with_closed_loop and rc.closed_loop:
         entry["closed_loop"] = report.closed_loop_entry(closed_loop.run(fw, out, work, driver=driver))
+        # The laws the design adds (lq_servo's 46+FF) run on the target too.
+        base = {n for n, _ in targets.laws_of(fw.kind)}
+        more = [t.law_name for t in chosen if t.law_name not in base]
+        if more:
+            entry["closed_loop_laws"] = {law: report.closed_loop_entry(closed_loop.run(fw, out, work, driver=driver,
+                                                                                       law=law)) for law in more}
     return images, entry
 
 

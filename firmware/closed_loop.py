@@ -100,9 +100,9 @@ def _last_json(stdout: str) -> dict[str, Any]:
     return doc
 
 
-def closed_loop_target(fw: ModelFirmware) -> ControllerTarget:
-    """The target whose law the kind's recipe names as its primary one."""
-    law = recipe(fw.kind).primary_law
+def closed_loop_target(fw: ModelFirmware, law: str | None = None) -> ControllerTarget:
+    """The target of ``law``, by default the one the kind's recipe names as its primary one."""
+    law = law or recipe(fw.kind).primary_law
     for t in fw.targets:
         if t.law_name == law:
             return t
@@ -110,12 +110,14 @@ def closed_loop_target(fw: ModelFirmware) -> ControllerTarget:
                      f"{', '.join(t.law_name for t in fw.targets)}; correct firmware.kinds.RECIPES")
 
 
-def run(fw: ModelFirmware, out: Path, work: Path, *, driver: Path, timeout: float = 900.0) -> ClosedLoopResult:
+def run(fw: ModelFirmware, out: Path, work: Path, *, driver: Path, timeout: float = 900.0,
+        law: str | None = None) -> ClosedLoopResult:
     """Plant (double) + controller (float32) on the target for the whole scenario; the host runs alongside.
 
-    ``driver`` is the model's simulation driver built for the host (double: the all-double reference run).
+    ``driver`` is the model's simulation driver built for the host (double: the all-double reference run);
+    ``law`` the law to run (default: the kind's primary one).
     """
-    target = closed_loop_target(fw)
+    target = closed_loop_target(fw, law)
     sc = spec_of(fw.model).scenarios[0]
     log_every = samples_per_step(target, sc.step)
     name = f"{target.name}_closed_loop_f32"

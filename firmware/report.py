@@ -111,13 +111,13 @@ def check(doc: dict[str, Any]) -> list[str]:
     for model, m in sorted(doc["models"].items()):
         if "failed" in m:
             bad.append(f"{model}: failed: {m['failed']}")
-        cl = m.get("closed_loop")
-        if cl is None:
-            continue
-        for k, f in sorted(cl["figures"].items()):
-            if not agrees(f["target"], f["host_ctrl_f32"], rtol=cl["rtol"], atol=cl["noise_floor"]):
-                bad.append(f"{model} closed loop: {k} = {f['target']} on the target against {f['host_ctrl_f32']} "
-                           f"on the host (rtol {cl['rtol']:g}, noise floor {cl['noise_floor']:.2g})")
+        loops = ([m["closed_loop"]] if m.get("closed_loop") else []) + list(m.get("closed_loop_laws", {}).values())
+        for cl in loops:
+            for k, f in sorted(cl["figures"].items()):
+                if not agrees(f["target"], f["host_ctrl_f32"], rtol=cl["rtol"], atol=cl["noise_floor"]):
+                    bad.append(f"{model} closed loop (law {cl['law']}): {k} = {f['target']} on the target against "
+                               f"{f['host_ctrl_f32']} on the host (rtol {cl['rtol']:g}, noise floor "
+                               f"{cl['noise_floor']:.2g})")
     return bad
 
 
@@ -158,8 +158,7 @@ def table(doc: dict[str, Any]) -> str:
             lines.append(f"  law {law}: {pl['records']} records (host run {pl['host_status']}); host f32 "
                          f"{b['host_f32_vs_host_f64']:.2g}, input rounding {b['input_rounding_sensitivity']:.2g} "
                          f"-> bound f32 {b['f32']:.2g}, f64 {b['f64']:.2g}")
-        cl = m.get("closed_loop")
-        if cl:
+        for cl in ([m["closed_loop"]] if m.get("closed_loop") else []) + list(m.get("closed_loop_laws", {}).values()):
             lines.append(f"  closed loop on target ({cl['image']['name']}, flash {cl['image']['flash_bytes']}, law "
                          f"{cl['law']}): status {cl['status']}, max rel. diff vs host {_g(cl['max_rel_diff_vs_host'])}"
                          f" ({cl['worst_figure_vs_host'] or 'all equal'}), vs host double "

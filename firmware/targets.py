@@ -62,8 +62,9 @@ class ControllerTarget:
 
     @property
     def name(self) -> str:
-        """Image stem: ``<model>_ctrl_law46``, ``<model>_ctrl_lqr``."""
-        law = f"law{self.law_name}" if self.law_name.isdigit() else self.law_name
+        """Image stem: ``<model>_ctrl_law46``, ``<model>_ctrl_law46ff`` (46+FF), ``<model>_ctrl_lqr``."""
+        law = (f"law{self.law_name.lower().replace('+', '').replace(':', '_')}" if self.law_name[:1].isdigit()
+               else self.law_name)
         return f"{self.model}_ctrl_{law}"
 
     @property
@@ -169,8 +170,11 @@ def discrete_variant(design: DesignArtefact) -> tuple[int, str, float]:
     return i, label, float(ts)
 
 
-def laws_of(kind: str) -> tuple[tuple[str, int], ...]:
-    """The laws of a controller kind, (driver name, C number), from its codegen plug-in."""
+def laws_of(kind: str, design: DesignArtefact | None = None) -> tuple[tuple[str, int], ...]:
+    """The laws of a controller kind, (driver name, C number), from its codegen plug-in.
+
+    With a design, also the laws that design adds (the plug-in's ``extra_laws(design)``, e.g. lq_servo's 46+FF).
+    """
     try:
         mod = codegen_kinds.module(kind)
     except CodegenError as e:
@@ -178,7 +182,9 @@ def laws_of(kind: str) -> tuple[tuple[str, int], ...]:
     laws = getattr(mod, "LAWS", None)
     if not laws:
         raise NoFirmware(f"codegen kind {kind!r} lists no LAWS; add them to {codegen_kinds.KINDS[kind]}")
-    return tuple((str(n), int(v)) for n, v in laws)
+    extra = getattr(mod, "extra_laws", None)
+    more = tuple(extra(design)) if extra is not None and design is not None else ()
+    return tuple((str(n), int(v)) for n, v in (*laws, *more))
 
 
 def kind_of(name: str, generated: Path) -> str:
@@ -226,7 +232,7 @@ def load(name: str, generated: Path) -> ModelFirmware:
                          "run `make codegen`")
     targets = tuple(ControllerTarget(model=name, kind=kind, c_dir=c_dir, n_in=sizes["NX"], n_out=sizes["NU"],
                                      variant=index, variant_label=label, sample_time=ts, law_name=law,
-                                     law_number=number) for law, number in laws_of(kind))
+                                     law_number=number) for law, number in laws_of(kind, design))
     return ModelFirmware(name=name, c_dir=c_dir, model=model, design=design, targets=targets)
 
 

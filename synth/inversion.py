@@ -222,6 +222,15 @@ def fundamental(exprs: dict[str, sp.Expr], t: sp.Symbol, *, max_harmonics: int) 
         den = den * fr.denominator // math.gcd(den, fr.denominator)
     omega = w_min / den
     highest = max(round(w / omega) for w in freqs)
+    # Products of sines and cosines reach higher harmonics than their arguments: measure the content.
+    M = 8 * max(highest, max_harmonics) + 1
+    tt = np.arange(M) * (2 * math.pi / omega) / M
+    for e in exprs.values():
+        vals = np.broadcast_to(np.asarray(sp.lambdify([t], e, modules="numpy")(tt), dtype=float), tt.shape)
+        F = np.abs(np.fft.rfft(vals)) / M
+        big = np.nonzero(F[1:] > 1e-12 * max(float(np.max(F)), 1e-300))[0]
+        if big.size:
+            highest = max(highest, int(big[-1]) + 1)
     if highest > max_harmonics:
         raise InversionError(f"the reference's period {2 * math.pi / omega:.6g} s needs harmonic {highest} of "
                              f"{omega:.6g} rad/s, beyond feedforward_max_harmonics = {max_harmonics}: the solver "

@@ -107,24 +107,49 @@ def _rows(a: np.ndarray, macro: str, indent: str) -> str:
             + "\n" + indent + "}")
 
 
+def harmonic_basis(s1: sp.Symbol, c1: sp.Symbol, harmonics: int) -> list[sp.Expr]:
+    """[1, cos θ, sin θ, cos 2θ, sin 2θ, …] from s1 = sin θ, c1 = cos θ by the angle-addition recurrence."""
+    out: list[sp.Expr] = [sp.Integer(1)]
+    s, c = s1, c1
+    for k in range(1, harmonics + 1):
+        out += [c, s]
+        s, c = s * c1 + c * s1, c * c1 - s * s1
+        del k
+    return out
+
+
+def coefficient_symbols(prefix: str, rows: int, cols: int) -> sp.Matrix:
+    """Symbols for a coefficient table, ``<prefix>_<i>_<j>``."""
+    return sp.Matrix(rows, cols, lambda i, j: sp.Symbol(f"{prefix}_{i}_{j}", real=True))
+
+
+def series(coeffs: np.ndarray, symbols: sp.Matrix, basis: list[sp.Expr]) -> list[sp.Expr]:
+    """Σ_j C_ij basis_j per row, leaving out the entries that are zero (in ``coeffs``)."""
+    return [sp.Add(*[symbols[i, j] * basis[j] for j in range(coeffs.shape[1]) if coeffs[i, j] != 0.0])
+            for i in range(coeffs.shape[0])]
+
+
 def substitutions(ff: FeedForward | None, *, prefix: str, PREFIX: str, macro: str, ctrl_real: str,
-                  n_x: int, n_u: int, variants: tuple[str, ...], angle_index: int,
+                  n_x: int, n_u: int, variants: tuple[str, ...], functions: str,
                   nsc: int) -> dict[str, str]:
-    """The template pieces of law 46+FF (all empty when ``ff`` is None)."""
+    """The template pieces of law 46+FF (all empty when ``ff`` is None); ``functions``: its printed functions."""
     keys = ("ff_defines", "ff_fields", "ff_prototypes", "ff_tables", "ff_accept", "ff_init", "ff_functions",
             "ff_dispatch_sc", "ff_dispatch_law")
     if ff is None:
         return dict.fromkeys(keys, "")
     p, P, rt = prefix, PREFIX, ctrl_real
     nff = 2 * ff.harmonics + 1
+
+    def law_macro(k: str) -> str:
+        return f"{P}_LAW{k.replace('46+FF', '46FF').replace(':', '_').upper()}"
+
     defines = (
         "\n\n/* Law 46+FF (beyond seed 001, issue 15): u = u_ff(t) - K_F (x - x_d(t)) - K_I w with x_d and u_ff the\n"
         " * periodic stable inversion of the reference (design.json feedforward): Fourier series of\n"
         f" * {P}_CTRL_FF_NH harmonics of cfg->ff_omega, exact for the reference parameters of design.json. A sampled\n"
         f" * design holds u_ff over [t_k, t_k + Ts) as its mean over the hold ({P}_LAW46FF), its value at t_k\n"
         f" * ({P}_LAW46FF_TK) or at t_k + Ts/2 ({P}_LAW46FF_MID); all three are the same for the continuous design. */\n"
-        + "\n".join(f"#define {P}_LAW{k.replace('46+FF', '46FF').replace(':', '_').upper()} {v}"
-                    for k, v in LAW_NUMBERS.items())
+        + "\n".join(f"#define {law_macro(k)} {v}" for k, v in LAW_NUMBERS.items())
         + f"\n#define {P}_CTRL_FF_NH {ff.harmonics}")
     fields = (f"  {p}_ctrl_real_t ff_omega;       /* rad/s: fundamental of x_d and u_ff (law 46+FF) */\n"
               f"  {p}_ctrl_real_t ff_u[{n_u}][{nff}];  /* u_ff = c0 + sum a_k cos(k ff_omega t) + b_k sin(...): "
@@ -140,73 +165,26 @@ def substitutions(ff: FeedForward | None, *, prefix: str, PREFIX: str, macro: st
               f"static const {rt} {p}_ctrl_ff_x[{n_x}][{nff}] = {xs};\n\n"
               f"static const {rt} {p}_ctrl_ff_u[{len(variants)}][{len(ff.holds)}][{n_u}][{nff}] = {{\n{us}\n}};\n"
               f"\nstatic const {rt} {p}_ctrl_ff_omega = {_lit(macro, ff.omega)};\n")
-    accept = " && law != " + " && law != ".join(f"{P}_LAW{k.replace('46+FF', '46FF').replace(':', '_').upper()}"
-                                                 for k in LAW_NUMBERS)
+    accept = " && law != " + " && law != ".join(law_macro(k) for k in LAW_NUMBERS)
     tk, mid = hold_idx[LAW_HOLD["46+FF:tk"]], hold_idx[LAW_HOLD["46+FF:mid"]]
     init = (f"  {{\n    const int h = law == {P}_LAW46FF_TK ? {tk} : law == {P}_LAW46FF_MID ? {mid} : "
             f"{hold_idx[ff.default_hold]};\n"
             f"    for (i = 0; i < {n_u}; ++i) {{\n      for (j = 0; j < {nff}; ++j) {{\n"
             f"        cfg->ff_u[i][j] = {p}_ctrl_ff_u[variant][h][i][j];\n      }}\n    }}\n"
             f"    cfg->ff_omega = {p}_ctrl_ff_omega;\n  }}\n")
-    functions = f'''
-/* x_d and u_ff from s1 = sin(ff_omega t), c1 = cos(ff_omega t): every harmonic by angle addition. */
-static void {p}_ctrl_ff_sc(const {p}_ctrl_config_t *cfg, {rt} s1, {rt} c1, {rt} xd[{n_x}], {rt} uff[{n_u}])
-{{
-  {rt} s = s1, c = c1;
-  int i, k;
-  for (i = 0; i < {n_x}; ++i) {{
-    xd[i] = {p}_ctrl_ff_x[i][0];
-  }}
-  for (i = 0; i < {n_u}; ++i) {{
-    uff[i] = cfg->ff_u[i][0];
-  }}
-  for (k = 1; k <= {P}_CTRL_FF_NH; ++k) {{
-    const {rt} sn = s * c1 + c * s1, cn = c * c1 - s * s1;
-    for (i = 0; i < {n_x}; ++i) {{
-      xd[i] += {p}_ctrl_ff_x[i][2 * k - 1] * c + {p}_ctrl_ff_x[i][2 * k] * s;
-    }}
-    for (i = 0; i < {n_u}; ++i) {{
-      uff[i] += cfg->ff_u[i][2 * k - 1] * c + cfg->ff_u[i][2 * k] * s;
-    }}
-    s = sn;
-    c = cn;
-  }}
-}}
-
-/* Law 46+FF: u = u_ff(t) - K_F (x - x_d(t)) - K_I w, and w' = r(t) - y(x); sc: the reference's sines and
- * cosines at t (the angle ff_omega t is entry {angle_index}). */
-static void {p}_ctrl_law_ff(const {p}_ctrl_config_t *cfg, {rt} t, const {rt} sc[{nsc}],
-    const {rt} x[{n_x}], const {rt} w[{P}_CTRL_NY], {rt} u[{n_u}], {rt} wdot[{P}_CTRL_NY])
-{{
-  {rt} xd[{n_x}], uff[{n_u}];
-  int i, j;
-  {p}_ctrl_ff_sc(cfg, sc[{2 * angle_index}], sc[{2 * angle_index + 1}], xd, uff);
-  for (i = 0; i < {n_u}; ++i) {{
-    {rt} acc = uff[i];
-    for (j = 0; j < {n_x}; ++j) {{
-      acc -= cfg->K_F[i][j] * (x[j] - xd[j]);
-    }}
-    for (j = 0; j < {P}_CTRL_NY; ++j) {{
-      acc -= cfg->K_I[i][j] * w[j];
-    }}
-    u[i] = acc;
-  }}
-  if (wdot) {{
-    {p}_ctrl_integrand_sc(cfg, t, sc, x, wdot);
-  }}
-}}
-
+    public = f'''
 void {p}_ctrl_feedforward(const {p}_ctrl_config_t *cfg, {rt} t, {rt} xd[{n_x}], {rt} uff[{n_u}])
 {{
   {rt} sc[{nsc}];
   {p}_ctrl_ref_trig(cfg, t, sc);
-  {p}_ctrl_ff_sc(cfg, sc[{2 * angle_index}], sc[{2 * angle_index + 1}], xd, uff);
+  {p}_ctrl_ff_sc(cfg, sc, xd, uff);
 }}
 '''
     is_ff = f"(cfg->law >= {P}_LAW46FF && cfg->law <= {P}_LAW46FF_MID)"
-    dispatch_sc = (f"  if {is_ff} {{\n    {p}_ctrl_law_ff(cfg, t, sc, x, w, u, wdot);\n    return;\n  }}\n")
-    dispatch_law = (f"  if {is_ff} {{\n    {rt} sc[{nsc}];\n    {p}_ctrl_ref_trig(cfg, t, sc);\n"
-                    f"    {p}_ctrl_law_ff(cfg, t, sc, x, w, u, ({rt} *)0);\n    return;\n  }}\n")
+    dispatch_sc = f"  if {is_ff} {{\n    {p}_ctrl_law46ff_sc(cfg, t, sc, x, w, u, wdot);\n    return;\n  }}\n"
+    dispatch_law = (f"  if {is_ff} {{\n    {rt} sc[{nsc}], wdot[{P}_CTRL_NY];\n"
+                    f"    {p}_ctrl_ref_trig(cfg, t, sc);\n"
+                    f"    {p}_ctrl_law46ff_sc(cfg, t, sc, x, w, u, wdot); /* w' unused */\n    return;\n  }}\n")
     return {"ff_defines": defines, "ff_fields": fields, "ff_prototypes": protos, "ff_tables": tables,
-            "ff_accept": accept, "ff_init": init, "ff_functions": functions, "ff_dispatch_sc": dispatch_sc,
+            "ff_accept": accept, "ff_init": init, "ff_functions": functions + public, "ff_dispatch_sc": dispatch_sc,
             "ff_dispatch_law": dispatch_law}

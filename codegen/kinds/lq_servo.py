@@ -8,6 +8,7 @@ driver shared with ``lqr`` (:mod:`codegen.kinds.state_feedback`).
 from __future__ import annotations
 
 from codegen import controller
+from codegen.artefacts import DesignArtefact
 from codegen.emit_common import template
 from codegen.functions import CFunction, prototype, render
 from codegen.kinds import KindContext, feedforward
@@ -16,6 +17,11 @@ from codegen.printer import real_literal
 
 #: The laws of this kind: name on the driver's command line → C law number.
 LAWS = (("44", 44), ("46", 46))
+
+
+def extra_laws(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
+    """Laws beyond :data:`LAWS` that this design has: 46+FF when design.json has a feed-forward (firmware runs it)."""
+    return (("46+FF", feedforward.LAW_NUMBERS["46+FF"]),) if "feedforward" in design.doc else ()
 
 
 def emit(ctx: KindContext) -> dict[str, str]:
@@ -35,10 +41,11 @@ def emit(ctx: KindContext) -> dict[str, str]:
                              for s, v, *_ in spec.reference_parameters)
     trig = controller.reference_trig(m, spec)
     ff = feedforward.load(m, d, n_x=nx, n_u=nu)
+    ff_fns = "" if ff is None else "\n".join(render(f, macro_prefix=c.ctrl_macro, real_t=c.ctrl_real)
+                                              for f in controller.feedforward_laws(m, spec, c, ff))
     ffs = feedforward.substitutions(
         ff, prefix=p, PREFIX=P, macro=c.ctrl_macro, ctrl_real=c.ctrl_real, n_x=nx, n_u=nu,
-        variants=tuple(g.label for g in variants), nsc=max(2 * trig.size, 1),
-        angle_index=trig.angles.index(controller.feedforward_angle(spec)) if ff is not None else 0)
+        variants=tuple(g.label for g in variants), functions=ff_fns, nsc=max(2 * trig.size, 1))
     cc = dict(prefix=p, PREFIX=P, NX=nx, NU=nu, NY=ny, NV=len(variants), NANGLES=trig.size,
               NK=max(trig.size, 1), NSC=max(2 * trig.size, 1),
               **{f"c{k}": real_literal(1.0 / k) for k in (6, 24, 120, 720, 5040, 40320, 362880)})
