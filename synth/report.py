@@ -246,11 +246,16 @@ def _feedforward(ff: dict[str, Any], outs: Sequence[str]) -> list[str]:
     ]
     if "law46_linear_error" in ff:
         e = ff["law46_linear_error"]
-        L += ["Why law 46 drifts and 46+FF does not (linear closed loop, periodic steady state): law 46's "
-              "x_d = [r; ṙ] holds the other coordinates at their operating values, which the dynamics do not "
-              "allow while the outputs follow r; the output error it leaves, amplitude per output:", "",
-              *_table(["output", "law 46 error amplitude", "law 46+FF"],
-                      [[f"`{o}`", a, 0.0] for o, a in zip(outs, e["amplitude"], strict=True)]),
+        L += ["Why law 46 drifts and 46+FF does not (the three laws on the linear closed loop, periodic steady "
+              "state; `make sim` measures them on the full plant, README): law 46's x_d = [r; ṙ] holds the other "
+              "coordinates at their operating values, which the dynamics do not allow while the outputs follow "
+              "r, so its feed-forward K_F x_d pushes against the plant and leaves an output error; 46+FF's x_d "
+              "and u_ff satisfy the dynamics, so x = x_d, w = const is a solution of the closed loop and its "
+              "error is zero to first order (what remains on the full plant is the series' residual, the "
+              "integration and, sampled, the hold). Error amplitude per output:", "",
+              *_table(["output", "law 44", "law 46", "law 46+FF"],
+                      [[f"`{o}`", a44, a, 0.0] for o, a44, a in zip(outs, e["amplitude_law44"], e["amplitude"],
+                                                                     strict=True)]),
               f"x_d of law 46 differs from the consistent one by up to {_f(e['x_d_mismatch_max_abs'])} "
               f"(in `{e['x_d_mismatch_worst']}`).", ""]
     hold = ff["hold"]

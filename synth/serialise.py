@@ -224,17 +224,19 @@ def _law46_error(d: Design, s: Synthesis, w: Writer) -> dict[str, Any]:
     Ce = np.hstack([C, np.zeros((p, p))])
     Gr = np.vstack([np.zeros((n, p)), np.eye(p)])
     Ep, Ev = laws.reference_maps(C)
-    amp = np.zeros(p)
+    amp, amp44 = np.zeros(p), np.zeros(p)
     for k in range(1, ff.harmonics + 1):
         jw = 1j * k * ff.omega
         T = Ce @ np.linalg.solve(jw * np.eye(Acl.shape[0]) - Acl, Gr + Be @ cont.K_F @ Ep + jw * (Be @ cont.K_F @ Ev))
+        T44 = Ce @ np.linalg.solve(jw * np.eye(Acl.shape[0]) - Acl, Gr)
         Yk = Y[:, 2 * k - 1] - 1j * Y[:, 2 * k]
         amp += np.abs((T - np.eye(p)) @ Yk)
+        amp44 += np.abs((T44 - np.eye(p)) @ Yk)
     xd46 = Ep @ Y + Ev @ inversion.derivative_coefficients(Y, ff.omega)
     t = np.linspace(0.0, ff.period, 512, endpoint=False)
     diff = np.abs(inversion.evaluate(xd46 - x, ff.omega, t)).max(axis=1)
     worst = int(np.argmax(diff))
-    return {"amplitude": w.vec(amp), "x_d_mismatch_max_abs": w.num(float(diff[worst])),
+    return {"amplitude": w.vec(amp), "amplitude_law44": w.vec(amp44), "x_d_mismatch_max_abs": w.num(float(diff[worst])),
             "x_d_mismatch_worst": d.names.state[worst],
             "note": "sum over harmonics k of abs((T46(jk omega) - I) Y_k): the linear closed loop's periodic error"}
 

@@ -24,6 +24,8 @@ from matplotlib.axes import Axes  # noqa: E402
 
 from sim.metrics import sinusoid_fit, wrap_deg  # noqa: E402  (a plug-in of the sim stage: sim calls it)
 
+from . import three_laws  # noqa: E402
+
 Cols = Mapping[str, np.ndarray]
 
 #: |p_O| below this counts as held at the origin.
@@ -74,6 +76,9 @@ def sim_figures(runs: Mapping[str, Cols], out: Path, parameters: Mapping[str, fl
             if src.is_file():
                 paths.append(Path(shutil.copyfile(src, out / f"fig{fig}_{run}_{kind}.png")))
     paths.append(tracking_comparison(runs, x_name="alpha_F", out=out))
+    three = three_laws.figure(runs, out)  # issue 15: laws 44, 46, 46+FF
+    if three is not None:
+        paths.append(three)
     best = "law46_continuous"
     if best in runs and "q.p_Fx" in runs[best]:
         l_F, r_O = parameters["l_F"], parameters["r_O"]
