@@ -80,7 +80,7 @@ class Library:
         #: law 46+FF (codegen.kinds.feedforward): its coefficients follow the law in the config.
         self.feedforward_harmonics = self._feedforward_harmonics(cfg_fields)
         if self.feedforward_harmonics:
-            cfg_fields += [("ff_omega", real), ("ff_u", real * (2 * self.feedforward_harmonics + 1) * nu)]
+            cfg_fields += self._feedforward_fields(self.feedforward_harmonics)
         self._Config = type("CtrlConfig", (ct.Structure,), {"_fields_": cfg_fields})
         nk = max(len(self._reference_angles()), 1)
         self._State = type("CtrlState", (ct.Structure,), {"_fields_": [
@@ -100,11 +100,20 @@ class Library:
         size = self._fn("ctrl_config_size")
         size.restype = ct.c_size_t
         for n in range(1, 65):
-            fields = base + [("ff_omega", self._real), ("ff_u", self._real * (2 * n + 1) * self.nu)]
+            fields = base + self._feedforward_fields(n)
             if ct.sizeof(type("C", (ct.Structure,), {"_fields_": fields})) == int(size()):
                 return n
         raise ValueError(f"{self.path}: no law 46+FF config layout has the library's {int(size())} bytes; regenerate "
                          "the C (`make codegen`) and rebuild the library")
+
+    def _feedforward_fields(self, n: int) -> list[tuple[str, Any]]:
+        """The config fields of law 46+FF with n harmonics (ff_omega only when its angle is not the reference's)."""
+        from codegen import controller
+        from codegen.spec import spec_of
+
+        omega = [("ff_omega", self._real)] if controller.feedforward_omega_field(self.model, spec_of(self.model)) \
+            else []
+        return [*omega, ("ff_u", self._real * (2 * n + 1) * self.nu)]
 
     def feedforward(self, cfg: Any, t: float) -> tuple[_Arr, _Arr]:
         """``<model>_ctrl_feedforward``: x_d(t) and u_ff(t) of law 46+FF."""

@@ -116,20 +116,43 @@ class ReferenceTrig:
 
 
 def reference_trig(model: ModelArtefact, spec: CodegenSpec) -> ReferenceTrig:
-    """The time-only trigonometric arguments of the law and the integrand (see :class:`ReferenceTrig`)."""
+    """The time-only trigonometric arguments of the law and the integrand (see :class:`ReferenceTrig`).
+
+    With law 46+FF, also the angle of its Fourier series (:func:`feedforward_angle`), when that is a new one.
+    """
     _, u, wdot = servo_symbols(model, spec)
-    return _time_only_trig(spec, u, wdot, feedforward=feedforward.requested(model))
+    base = _time_only_trig(spec, u, wdot)
+    if not feedforward.requested(model):
+        return base
+    return _time_only_trig(spec, u, wdot, extra=feedforward_angle(spec, base))
 
 
-def feedforward_angle(spec: CodegenSpec) -> sp.Expr:
-    """The angle ff_omega·t of law 46+FF's Fourier series (one of the reference angles when the model opts in)."""
-    return feedforward.FF_OMEGA * spec.time
+def feedforward_angle(spec: CodegenSpec, base: ReferenceTrig) -> sp.Expr:
+    """The angle θ(t) whose harmonics are law 46+FF's Fourier series.
+
+    The reference's own angle when it has exactly one, c·t (then x_d and u_ff stay in phase with the reference,
+    and the controller advances no further angle); otherwise a new angle ff_omega·t (a config field).
+    """
+    t = spec.time
+    if len(base.angles) == 1:
+        a = sp.expand(base.angles[0])
+        if a.is_polynomial(t) and sp.Poly(a, t).degree() == 1 and a.subs(t, 0) == 0:
+            return base.angles[0]
+    return feedforward.FF_OMEGA * t
 
 
-def _time_only_trig(spec: CodegenSpec, u: sp.Matrix, wdot: sp.Matrix, *, feedforward: bool = False) -> ReferenceTrig:
+def feedforward_omega_field(model: ModelArtefact, spec: CodegenSpec) -> bool:
+    """Whether law 46+FF's angle is a new one, ff_omega·t (the config then has the field ff_omega)."""
+    if not feedforward.requested(model):
+        return False
+    _, u, wdot = servo_symbols(model, spec)
+    return feedforward_angle(spec, _time_only_trig(spec, u, wdot)) == feedforward.FF_OMEGA * spec.time
+
+
+def _time_only_trig(spec: CodegenSpec, u: sp.Matrix, wdot: sp.Matrix, *, extra: sp.Expr | None = None) -> ReferenceTrig:
     t = spec.time
     allowed = {t} | {s for s, *_ in spec.reference_parameters}
-    found: set[sp.Expr] = {feedforward_angle(spec)} if feedforward else set()
+    found: set[sp.Expr] = {extra} if extra is not None else set()
     for e in list(u) + list(wdot):
         for f in e.atoms(sp.sin, sp.cos):
             arg = f.args[0]
@@ -151,8 +174,8 @@ def servo_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunc
     of x_d(t) that are identically zero and the loop and branch overhead.
     """
     names, u, wdot = servo_symbols(model, spec)
-    ff = feedforward.requested(model)
-    trig = _time_only_trig(spec, u, wdot, feedforward=ff)
+    ff = feedforward_omega_field(model, spec)
+    trig = reference_trig(model, spec)
     u, wdot = trig.substitute(u), trig.substitute(wdot)
     names.array("sc", list(trig.symbols))
     nx, nu, ny = 2 * len(model.x), len(model.u), len(model.outputs)
@@ -238,18 +261,28 @@ def check_design(model: ModelArtefact, design: DesignArtefact) -> None:
                             "regenerate design.json with `make synth`")
 
 
-def feedforward_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames, ff: feedforward.FeedForward) -> list[CFunction]:
+def feedforward_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames,
+                     ff: feedforward.FeedForward) -> list[CFunction]:
     """Law 46+FF printed as straight-line code (static helpers), like law 46 (:func:`servo_laws`).
 
     ``<p>_ctrl_ff_sc``: x_d and u_ff from the reference angles' sines and cosines ``sc`` (harmonics of
     ff_omega·t by angle addition, the x_d coefficients from the ``static const`` table, u_ff's from the config,
     entries that are zero left out); ``<p>_ctrl_law46ff_sc``: u = u_ff − K_F (x − x_d) − K_I w and w' = r − y.
     """
-    names, _, wdot = servo_symbols(model, spec)
-    trig = _time_only_trig(spec, sp.Matrix([]), wdot, feedforward=True)
+    names, u46, wdot = servo_symbols(model, spec)
+    trig = reference_trig(model, spec)
+    angle = feedforward_angle(spec, _time_only_trig(spec, u46, wdot))
     wdot = trig.substitute(wdot)
     names.array("sc", list(trig.symbols))
-    i = trig.angles.index(feedforward_angle(spec))
+    if angle == feedforward.FF_OMEGA * spec.time:
+        names.fields("cfg", [feedforward.FF_OMEGA])
+    else:
+        defaults = {s: v for s, v, *_ in spec.reference_parameters}
+        w = float(sp.diff(angle, spec.time).xreplace(defaults))
+        if abs(w - ff.omega) > 1e-9 * ff.omega:
+            raise ArtefactError(f"design.json's feed-forward has omega {ff.omega!r} rad/s but the reference's angle "
+                                f"{angle} turns at {w!r} rad/s; regenerate design.json with `make synth`")
+    i = trig.angles.index(angle)
     basis = feedforward.harmonic_basis(trig.symbols[2 * i], trig.symbols[2 * i + 1], ff.harmonics)
     nx, nu, ny = 2 * len(model.x), len(model.u), len(model.outputs)
     nff = 2 * ff.harmonics + 1

@@ -25,6 +25,7 @@ eigenvalue of the internal dynamics on the imaginary axis) has no bounded soluti
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -240,8 +241,7 @@ def fundamental(exprs: dict[str, sp.Expr], t: sp.Symbol, *, max_harmonics: int) 
 
 
 # The linear problem ------------------------------------------------------------------------------------------
-def check_harmonics(lin: LinearModel, omega: float, harmonics: int, *,
-                    input_names: tuple[str, ...] = ()) -> np.ndarray:
+def check_harmonics(lin: LinearModel, omega: float, harmonics: int) -> np.ndarray:
     """The invariant zeros of (A, B, C); refuses one on the imaginary axis at a harmonic j k ω (k = 0 … N).
 
     A zero there is an eigenvalue of the internal dynamics that the k-th harmonic of the reference excites at
@@ -304,7 +304,7 @@ def linear_solution(lin: LinearModel, x_eq: np.ndarray, u_eq: np.ndarray, y_eq: 
 class _Problem:
     f: ca.Function          # (x, u) -> ẋ of the reduced model
     y: ca.Function          # x -> y
-    r_y: object             # t -> r_y(t) (rows, len(t)) numpy
+    r_y: Callable[[np.ndarray], np.ndarray]  # t -> r_y(t), (outputs, len(t))
     n: int                  # position coordinates
     m: int
 
@@ -340,11 +340,13 @@ def _problem(plant: PlantModel) -> _Problem:
     return _Problem(f=nonlinear_rhs(plant), y=y, r_y=r_y, n=n, m=m)
 
 
-def _reference_exprs(plant: PlantModel) -> dict[str, sp.Expr]:
+def _reference_exprs(plant: PlantModel) -> tuple[sp.Symbol, dict[str, sp.Expr]]:
+    """The reference's time symbol and its expressions with every value substituted."""
     c = plant.controller
-    assert c is not None and c.reference is not None  # _problem checked it
+    if c is None or c.reference is None:
+        raise InversionError("the controller option 'feedforward' needs a reference; declare one or drop the option")
     vals = dict(plant.values) | dict(plant.reference_values)
-    return {s.name: sp.sympify(e).xreplace(vals) for s, e in c.reference.r.items()}
+    return c.reference.time, {s.name: sp.sympify(e).xreplace(vals) for s, e in c.reference.r.items()}
 
 
 def _solve(pb: _Problem, omega: float, N: int, X0: np.ndarray, U0: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
@@ -404,10 +406,9 @@ def invert(plant: PlantModel, lin: LinearModel) -> Inversion:
     if not 1 <= max_h <= 64 or not (0.0 < tol < 1.0):
         raise InversionError(f"controller options feedforward_max_harmonics = {max_h} (need 1..64) and "
                              f"feedforward_tolerance = {tol:g} (need 0 < tol < 1); fix them in the model's Controller")
-    ref_exprs = _reference_exprs(plant)
-    omega, h_ref = fundamental(ref_exprs, plant.controller.reference.time if plant.controller and
-                               plant.controller.reference else sp.Symbol("t"), max_harmonics=max_h)
-    zeros = check_harmonics(lin, omega, max_h, input_names=plant.input_names)
+    t_sym, ref_exprs = _reference_exprs(plant)
+    omega, h_ref = fundamental(ref_exprs, t_sym, max_harmonics=max_h)
+    zeros = check_harmonics(lin, omega, max_h)
     n = pb.n
     x_eq, u_eq = plant.x_eq, plant.u_eq
     y_eq = np.array(pb.y(x_eq).full()).ravel()
@@ -438,7 +439,8 @@ def invert(plant: PlantModel, lin: LinearModel) -> Inversion:
         best = (N, Xc, Uc, dyn, out)
         if dyn <= tol and out <= tol:
             break
-    assert best is not None
+    if best is None:
+        raise InversionError(f"no harmonic count to try between {h_ref} and {max_h}; raise feedforward_max_harmonics")
     N, Xc, Uc, dyn, out = best
     if not (dyn <= tol and out <= tol):
         raise InversionError(f"the periodic inversion did not converge: residual {dyn:.3g} (dynamics) and "

@@ -149,7 +149,7 @@ def _servo(d: Design, s: Synthesis, w: Writer) -> dict[str, Any]:
             "dc_gain_error_eq44": w.num(resp.dc_error_eq44, 1.0),
             "dc_gain_error_eq46": w.num(resp.dc_error_eq46, 1.0),
         }
-    out: dict[str, Any] = {} if d.feedforward is None else {"feedforward": _feedforward(d, s, w)}
+    out: dict[str, Any] = {} if d.feedforward is None else {"feedforward": _feedforward(d, d.feedforward, s, w)}
     return out | {
         "checks": _checks(d, s, w),
         "continuous": cont,
@@ -177,9 +177,8 @@ def hold_coefficients(u: np.ndarray, omega: float, Ts: float) -> dict[str, np.nd
             "average": inversion.shifted(u, omega, 0.5 * Ts, average_over=Ts)}
 
 
-def _feedforward(d: Design, s: Synthesis, w: Writer) -> dict[str, Any]:
-    ff = d.feedforward
-    assert ff is not None
+def _feedforward(d: Design, ff: inversion.Inversion, s: Synthesis, w: Writer) -> dict[str, Any]:
+    """design.json's ``feedforward``: the inversion's coefficients, holds, residuals, convergence, checks."""
     kept = list(d.reduction.kept)
     dx, du = ff.linear_difference()
     return {
@@ -189,7 +188,8 @@ def _feedforward(d: Design, s: Synthesis, w: Writer) -> dict[str, Any]:
                      "at 2N+1 equally spaced times of one period",
         "law": "u = u_ff(t) - K_F (x - x_d(t)) - K_I w,  dw/dt = r - y  (law 46+FF; u_ff includes u_g)",
         "layout": "[c0, a1, b1, ..., aN, bN]: s(t) = c0 + sum_k a_k cos(k omega t) + b_k sin(k omega t)",
-        "omega_rad_s": w.num(ff.omega), "period_s": w.num(ff.period), "harmonics": ff.harmonics,
+        # ω unrounded: the controller's angle is the reference's own, so its phase must match over long runs.
+        "omega_rad_s": float(ff.omega), "period_s": float(ff.period), "harmonics": ff.harmonics,
         "reference_harmonics": ff.reference_harmonics,
         "x_d": {"names": [d.names.state[i] for i in range(len(kept))],
                 "coefficients": w.mat(ff.x[kept, :])},
@@ -207,14 +207,12 @@ def _feedforward(d: Design, s: Synthesis, w: Writer) -> dict[str, Any]:
         "linear_check": {"x_d_max_abs_diff": w.num(dx), "u_ff_max_abs_diff": w.num(du),
                          "x_d_coefficients": w.mat(ff.linear_x[kept, :]), "u_ff_coefficients": w.mat(ff.linear_u)},
         "internal_dynamics_eigenvalues": w.cplx(ff.zeros),
-        **({"law46_linear_error": _law46_error(d, s, w)} if laws.reads_positions(d.linear.C) else {}),
+        **({"law46_linear_error": _law46_error(d, ff, s, w)} if laws.reads_positions(d.linear.C) else {}),
     }
 
 
-def _law46_error(d: Design, s: Synthesis, w: Writer) -> dict[str, Any]:
-    """Law 46's periodic output error on the linear closed loop, and how far its x_d is from the consistent one."""
-    ff = d.feedforward
-    assert ff is not None
+def _law46_error(d: Design, ff: inversion.Inversion, s: Synthesis, w: Writer) -> dict[str, Any]:
+    """Laws 44 and 46: periodic output error on the linear closed loop; how far 46's x_d is from the consistent."""
     C, cont = d.linear.C, s.continuous
     x = ff.x[list(d.reduction.kept), :]
     Y = C @ x  # the outputs' reference coefficients

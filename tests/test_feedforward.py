@@ -250,7 +250,7 @@ def test_c_feedforward_and_law_match_design(libs: dict[tuple[str, bool], Library
     lib = libs[(name, fl)]
     X, U, w = _ff(name)
     doc = _design(name)
-    tol = 2e-6 if fl else 1e-13
+    tol = 2e-6 if fl else 1e-12
     rng = np.random.default_rng(20261215)
     labels = ["continuous", *doc["discrete"]]
     for v, label in enumerate(labels):

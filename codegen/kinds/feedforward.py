@@ -2,10 +2,11 @@
 
 synth (:mod:`synth.inversion`) writes x_d(t) and u_ff(t) as Fourier series of N harmonics of ω
 (``feedforward`` in design.json); here they become ``static const`` coefficient tables and a short loop that
-evaluates every harmonic from the sine and cosine of ω t by the angle-addition recurrence
-(sin (k+1)θ = sin kθ cos θ + cos kθ sin θ, cos (k+1)θ = cos kθ cos θ − sin kθ sin θ): one sine and cosine per
-call, which the controller state already advances with the reference's own (the angle ``ff_omega·t`` is one of
-the reference angles), then 2 multiply-adds per harmonic and signal. Law 46+FF:
+prints law 46+FF as straight-line code that evaluates every harmonic from the sine and cosine of the fundamental
+angle θ = ω t by the angle-addition recurrence (sin (k+1)θ = sin kθ cos θ + cos kθ sin θ,
+cos (k+1)θ = cos kθ cos θ − sin kθ sin θ), then one multiply-add per nonzero coefficient. θ is the reference's
+own angle when the reference has a single one (the controller state already advances its sine and cosine), else
+a new reference angle ``ff_omega·t`` (:func:`codegen.controller.feedforward_angle`). Law 46+FF:
 u = u_ff(t) − K_F (x − x_d(t)) − K_I w, ẇ = r − y. For a sampled design u_ff is held as its mean over the hold
 (LAW46FF), its value at t_k (LAW46FF_TK) or at mid-hold (LAW46FF_MID): the three coefficient sets of
 design.json's ``feedforward.hold``. Nothing is emitted for a model that does not opt in.
@@ -130,8 +131,8 @@ def series(coeffs: np.ndarray, symbols: sp.Matrix, basis: list[sp.Expr]) -> list
 
 
 def substitutions(ff: FeedForward | None, *, prefix: str, PREFIX: str, macro: str, ctrl_real: str,
-                  n_x: int, n_u: int, variants: tuple[str, ...], functions: str,
-                  nsc: int) -> dict[str, str]:
+                  n_x: int, n_u: int, variants: tuple[str, ...], functions: str, nsc: int,
+                  omega_field: bool) -> dict[str, str]:
     """The template pieces of law 46+FF (all empty when ``ff`` is None); ``functions``: its printed functions."""
     keys = ("ff_defines", "ff_fields", "ff_prototypes", "ff_tables", "ff_accept", "ff_init", "ff_functions",
             "ff_dispatch_sc", "ff_dispatch_law")
@@ -146,15 +147,19 @@ def substitutions(ff: FeedForward | None, *, prefix: str, PREFIX: str, macro: st
     defines = (
         "\n\n/* Law 46+FF (beyond seed 001, issue 15): u = u_ff(t) - K_F (x - x_d(t)) - K_I w with x_d and u_ff the\n"
         " * periodic stable inversion of the reference (design.json feedforward): Fourier series of\n"
-        f" * {P}_CTRL_FF_NH harmonics of cfg->ff_omega, exact for the reference parameters of design.json. A sampled\n"
-        f" * design holds u_ff over [t_k, t_k + Ts) as its mean over the hold ({P}_LAW46FF), its value at t_k\n"
-        f" * ({P}_LAW46FF_TK) or at t_k + Ts/2 ({P}_LAW46FF_MID); all three are the same for the continuous design. */\n"
+        f" * {P}_CTRL_FF_NH harmonics of {'cfg->ff_omega t' if omega_field else 'the reference angle'}, exact for the "
+        "reference parameters of design.json.\n"
+        f" * A sampled design holds u_ff over [t_k, t_k + Ts) as its mean over the hold ({P}_LAW46FF), its value\n"
+        f" * at t_k ({P}_LAW46FF_TK) or at t_k + Ts/2 ({P}_LAW46FF_MID); the three are the same for the\n"
+        " * continuous design. */\n"
         + "\n".join(f"#define {law_macro(k)} {v}" for k, v in LAW_NUMBERS.items())
         + f"\n#define {P}_CTRL_FF_NH {ff.harmonics}")
-    fields = (f"  {p}_ctrl_real_t ff_omega;       /* rad/s: fundamental of x_d and u_ff (law 46+FF) */\n"
-              f"  {p}_ctrl_real_t ff_u[{n_u}][{nff}];  /* u_ff = c0 + sum a_k cos(k ff_omega t) + b_k sin(...): "
-              "[c0, a1, b1, ...] */\n")
-    protos = (f"/* x_d(t) and u_ff(t) of law 46+FF (pure; direct sine and cosine of cfg->ff_omega t). */\n"
+    angle = "ff_omega t" if omega_field else "the reference's angle"
+    fields = ((f"  {p}_ctrl_real_t ff_omega;       /* rad/s: fundamental of x_d and u_ff (law 46+FF) */\n"
+               if omega_field else "")
+              + f"  {p}_ctrl_real_t ff_u[{n_u}][{nff}];  /* law 46+FF: u_ff = c0 + sum a_k cos(k th) + b_k sin(k th), "
+              f"th = {angle}: [c0, a1, b1, ...] */\n")
+    protos = (f"/* x_d(t) and u_ff(t) of law 46+FF (pure; direct sines and cosines). */\n"
               f"void {p}_ctrl_feedforward(const {p}_ctrl_config_t *cfg, {rt} t, {rt} xd[{n_x}], {rt} uff[{n_u}]);\n")
     hold_idx = {h: i for i, h in enumerate(ff.holds)}
     xs = _rows(ff.x, macro, "")
@@ -164,14 +169,14 @@ def substitutions(ff: FeedForward | None, *, prefix: str, PREFIX: str, macro: st
               f"feedforward.x_d), and u_ff's per variant and hold ({', '.join(ff.holds)}). */\n"
               f"static const {rt} {p}_ctrl_ff_x[{n_x}][{nff}] = {xs};\n\n"
               f"static const {rt} {p}_ctrl_ff_u[{len(variants)}][{len(ff.holds)}][{n_u}][{nff}] = {{\n{us}\n}};\n"
-              f"\nstatic const {rt} {p}_ctrl_ff_omega = {_lit(macro, ff.omega)};\n")
+              + (f"\nstatic const {rt} {p}_ctrl_ff_omega = {_lit(macro, ff.omega)};\n" if omega_field else ""))
     accept = " && law != " + " && law != ".join(law_macro(k) for k in LAW_NUMBERS)
     tk, mid = hold_idx[LAW_HOLD["46+FF:tk"]], hold_idx[LAW_HOLD["46+FF:mid"]]
     init = (f"  {{\n    const int h = law == {P}_LAW46FF_TK ? {tk} : law == {P}_LAW46FF_MID ? {mid} : "
             f"{hold_idx[ff.default_hold]};\n"
             f"    for (i = 0; i < {n_u}; ++i) {{\n      for (j = 0; j < {nff}; ++j) {{\n"
             f"        cfg->ff_u[i][j] = {p}_ctrl_ff_u[variant][h][i][j];\n      }}\n    }}\n"
-            f"    cfg->ff_omega = {p}_ctrl_ff_omega;\n  }}\n")
+            + (f"    cfg->ff_omega = {p}_ctrl_ff_omega;\n" if omega_field else "") + "  }\n")
     public = f'''
 void {p}_ctrl_feedforward(const {p}_ctrl_config_t *cfg, {rt} t, {rt} xd[{n_x}], {rt} uff[{n_u}])
 {{

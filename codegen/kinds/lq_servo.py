@@ -45,7 +45,8 @@ def emit(ctx: KindContext) -> dict[str, str]:
                                               for f in controller.feedforward_laws(m, spec, c, ff))
     ffs = feedforward.substitutions(
         ff, prefix=p, PREFIX=P, macro=c.ctrl_macro, ctrl_real=c.ctrl_real, n_x=nx, n_u=nu,
-        variants=tuple(g.label for g in variants), functions=ff_fns, nsc=max(2 * trig.size, 1))
+        variants=tuple(g.label for g in variants), functions=ff_fns, nsc=max(2 * trig.size, 1),
+        omega_field=controller.feedforward_omega_field(m, spec))
     cc = dict(prefix=p, PREFIX=P, NX=nx, NU=nu, NY=ny, NV=len(variants), NANGLES=trig.size,
               NK=max(trig.size, 1), NSC=max(2 * trig.size, 1),
               **{f"c{k}": real_literal(1.0 / k) for k in (6, 24, 120, 720, 5040, 40320, 362880)})

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `make codegen`.
  * Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
  * Input generated/ball_beam/model.json sha256 0e3cf1d67a399a439158b1ff2224d90819e2dca908d2cdd18bf3256d11b0d068
- * Input generated/ball_beam/design.json sha256 2558ce579a342206e62c0c71e7264a2fa708722966f01f8b75c11d225afefdf7
+ * Input generated/ball_beam/design.json sha256 7a7f5a3fe6059125dbc009acd44e0238660a60c27d57c6c7c19e6ed9fb4f85c6
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #include "ball_beam_ctrl.h"
@@ -138,8 +138,6 @@ static const ball_beam_ctrl_real_t ball_beam_ctrl_ff_u[3][3][3][9] = {
   }
 };
 
-static const ball_beam_ctrl_real_t ball_beam_ctrl_ff_omega = BALL_BEAM_CTRL_R(1.25663706144);
-
 int ball_beam_ctrl_config_init(ball_beam_ctrl_config_t *cfg, int variant, int law)
 {
   int i, j;
@@ -165,7 +163,6 @@ int ball_beam_ctrl_config_init(ball_beam_ctrl_config_t *cfg, int variant, int la
         cfg->ff_u[i][j] = ball_beam_ctrl_ff_u[variant][h][i][j];
       }
     }
-    cfg->ff_omega = ball_beam_ctrl_ff_omega;
   }
   cfg->law = law;
   return 0;
@@ -177,7 +174,7 @@ void ball_beam_ctrl_init(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_stat
   for (i = 0; i < 3; ++i) {
     st->w[i] = BALL_BEAM_CTRL_R(0.0);
   }
-  for (i = 0; i < 2; ++i) {
+  for (i = 0; i < 1; ++i) {
     st->ref_angle[i] = BALL_BEAM_CTRL_R(0.0);
     st->ref_sin[i] = BALL_BEAM_CTRL_R(0.0);
     st->ref_cos[i] = BALL_BEAM_CTRL_R(1.0);
@@ -234,33 +231,29 @@ void ball_beam_ctrl_outputs(const ball_beam_ctrl_real_t x[8], ball_beam_ctrl_rea
 /*
  * The arguments th_i(t) of the reference's sines and cosines.
  */
-static void ball_beam_ctrl_ref_angles(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t th[2])
+static void ball_beam_ctrl_ref_angles(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t th[1])
 {
-  th[0] = cfg->ff_omega*t;
-  th[1] = BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_frequency*t;
+  th[0] = BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_frequency*t;
 }
 
 /*
  * sc = [sin th_0, cos th_0, ...] of the reference's angles at t, by direct calls.
  */
-static void ball_beam_ctrl_ref_trig(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t sc[4])
+static void ball_beam_ctrl_ref_trig(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t sc[2])
 {
-  const ball_beam_ctrl_real_t t0 = cfg->ff_omega*t;
-  const ball_beam_ctrl_real_t t1 = BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_frequency*t;
+  const ball_beam_ctrl_real_t t0 = BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_frequency*t;
   sc[0] = BALL_BEAM_CTRL_SIN(t0);
   sc[1] = BALL_BEAM_CTRL_COS(t0);
-  sc[2] = BALL_BEAM_CTRL_SIN(t1);
-  sc[3] = BALL_BEAM_CTRL_COS(t1);
 }
 
 /*
  * u = u_g - K_F (x - x_d(t)) - K_I w (seed 001 eq. 46 with K_I) and the integrand w' = r(t) - y(x) of
  * eq. 39, sharing x_d(t); printed over the runtime gains; sc: the reference's sines and cosines at t.
  */
-static void ball_beam_ctrl_step46_sc(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t sc[4], const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3], ball_beam_ctrl_real_t wdot[3])
+static void ball_beam_ctrl_step46_sc(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t sc[2], const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3], ball_beam_ctrl_real_t wdot[3])
 {
-  const ball_beam_ctrl_real_t t0 = x[2] + cfg->ref_amplitude*sc[3];
-  const ball_beam_ctrl_real_t t1 = x[6] - BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_amplitude*cfg->ref_frequency*sc[2];
+  const ball_beam_ctrl_real_t t0 = x[2] + cfg->ref_amplitude*sc[1];
+  const ball_beam_ctrl_real_t t1 = x[6] - BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->ref_amplitude*cfg->ref_frequency*sc[0];
   (void)t;
   u[0] = cfg->u_g[0] - (((cfg->K_F[0][0]*x[0] + cfg->K_F[0][1]*x[1] + cfg->K_F[0][2]*t0) + (cfg->K_F[0][3]*x[3] + cfg->K_F[0][4]*x[4] + cfg->K_F[0][5]*x[5])) + ((cfg->K_F[0][6]*t1 + cfg->K_F[0][7]*x[7] + cfg->K_I[0][0]*w[0]) + (cfg->K_I[0][1]*w[1] + cfg->K_I[0][2]*w[2])));
   u[1] = cfg->u_g[1] - (((cfg->K_F[1][0]*x[0] + cfg->K_F[1][1]*x[1] + cfg->K_F[1][2]*t0) + (cfg->K_F[1][3]*x[3] + cfg->K_F[1][4]*x[4] + cfg->K_F[1][5]*x[5])) + ((cfg->K_F[1][6]*t1 + cfg->K_F[1][7]*x[7] + cfg->K_I[1][0]*w[0]) + (cfg->K_I[1][1]*w[1] + cfg->K_I[1][2]*w[2])));
@@ -273,18 +266,18 @@ static void ball_beam_ctrl_step46_sc(const ball_beam_ctrl_config_t *cfg, ball_be
 /*
  * The integrand w' = r(t) - y(x) of eq. 39.
  */
-static void ball_beam_ctrl_integrand_sc(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t sc[4], const ball_beam_ctrl_real_t x[8], ball_beam_ctrl_real_t wdot[3])
+static void ball_beam_ctrl_integrand_sc(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t sc[2], const ball_beam_ctrl_real_t x[8], ball_beam_ctrl_real_t wdot[3])
 {
   (void)t;
   wdot[0] = -x[0];
   wdot[1] = -x[1];
-  wdot[2] = -x[2] - cfg->ref_amplitude*sc[3];
+  wdot[2] = -x[2] - cfg->ref_amplitude*sc[1];
 }
 
 /*
  * x_d and u_ff of law 46+FF from the reference angles' sines and cosines sc.
  */
-static void ball_beam_ctrl_ff_sc(const ball_beam_ctrl_config_t *cfg, const ball_beam_ctrl_real_t sc[4], ball_beam_ctrl_real_t xd[8], ball_beam_ctrl_real_t uff[3])
+static void ball_beam_ctrl_ff_sc(const ball_beam_ctrl_config_t *cfg, const ball_beam_ctrl_real_t sc[2], ball_beam_ctrl_real_t xd[8], ball_beam_ctrl_real_t uff[3])
 {
   const ball_beam_ctrl_real_t t0 = sc[0]*sc[0];
   const ball_beam_ctrl_real_t t1 = BALL_BEAM_CTRL_R(2.0)*sc[1];
@@ -312,7 +305,7 @@ static void ball_beam_ctrl_ff_sc(const ball_beam_ctrl_config_t *cfg, const ball_
  * x_d, u_ff: the periodic stable inversion (design.json feedforward); sc: the reference's sines and
  * cosines at t.
  */
-static void ball_beam_ctrl_law46ff_sc(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t sc[4], const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3], ball_beam_ctrl_real_t wdot[3])
+static void ball_beam_ctrl_law46ff_sc(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t sc[2], const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3], ball_beam_ctrl_real_t wdot[3])
 {
   const ball_beam_ctrl_real_t t0 = x[2] - ball_beam_ctrl_ff_x[2][1]*sc[1];
   const ball_beam_ctrl_real_t t1 = x[6] - ball_beam_ctrl_ff_x[6][2]*sc[0];
@@ -331,12 +324,12 @@ static void ball_beam_ctrl_law46ff_sc(const ball_beam_ctrl_config_t *cfg, ball_b
   u[2] = ((cfg->ff_u[2][1]*sc[1] + cfg->ff_u[2][2]*sc[0]) + (cfg->ff_u[2][5]*t5 + cfg->ff_u[2][6]*t6)) - (((cfg->K_F[2][0]*x[0] + cfg->K_F[2][1]*x[1] + cfg->K_F[2][2]*t0) + (cfg->K_F[2][3]*t10 + cfg->K_F[2][4]*x[4] + cfg->K_F[2][5]*x[5])) + ((cfg->K_F[2][6]*t1 + cfg->K_F[2][7]*t9 + cfg->K_I[2][0]*w[0]) + (cfg->K_I[2][1]*w[1] + cfg->K_I[2][2]*w[2])));
   wdot[0] = -x[0];
   wdot[1] = -x[1];
-  wdot[2] = -x[2] - cfg->ref_amplitude*sc[3];
+  wdot[2] = -x[2] - cfg->ref_amplitude*sc[1];
 }
 
 void ball_beam_ctrl_feedforward(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t xd[8], ball_beam_ctrl_real_t uff[3])
 {
-  ball_beam_ctrl_real_t sc[4];
+  ball_beam_ctrl_real_t sc[2];
   ball_beam_ctrl_ref_trig(cfg, t, sc);
   ball_beam_ctrl_ff_sc(cfg, sc, xd, uff);
 }
@@ -363,11 +356,11 @@ static void ball_beam_ctrl_law44(const ball_beam_ctrl_config_t *cfg, const ball_
  * sin d by their Taylor polynomials: to d^4 and d^5 for |d| <= 1/256 (truncation below 5e-18, the common case of
  * a sample period short against the reference's), to d^8 and d^9 up to |d| <= 1/16 (below 3e-19). */
 static int ball_beam_ctrl_ref_next(const ball_beam_ctrl_config_t *cfg, const ball_beam_ctrl_state_t *st,
-    ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t th[2], ball_beam_ctrl_real_t sc[4])
+    ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t th[1], ball_beam_ctrl_real_t sc[2])
 {
   int i, incremental = st->ref_age < BALL_BEAM_CTRL_REF_RESYNC;
   ball_beam_ctrl_ref_angles(cfg, t, th);
-  for (i = 0; i < 2; ++i) {
+  for (i = 0; i < 1; ++i) {
     if (!(BALL_BEAM_CTRL_FABS(th[i] - st->ref_angle[i]) <= BALL_BEAM_CTRL_R(0.0625))) {
       incremental = 0;
     }
@@ -376,7 +369,7 @@ static int ball_beam_ctrl_ref_next(const ball_beam_ctrl_config_t *cfg, const bal
     ball_beam_ctrl_ref_trig(cfg, t, sc);
     return 0;
   }
-  for (i = 0; i < 2; ++i) {
+  for (i = 0; i < 1; ++i) {
     const ball_beam_ctrl_real_t d = th[i] - st->ref_angle[i], d2 = d * d;
     ball_beam_ctrl_real_t cd, sd;
     if (BALL_BEAM_CTRL_FABS(d) <= BALL_BEAM_CTRL_R(0.00390625)) {
@@ -395,11 +388,11 @@ static int ball_beam_ctrl_ref_next(const ball_beam_ctrl_config_t *cfg, const bal
 }
 
 /* Keep what ball_beam_ctrl_ref_next computed as the previous call's values. */
-static void ball_beam_ctrl_ref_store(ball_beam_ctrl_state_t *st, const ball_beam_ctrl_real_t th[2],
-    const ball_beam_ctrl_real_t sc[4], int age)
+static void ball_beam_ctrl_ref_store(ball_beam_ctrl_state_t *st, const ball_beam_ctrl_real_t th[1],
+    const ball_beam_ctrl_real_t sc[2], int age)
 {
   int i;
-  for (i = 0; i < 2; ++i) {
+  for (i = 0; i < 1; ++i) {
     st->ref_sin[i] = sc[2 * i];
     st->ref_cos[i] = sc[2 * i + 1];
     st->ref_angle[i] = th[i];
@@ -409,7 +402,7 @@ static void ball_beam_ctrl_ref_store(ball_beam_ctrl_state_t *st, const ball_beam
 
 /* u and w' at (t, x, w) from the reference's sines and cosines sc at t. */
 static void ball_beam_ctrl_law_sc(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t,
-    const ball_beam_ctrl_real_t sc[4], const ball_beam_ctrl_real_t x[8],
+    const ball_beam_ctrl_real_t sc[2], const ball_beam_ctrl_real_t x[8],
     const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3], ball_beam_ctrl_real_t wdot[3])
 {
   if (cfg->law >= BALL_BEAM_LAW46FF && cfg->law <= BALL_BEAM_LAW46FF_MID) {
@@ -428,13 +421,13 @@ void ball_beam_ctrl_law(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_
     const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3])
 {
   if (cfg->law >= BALL_BEAM_LAW46FF && cfg->law <= BALL_BEAM_LAW46FF_MID) {
-    ball_beam_ctrl_real_t sc[4], wdot[BALL_BEAM_CTRL_NY];
+    ball_beam_ctrl_real_t sc[2], wdot[BALL_BEAM_CTRL_NY];
     ball_beam_ctrl_ref_trig(cfg, t, sc);
     ball_beam_ctrl_law46ff_sc(cfg, t, sc, x, w, u, wdot); /* w' unused */
     return;
   }
   if (cfg->law == BALL_BEAM_LAW46) {
-    ball_beam_ctrl_real_t sc[4], wdot[3];
+    ball_beam_ctrl_real_t sc[2], wdot[3];
     ball_beam_ctrl_ref_trig(cfg, t, sc);
     ball_beam_ctrl_step46_sc(cfg, t, sc, x, w, u, wdot); /* w' unused */
   } else {
@@ -445,7 +438,7 @@ void ball_beam_ctrl_law(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_
 void ball_beam_ctrl_integrand(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t,
     const ball_beam_ctrl_real_t x[8], ball_beam_ctrl_real_t wdot[3])
 {
-  ball_beam_ctrl_real_t sc[4];
+  ball_beam_ctrl_real_t sc[2];
   ball_beam_ctrl_ref_trig(cfg, t, sc);
   ball_beam_ctrl_integrand_sc(cfg, t, sc, x, wdot);
 }
@@ -454,7 +447,7 @@ void ball_beam_ctrl_eval(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_stat
     const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3],
     ball_beam_ctrl_real_t wdot[3])
 {
-  ball_beam_ctrl_real_t th[2], sc[4];
+  ball_beam_ctrl_real_t th[1], sc[2];
   const int age = ball_beam_ctrl_ref_next(cfg, st, t, th, sc);
   ball_beam_ctrl_ref_store(st, th, sc, age);
   ball_beam_ctrl_law_sc(cfg, t, sc, x, w, u, wdot);
@@ -465,7 +458,7 @@ void ball_beam_ctrl_eval(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_stat
 int ball_beam_ctrl_step(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state_t *st, ball_beam_ctrl_real_t t,
     const ball_beam_ctrl_real_t x[8], ball_beam_ctrl_real_t u[3])
 {
-  ball_beam_ctrl_real_t th[2], sc[4], un[3], wdot[3], wn[3];
+  ball_beam_ctrl_real_t th[1], sc[2], un[3], wdot[3], wn[3];
   const int period = cfg->Ts > BALL_BEAM_CTRL_R(0.0);
   const ball_beam_ctrl_real_t back = period ? BALL_BEAM_CTRL_R(0.5) * cfg->Ts : BALL_BEAM_CTRL_R(0.0);
   int i, age = 0, status = BALL_BEAM_CTRL_OK;

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `make codegen`.
  * Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
  * Input generated/ball_beam/model.json sha256 0e3cf1d67a399a439158b1ff2224d90819e2dca908d2cdd18bf3256d11b0d068
- * Input generated/ball_beam/design.json sha256 2558ce579a342206e62c0c71e7264a2fa708722966f01f8b75c11d225afefdf7
+ * Input generated/ball_beam/design.json sha256 7a7f5a3fe6059125dbc009acd44e0238660a60c27d57c6c7c19e6ed9fb4f85c6
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef BALL_BEAM_CTRL_H
@@ -33,9 +33,10 @@ extern "C" {
 
 /* Law 46+FF (beyond seed 001, issue 15): u = u_ff(t) - K_F (x - x_d(t)) - K_I w with x_d and u_ff the
  * periodic stable inversion of the reference (design.json feedforward): Fourier series of
- * BALL_BEAM_CTRL_FF_NH harmonics of cfg->ff_omega, exact for the reference parameters of design.json. A sampled
- * design holds u_ff over [t_k, t_k + Ts) as its mean over the hold (BALL_BEAM_LAW46FF), its value at t_k
- * (BALL_BEAM_LAW46FF_TK) or at t_k + Ts/2 (BALL_BEAM_LAW46FF_MID); all three are the same for the continuous design. */
+ * BALL_BEAM_CTRL_FF_NH harmonics of the reference angle, exact for the reference parameters of design.json.
+ * A sampled design holds u_ff over [t_k, t_k + Ts) as its mean over the hold (BALL_BEAM_LAW46FF), its value
+ * at t_k (BALL_BEAM_LAW46FF_TK) or at t_k + Ts/2 (BALL_BEAM_LAW46FF_MID); the three are the same for the
+ * continuous design. */
 #define BALL_BEAM_LAW46FF 460
 #define BALL_BEAM_LAW46FF_TK 461
 #define BALL_BEAM_LAW46FF_MID 462
@@ -70,12 +71,11 @@ typedef struct {
   ball_beam_ctrl_real_t ref_amplitude; /* m: amplitude of the α_F reference */
   ball_beam_ctrl_real_t ref_frequency; /* Hz: frequency of the α_F reference */
   int law;                              /* BALL_BEAM_LAW44 or BALL_BEAM_LAW46 */
-  ball_beam_ctrl_real_t ff_omega;       /* rad/s: fundamental of x_d and u_ff (law 46+FF) */
-  ball_beam_ctrl_real_t ff_u[3][9];  /* u_ff = c0 + sum a_k cos(k ff_omega t) + b_k sin(...): [c0, a1, b1, ...] */
+  ball_beam_ctrl_real_t ff_u[3][9];  /* law 46+FF: u_ff = c0 + sum a_k cos(k th) + b_k sin(k th), th = the reference's angle: [c0, a1, b1, ...] */
 } ball_beam_ctrl_config_t;
 
 /* The controller's state: the servo integrators w = int (r - y) dt (eq. 39), the sines and cosines of the
- * reference's 2 angle(s) th_i(t) at the previous call, and the last accepted sample's command and time.
+ * reference's 1 angle(s) th_i(t) at the previous call, and the last accepted sample's command and time.
  * ball_beam_ctrl_step and ball_beam_ctrl_eval advance the sines and cosines from there by the angle-addition
  * formula (the increment's sine and cosine by short polynomials, exact to rounding for |increment| <= 1/16 rad)
  * instead of calling sin and cos, and recompute them by direct calls on the first call, every
@@ -84,9 +84,9 @@ typedef struct {
  * ball_beam_ctrl_step rejects changes none of it. */
 typedef struct {
   ball_beam_ctrl_real_t w[3];
-  ball_beam_ctrl_real_t ref_angle[2];
-  ball_beam_ctrl_real_t ref_sin[2];
-  ball_beam_ctrl_real_t ref_cos[2];
+  ball_beam_ctrl_real_t ref_angle[1];
+  ball_beam_ctrl_real_t ref_sin[1];
+  ball_beam_ctrl_real_t ref_cos[1];
   ball_beam_ctrl_real_t u[3];        /* the last accepted command (u_g before the first) */
   ball_beam_ctrl_real_t t_last;         /* the last accepted sample's t (unused before the first) */
   int ref_age;                          /* calls since the last direct evaluation */
@@ -139,7 +139,7 @@ void ball_beam_ctrl_reference(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl
  */
 void ball_beam_ctrl_outputs(const ball_beam_ctrl_real_t x[8], ball_beam_ctrl_real_t y[3]);
 
-/* x_d(t) and u_ff(t) of law 46+FF (pure; direct sine and cosine of cfg->ff_omega t). */
+/* x_d(t) and u_ff(t) of law 46+FF (pure; direct sines and cosines). */
 void ball_beam_ctrl_feedforward(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, ball_beam_ctrl_real_t xd[8], ball_beam_ctrl_real_t uff[3]);
 /* sizeof the config and state structs (for bindings that hold them as opaque buffers). */
 size_t ball_beam_ctrl_config_size(void);

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `make codegen`.
  * Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
  * Input generated/pivoted_ball_beam/model.json sha256 5fe87fa867232282c833ffce156a86e37fdbbc47a088f563a49a082bbdab7968
- * Input generated/pivoted_ball_beam/design.json sha256 c2acde21299dc67c7bcc3a4f37fe27ca85f0e66548ff8371b7130c2ab0d91ec8
+ * Input generated/pivoted_ball_beam/design.json sha256 dc3bc2308d1cfc6561727836660fa79f1f021088c30cbfb23a50a706305955f0
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #include "pivoted_ball_beam_ctrl.h"
@@ -104,8 +104,6 @@ static const pivoted_ball_beam_ctrl_real_t pivoted_ball_beam_ctrl_ff_u[3][3][1][
   }
 };
 
-static const pivoted_ball_beam_ctrl_real_t pivoted_ball_beam_ctrl_ff_omega = PIVOTED_BALL_BEAM_CTRL_R(0.62831853071800003);
-
 int pivoted_ball_beam_ctrl_config_init(pivoted_ball_beam_ctrl_config_t *cfg, int variant, int law)
 {
   int i, j;
@@ -131,7 +129,6 @@ int pivoted_ball_beam_ctrl_config_init(pivoted_ball_beam_ctrl_config_t *cfg, int
         cfg->ff_u[i][j] = pivoted_ball_beam_ctrl_ff_u[variant][h][i][j];
       }
     }
-    cfg->ff_omega = pivoted_ball_beam_ctrl_ff_omega;
   }
   cfg->law = law;
   return 0;
@@ -143,7 +140,7 @@ void pivoted_ball_beam_ctrl_init(const pivoted_ball_beam_ctrl_config_t *cfg, piv
   for (i = 0; i < 1; ++i) {
     st->w[i] = PIVOTED_BALL_BEAM_CTRL_R(0.0);
   }
-  for (i = 0; i < 2; ++i) {
+  for (i = 0; i < 1; ++i) {
     st->ref_angle[i] = PIVOTED_BALL_BEAM_CTRL_R(0.0);
     st->ref_sin[i] = PIVOTED_BALL_BEAM_CTRL_R(0.0);
     st->ref_cos[i] = PIVOTED_BALL_BEAM_CTRL_R(1.0);
@@ -194,50 +191,46 @@ void pivoted_ball_beam_ctrl_outputs(const pivoted_ball_beam_ctrl_real_t x[4], pi
 /*
  * The arguments th_i(t) of the reference's sines and cosines.
  */
-static void pivoted_ball_beam_ctrl_ref_angles(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, pivoted_ball_beam_ctrl_real_t th[2])
+static void pivoted_ball_beam_ctrl_ref_angles(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, pivoted_ball_beam_ctrl_real_t th[1])
 {
-  th[0] = cfg->ff_omega*t;
-  th[1] = PIVOTED_BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->r_frequency*t;
+  th[0] = PIVOTED_BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->r_frequency*t;
 }
 
 /*
  * sc = [sin th_0, cos th_0, ...] of the reference's angles at t, by direct calls.
  */
-static void pivoted_ball_beam_ctrl_ref_trig(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, pivoted_ball_beam_ctrl_real_t sc[4])
+static void pivoted_ball_beam_ctrl_ref_trig(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, pivoted_ball_beam_ctrl_real_t sc[2])
 {
-  const pivoted_ball_beam_ctrl_real_t t0 = cfg->ff_omega*t;
-  const pivoted_ball_beam_ctrl_real_t t1 = PIVOTED_BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->r_frequency*t;
+  const pivoted_ball_beam_ctrl_real_t t0 = PIVOTED_BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->r_frequency*t;
   sc[0] = PIVOTED_BALL_BEAM_CTRL_SIN(t0);
   sc[1] = PIVOTED_BALL_BEAM_CTRL_COS(t0);
-  sc[2] = PIVOTED_BALL_BEAM_CTRL_SIN(t1);
-  sc[3] = PIVOTED_BALL_BEAM_CTRL_COS(t1);
 }
 
 /*
  * u = u_g - K_F (x - x_d(t)) - K_I w (seed 001 eq. 46 with K_I) and the integrand w' = r(t) - y(x) of
  * eq. 39, sharing x_d(t); printed over the runtime gains; sc: the reference's sines and cosines at t.
  */
-static void pivoted_ball_beam_ctrl_step46_sc(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, const pivoted_ball_beam_ctrl_real_t sc[4], const pivoted_ball_beam_ctrl_real_t x[4], const pivoted_ball_beam_ctrl_real_t w[1], pivoted_ball_beam_ctrl_real_t u[1], pivoted_ball_beam_ctrl_real_t wdot[1])
+static void pivoted_ball_beam_ctrl_step46_sc(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, const pivoted_ball_beam_ctrl_real_t sc[2], const pivoted_ball_beam_ctrl_real_t x[4], const pivoted_ball_beam_ctrl_real_t w[1], pivoted_ball_beam_ctrl_real_t u[1], pivoted_ball_beam_ctrl_real_t wdot[1])
 {
-  const pivoted_ball_beam_ctrl_real_t t0 = x[0] - cfg->r_amplitude*sc[2];
+  const pivoted_ball_beam_ctrl_real_t t0 = x[0] - cfg->r_amplitude*sc[0];
   (void)t;
-  u[0] = cfg->u_g[0] - ((cfg->K_F[0][0]*t0 + cfg->K_F[0][1]*x[1] + cfg->K_F[0][2]*(-PIVOTED_BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->r_amplitude*cfg->r_frequency*sc[3] + x[2])) + (cfg->K_F[0][3]*x[3] + cfg->K_I[0][0]*w[0]));
+  u[0] = cfg->u_g[0] - ((cfg->K_F[0][0]*t0 + cfg->K_F[0][1]*x[1] + cfg->K_F[0][2]*(-PIVOTED_BALL_BEAM_CTRL_R(6.2831853071795862)*cfg->r_amplitude*cfg->r_frequency*sc[1] + x[2])) + (cfg->K_F[0][3]*x[3] + cfg->K_I[0][0]*w[0]));
   wdot[0] = -t0;
 }
 
 /*
  * The integrand w' = r(t) - y(x) of eq. 39.
  */
-static void pivoted_ball_beam_ctrl_integrand_sc(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, const pivoted_ball_beam_ctrl_real_t sc[4], const pivoted_ball_beam_ctrl_real_t x[4], pivoted_ball_beam_ctrl_real_t wdot[1])
+static void pivoted_ball_beam_ctrl_integrand_sc(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, const pivoted_ball_beam_ctrl_real_t sc[2], const pivoted_ball_beam_ctrl_real_t x[4], pivoted_ball_beam_ctrl_real_t wdot[1])
 {
   (void)t;
-  wdot[0] = -x[0] + cfg->r_amplitude*sc[2];
+  wdot[0] = -x[0] + cfg->r_amplitude*sc[0];
 }
 
 /*
  * x_d and u_ff of law 46+FF from the reference angles' sines and cosines sc.
  */
-static void pivoted_ball_beam_ctrl_ff_sc(const pivoted_ball_beam_ctrl_config_t *cfg, const pivoted_ball_beam_ctrl_real_t sc[4], pivoted_ball_beam_ctrl_real_t xd[4], pivoted_ball_beam_ctrl_real_t uff[1])
+static void pivoted_ball_beam_ctrl_ff_sc(const pivoted_ball_beam_ctrl_config_t *cfg, const pivoted_ball_beam_ctrl_real_t sc[2], pivoted_ball_beam_ctrl_real_t xd[4], pivoted_ball_beam_ctrl_real_t uff[1])
 {
   const pivoted_ball_beam_ctrl_real_t t0 = sc[1]*sc[1];
   const pivoted_ball_beam_ctrl_real_t t1 = PIVOTED_BALL_BEAM_CTRL_R(2.0)*sc[0];
@@ -257,7 +250,7 @@ static void pivoted_ball_beam_ctrl_ff_sc(const pivoted_ball_beam_ctrl_config_t *
  * x_d, u_ff: the periodic stable inversion (design.json feedforward); sc: the reference's sines and
  * cosines at t.
  */
-static void pivoted_ball_beam_ctrl_law46ff_sc(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, const pivoted_ball_beam_ctrl_real_t sc[4], const pivoted_ball_beam_ctrl_real_t x[4], const pivoted_ball_beam_ctrl_real_t w[1], pivoted_ball_beam_ctrl_real_t u[1], pivoted_ball_beam_ctrl_real_t wdot[1])
+static void pivoted_ball_beam_ctrl_law46ff_sc(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, const pivoted_ball_beam_ctrl_real_t sc[2], const pivoted_ball_beam_ctrl_real_t x[4], const pivoted_ball_beam_ctrl_real_t w[1], pivoted_ball_beam_ctrl_real_t u[1], pivoted_ball_beam_ctrl_real_t wdot[1])
 {
   const pivoted_ball_beam_ctrl_real_t t0 = sc[0]*sc[0];
   const pivoted_ball_beam_ctrl_real_t t1 = sc[1]*sc[1];
@@ -266,12 +259,12 @@ static void pivoted_ball_beam_ctrl_law46ff_sc(const pivoted_ball_beam_ctrl_confi
   const pivoted_ball_beam_ctrl_real_t t4 = PIVOTED_BALL_BEAM_CTRL_R(2.0)*sc[0]*t1 + sc[0]*t2;
   (void)t;
   u[0] = ((cfg->ff_u[0][1]*sc[1] + cfg->ff_u[0][2]*sc[0] + PIVOTED_BALL_BEAM_CTRL_R(2.0)*cfg->ff_u[0][4]*sc[1]*sc[0]) + (cfg->ff_u[0][5]*t3 + cfg->ff_u[0][6]*t4)) - ((cfg->K_F[0][0]*(-pivoted_ball_beam_ctrl_ff_x[0][2]*sc[0] + x[0]) + cfg->K_F[0][1]*(-pivoted_ball_beam_ctrl_ff_x[1][2]*sc[0] - pivoted_ball_beam_ctrl_ff_x[1][6]*t4 + x[1]) + cfg->K_F[0][2]*(-pivoted_ball_beam_ctrl_ff_x[2][1]*sc[1] + x[2])) + (cfg->K_F[0][3]*(-pivoted_ball_beam_ctrl_ff_x[3][1]*sc[1] - pivoted_ball_beam_ctrl_ff_x[3][5]*t3 + x[3]) + cfg->K_I[0][0]*w[0]));
-  wdot[0] = -x[0] + cfg->r_amplitude*sc[2];
+  wdot[0] = -x[0] + cfg->r_amplitude*sc[0];
 }
 
 void pivoted_ball_beam_ctrl_feedforward(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, pivoted_ball_beam_ctrl_real_t xd[4], pivoted_ball_beam_ctrl_real_t uff[1])
 {
-  pivoted_ball_beam_ctrl_real_t sc[4];
+  pivoted_ball_beam_ctrl_real_t sc[2];
   pivoted_ball_beam_ctrl_ref_trig(cfg, t, sc);
   pivoted_ball_beam_ctrl_ff_sc(cfg, sc, xd, uff);
 }
@@ -298,11 +291,11 @@ static void pivoted_ball_beam_ctrl_law44(const pivoted_ball_beam_ctrl_config_t *
  * sin d by their Taylor polynomials: to d^4 and d^5 for |d| <= 1/256 (truncation below 5e-18, the common case of
  * a sample period short against the reference's), to d^8 and d^9 up to |d| <= 1/16 (below 3e-19). */
 static int pivoted_ball_beam_ctrl_ref_next(const pivoted_ball_beam_ctrl_config_t *cfg, const pivoted_ball_beam_ctrl_state_t *st,
-    pivoted_ball_beam_ctrl_real_t t, pivoted_ball_beam_ctrl_real_t th[2], pivoted_ball_beam_ctrl_real_t sc[4])
+    pivoted_ball_beam_ctrl_real_t t, pivoted_ball_beam_ctrl_real_t th[1], pivoted_ball_beam_ctrl_real_t sc[2])
 {
   int i, incremental = st->ref_age < PIVOTED_BALL_BEAM_CTRL_REF_RESYNC;
   pivoted_ball_beam_ctrl_ref_angles(cfg, t, th);
-  for (i = 0; i < 2; ++i) {
+  for (i = 0; i < 1; ++i) {
     if (!(PIVOTED_BALL_BEAM_CTRL_FABS(th[i] - st->ref_angle[i]) <= PIVOTED_BALL_BEAM_CTRL_R(0.0625))) {
       incremental = 0;
     }
@@ -311,7 +304,7 @@ static int pivoted_ball_beam_ctrl_ref_next(const pivoted_ball_beam_ctrl_config_t
     pivoted_ball_beam_ctrl_ref_trig(cfg, t, sc);
     return 0;
   }
-  for (i = 0; i < 2; ++i) {
+  for (i = 0; i < 1; ++i) {
     const pivoted_ball_beam_ctrl_real_t d = th[i] - st->ref_angle[i], d2 = d * d;
     pivoted_ball_beam_ctrl_real_t cd, sd;
     if (PIVOTED_BALL_BEAM_CTRL_FABS(d) <= PIVOTED_BALL_BEAM_CTRL_R(0.00390625)) {
@@ -330,11 +323,11 @@ static int pivoted_ball_beam_ctrl_ref_next(const pivoted_ball_beam_ctrl_config_t
 }
 
 /* Keep what pivoted_ball_beam_ctrl_ref_next computed as the previous call's values. */
-static void pivoted_ball_beam_ctrl_ref_store(pivoted_ball_beam_ctrl_state_t *st, const pivoted_ball_beam_ctrl_real_t th[2],
-    const pivoted_ball_beam_ctrl_real_t sc[4], int age)
+static void pivoted_ball_beam_ctrl_ref_store(pivoted_ball_beam_ctrl_state_t *st, const pivoted_ball_beam_ctrl_real_t th[1],
+    const pivoted_ball_beam_ctrl_real_t sc[2], int age)
 {
   int i;
-  for (i = 0; i < 2; ++i) {
+  for (i = 0; i < 1; ++i) {
     st->ref_sin[i] = sc[2 * i];
     st->ref_cos[i] = sc[2 * i + 1];
     st->ref_angle[i] = th[i];
@@ -344,7 +337,7 @@ static void pivoted_ball_beam_ctrl_ref_store(pivoted_ball_beam_ctrl_state_t *st,
 
 /* u and w' at (t, x, w) from the reference's sines and cosines sc at t. */
 static void pivoted_ball_beam_ctrl_law_sc(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t,
-    const pivoted_ball_beam_ctrl_real_t sc[4], const pivoted_ball_beam_ctrl_real_t x[4],
+    const pivoted_ball_beam_ctrl_real_t sc[2], const pivoted_ball_beam_ctrl_real_t x[4],
     const pivoted_ball_beam_ctrl_real_t w[1], pivoted_ball_beam_ctrl_real_t u[1], pivoted_ball_beam_ctrl_real_t wdot[1])
 {
   if (cfg->law >= PIVOTED_BALL_BEAM_LAW46FF && cfg->law <= PIVOTED_BALL_BEAM_LAW46FF_MID) {
@@ -363,13 +356,13 @@ void pivoted_ball_beam_ctrl_law(const pivoted_ball_beam_ctrl_config_t *cfg, pivo
     const pivoted_ball_beam_ctrl_real_t x[4], const pivoted_ball_beam_ctrl_real_t w[1], pivoted_ball_beam_ctrl_real_t u[1])
 {
   if (cfg->law >= PIVOTED_BALL_BEAM_LAW46FF && cfg->law <= PIVOTED_BALL_BEAM_LAW46FF_MID) {
-    pivoted_ball_beam_ctrl_real_t sc[4], wdot[PIVOTED_BALL_BEAM_CTRL_NY];
+    pivoted_ball_beam_ctrl_real_t sc[2], wdot[PIVOTED_BALL_BEAM_CTRL_NY];
     pivoted_ball_beam_ctrl_ref_trig(cfg, t, sc);
     pivoted_ball_beam_ctrl_law46ff_sc(cfg, t, sc, x, w, u, wdot); /* w' unused */
     return;
   }
   if (cfg->law == PIVOTED_BALL_BEAM_LAW46) {
-    pivoted_ball_beam_ctrl_real_t sc[4], wdot[1];
+    pivoted_ball_beam_ctrl_real_t sc[2], wdot[1];
     pivoted_ball_beam_ctrl_ref_trig(cfg, t, sc);
     pivoted_ball_beam_ctrl_step46_sc(cfg, t, sc, x, w, u, wdot); /* w' unused */
   } else {
@@ -380,7 +373,7 @@ void pivoted_ball_beam_ctrl_law(const pivoted_ball_beam_ctrl_config_t *cfg, pivo
 void pivoted_ball_beam_ctrl_integrand(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t,
     const pivoted_ball_beam_ctrl_real_t x[4], pivoted_ball_beam_ctrl_real_t wdot[1])
 {
-  pivoted_ball_beam_ctrl_real_t sc[4];
+  pivoted_ball_beam_ctrl_real_t sc[2];
   pivoted_ball_beam_ctrl_ref_trig(cfg, t, sc);
   pivoted_ball_beam_ctrl_integrand_sc(cfg, t, sc, x, wdot);
 }
@@ -389,7 +382,7 @@ void pivoted_ball_beam_ctrl_eval(const pivoted_ball_beam_ctrl_config_t *cfg, piv
     const pivoted_ball_beam_ctrl_real_t x[4], const pivoted_ball_beam_ctrl_real_t w[1], pivoted_ball_beam_ctrl_real_t u[1],
     pivoted_ball_beam_ctrl_real_t wdot[1])
 {
-  pivoted_ball_beam_ctrl_real_t th[2], sc[4];
+  pivoted_ball_beam_ctrl_real_t th[1], sc[2];
   const int age = pivoted_ball_beam_ctrl_ref_next(cfg, st, t, th, sc);
   pivoted_ball_beam_ctrl_ref_store(st, th, sc, age);
   pivoted_ball_beam_ctrl_law_sc(cfg, t, sc, x, w, u, wdot);
@@ -400,7 +393,7 @@ void pivoted_ball_beam_ctrl_eval(const pivoted_ball_beam_ctrl_config_t *cfg, piv
 int pivoted_ball_beam_ctrl_step(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_state_t *st, pivoted_ball_beam_ctrl_real_t t,
     const pivoted_ball_beam_ctrl_real_t x[4], pivoted_ball_beam_ctrl_real_t u[1])
 {
-  pivoted_ball_beam_ctrl_real_t th[2], sc[4], un[1], wdot[1], wn[1];
+  pivoted_ball_beam_ctrl_real_t th[1], sc[2], un[1], wdot[1], wn[1];
   const int period = cfg->Ts > PIVOTED_BALL_BEAM_CTRL_R(0.0);
   const pivoted_ball_beam_ctrl_real_t back = period ? PIVOTED_BALL_BEAM_CTRL_R(0.5) * cfg->Ts : PIVOTED_BALL_BEAM_CTRL_R(0.0);
   int i, age = 0, status = PIVOTED_BALL_BEAM_CTRL_OK;

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `make codegen`.
  * Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
  * Input generated/pivoted_ball_beam/model.json sha256 5fe87fa867232282c833ffce156a86e37fdbbc47a088f563a49a082bbdab7968
- * Input generated/pivoted_ball_beam/design.json sha256 c2acde21299dc67c7bcc3a4f37fe27ca85f0e66548ff8371b7130c2ab0d91ec8
+ * Input generated/pivoted_ball_beam/design.json sha256 dc3bc2308d1cfc6561727836660fa79f1f021088c30cbfb23a50a706305955f0
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef PIVOTED_BALL_BEAM_CTRL_H
@@ -33,9 +33,10 @@ extern "C" {
 
 /* Law 46+FF (beyond seed 001, issue 15): u = u_ff(t) - K_F (x - x_d(t)) - K_I w with x_d and u_ff the
  * periodic stable inversion of the reference (design.json feedforward): Fourier series of
- * PIVOTED_BALL_BEAM_CTRL_FF_NH harmonics of cfg->ff_omega, exact for the reference parameters of design.json. A sampled
- * design holds u_ff over [t_k, t_k + Ts) as its mean over the hold (PIVOTED_BALL_BEAM_LAW46FF), its value at t_k
- * (PIVOTED_BALL_BEAM_LAW46FF_TK) or at t_k + Ts/2 (PIVOTED_BALL_BEAM_LAW46FF_MID); all three are the same for the continuous design. */
+ * PIVOTED_BALL_BEAM_CTRL_FF_NH harmonics of the reference angle, exact for the reference parameters of design.json.
+ * A sampled design holds u_ff over [t_k, t_k + Ts) as its mean over the hold (PIVOTED_BALL_BEAM_LAW46FF), its value
+ * at t_k (PIVOTED_BALL_BEAM_LAW46FF_TK) or at t_k + Ts/2 (PIVOTED_BALL_BEAM_LAW46FF_MID); the three are the same for the
+ * continuous design. */
 #define PIVOTED_BALL_BEAM_LAW46FF 460
 #define PIVOTED_BALL_BEAM_LAW46FF_TK 461
 #define PIVOTED_BALL_BEAM_LAW46FF_MID 462
@@ -70,12 +71,11 @@ typedef struct {
   pivoted_ball_beam_ctrl_real_t r_amplitude; /* m: amplitude of the reference r(t) */
   pivoted_ball_beam_ctrl_real_t r_frequency; /* Hz: frequency of the reference r(t) */
   int law;                              /* PIVOTED_BALL_BEAM_LAW44 or PIVOTED_BALL_BEAM_LAW46 */
-  pivoted_ball_beam_ctrl_real_t ff_omega;       /* rad/s: fundamental of x_d and u_ff (law 46+FF) */
-  pivoted_ball_beam_ctrl_real_t ff_u[1][7];  /* u_ff = c0 + sum a_k cos(k ff_omega t) + b_k sin(...): [c0, a1, b1, ...] */
+  pivoted_ball_beam_ctrl_real_t ff_u[1][7];  /* law 46+FF: u_ff = c0 + sum a_k cos(k th) + b_k sin(k th), th = the reference's angle: [c0, a1, b1, ...] */
 } pivoted_ball_beam_ctrl_config_t;
 
 /* The controller's state: the servo integrators w = int (r - y) dt (eq. 39), the sines and cosines of the
- * reference's 2 angle(s) th_i(t) at the previous call, and the last accepted sample's command and time.
+ * reference's 1 angle(s) th_i(t) at the previous call, and the last accepted sample's command and time.
  * pivoted_ball_beam_ctrl_step and pivoted_ball_beam_ctrl_eval advance the sines and cosines from there by the angle-addition
  * formula (the increment's sine and cosine by short polynomials, exact to rounding for |increment| <= 1/16 rad)
  * instead of calling sin and cos, and recompute them by direct calls on the first call, every
@@ -84,9 +84,9 @@ typedef struct {
  * pivoted_ball_beam_ctrl_step rejects changes none of it. */
 typedef struct {
   pivoted_ball_beam_ctrl_real_t w[1];
-  pivoted_ball_beam_ctrl_real_t ref_angle[2];
-  pivoted_ball_beam_ctrl_real_t ref_sin[2];
-  pivoted_ball_beam_ctrl_real_t ref_cos[2];
+  pivoted_ball_beam_ctrl_real_t ref_angle[1];
+  pivoted_ball_beam_ctrl_real_t ref_sin[1];
+  pivoted_ball_beam_ctrl_real_t ref_cos[1];
   pivoted_ball_beam_ctrl_real_t u[1];        /* the last accepted command (u_g before the first) */
   pivoted_ball_beam_ctrl_real_t t_last;         /* the last accepted sample's t (unused before the first) */
   int ref_age;                          /* calls since the last direct evaluation */
@@ -139,7 +139,7 @@ void pivoted_ball_beam_ctrl_reference(const pivoted_ball_beam_ctrl_config_t *cfg
  */
 void pivoted_ball_beam_ctrl_outputs(const pivoted_ball_beam_ctrl_real_t x[4], pivoted_ball_beam_ctrl_real_t y[1]);
 
-/* x_d(t) and u_ff(t) of law 46+FF (pure; direct sine and cosine of cfg->ff_omega t). */
+/* x_d(t) and u_ff(t) of law 46+FF (pure; direct sines and cosines). */
 void pivoted_ball_beam_ctrl_feedforward(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t, pivoted_ball_beam_ctrl_real_t xd[4], pivoted_ball_beam_ctrl_real_t uff[1]);
 /* sizeof the config and state structs (for bindings that hold them as opaque buffers). */
 size_t pivoted_ball_beam_ctrl_config_size(void);
