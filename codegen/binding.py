@@ -76,11 +76,12 @@ class Library:
         self._ref_names = self._reference_fields()
         cfg_fields: list[tuple[str, Any]] = [("K_F", real * nxx * nu), ("K_I", real * ny * nu), ("u_g", real * nu),
                                              ("Ts", real)]
-        cfg_fields += [(n, real) for n in self._ref_names] + [("law", ct.c_int)]
-        #: law 46+FF (codegen.kinds.feedforward): its coefficients follow the law in the config.
+        cfg_fields += [(n, real) for n in self._ref_names]
+        #: law 46+FF (codegen.kinds.feedforward): its coefficients come before the law in the config.
         self.feedforward_harmonics = self._feedforward_harmonics(cfg_fields)
         if self.feedforward_harmonics:
             cfg_fields += self._feedforward_fields(self.feedforward_harmonics)
+        cfg_fields += [("law", ct.c_int)]
         self._Config = type("CtrlConfig", (ct.Structure,), {"_fields_": cfg_fields})
         nk = max(len(self._reference_angles()), 1)
         self._State = type("CtrlState", (ct.Structure,), {"_fields_": [
@@ -100,7 +101,7 @@ class Library:
         size = self._fn("ctrl_config_size")
         size.restype = ct.c_size_t
         for n in range(1, 65):
-            fields = base + self._feedforward_fields(n)
+            fields = base + self._feedforward_fields(n) + [("law", ct.c_int)]
             if ct.sizeof(type("C", (ct.Structure,), {"_fields_": fields})) == int(size()):
                 return n
         raise ValueError(f"{self.path}: no law 46+FF config layout has the library's {int(size())} bytes; regenerate "

@@ -84,7 +84,8 @@ def sim_out(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 def test_metrics_file_has_every_run_with_the_agreed_keys(sim_out: dict[str, Any]) -> None:
     design = load_design(sim_out["src"].design_path, n_x=8, n_u=3, n_y=3)
     runs = sim_out["doc"]["runs"]
-    want = {f"law{law}_{g.label}" for law in (44, 46) for g in design.variants}
+    want = {f"law{law}_{g.label}" for law in (44, 46, "46ff") for g in design.variants}
+    want |= {f"law46ff_{hold}_{g.label}" for hold in ("tk", "mid") for g in design.discrete}  # the other holds
     assert set(runs) == want
     assert {"law44_continuous", "law46_continuous", "law44_Ts0.02"} <= want
     for name, m in runs.items():

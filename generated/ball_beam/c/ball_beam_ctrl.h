@@ -70,8 +70,8 @@ typedef struct {
   ball_beam_ctrl_real_t Ts;             /* sample time of ball_beam_ctrl_step, s (0 for the continuous design) */
   ball_beam_ctrl_real_t ref_amplitude; /* m: amplitude of the α_F reference */
   ball_beam_ctrl_real_t ref_frequency; /* Hz: frequency of the α_F reference */
-  int law;                              /* BALL_BEAM_LAW44 or BALL_BEAM_LAW46 */
   ball_beam_ctrl_real_t ff_u[3][9];  /* law 46+FF: u_ff = c0 + sum a_k cos(k th) + b_k sin(k th), th = the reference's angle: [c0, a1, b1, ...] */
+  int law;                              /* BALL_BEAM_LAW44 or BALL_BEAM_LAW46 */
 } ball_beam_ctrl_config_t;
 
 /* The controller's state: the servo integrators w = int (r - y) dt (eq. 39), the sines and cosines of the

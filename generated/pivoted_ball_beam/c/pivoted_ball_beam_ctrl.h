@@ -70,8 +70,8 @@ typedef struct {
   pivoted_ball_beam_ctrl_real_t Ts;             /* sample time of pivoted_ball_beam_ctrl_step, s (0 for the continuous design) */
   pivoted_ball_beam_ctrl_real_t r_amplitude; /* m: amplitude of the reference r(t) */
   pivoted_ball_beam_ctrl_real_t r_frequency; /* Hz: frequency of the reference r(t) */
-  int law;                              /* PIVOTED_BALL_BEAM_LAW44 or PIVOTED_BALL_BEAM_LAW46 */
   pivoted_ball_beam_ctrl_real_t ff_u[1][7];  /* law 46+FF: u_ff = c0 + sum a_k cos(k th) + b_k sin(k th), th = the reference's angle: [c0, a1, b1, ...] */
+  int law;                              /* PIVOTED_BALL_BEAM_LAW44 or PIVOTED_BALL_BEAM_LAW46 */
 } pivoted_ball_beam_ctrl_config_t;
 
 /* The controller's state: the servo integrators w = int (r - y) dt (eq. 39), the sines and cosines of the
