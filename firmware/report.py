@@ -111,11 +111,12 @@ def check(doc: dict[str, Any]) -> list[str]:
     for model, m in sorted(doc["models"].items()):
         if "failed" in m:
             bad.append(f"{model}: failed: {m['failed']}")
-        loops = ([m["closed_loop"]] if m.get("closed_loop") else []) + list(m.get("closed_loop_laws", {}).values())
-        for cl in loops:
+        loops = [("", m["closed_loop"])] if m.get("closed_loop") else []
+        loops += [(f" (law {law})", cl) for law, cl in sorted(m.get("closed_loop_laws", {}).items())]
+        for which, cl in loops:
             for k, f in sorted(cl["figures"].items()):
                 if not agrees(f["target"], f["host_ctrl_f32"], rtol=cl["rtol"], atol=cl["noise_floor"]):
-                    bad.append(f"{model} closed loop (law {cl['law']}): {k} = {f['target']} on the target against "
+                    bad.append(f"{model} closed loop{which}: {k} = {f['target']} on the target against "
                                f"{f['host_ctrl_f32']} on the host (rtol {cl['rtol']:g}, noise floor "
                                f"{cl['noise_floor']:.2g})")
     return bad
