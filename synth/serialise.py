@@ -185,7 +185,7 @@ def _feedforward(d: Design, ff: inversion.Inversion, s: Synthesis, w: Writer) ->
         "method": "periodic stable inversion by trigonometric collocation (harmonic balance), CasADi Newton "
                   "rootfinder from the linear solution (synth/inversion.py)",
         "equations": "x_d'' = f(x_d, x_d', u_ff) (the reduced ODE, seed 001 eq. 30) and y(x_d) = y(x_d of law 46) "
-                     "at 2N+1 equally spaced times of one period",
+                     "at 2N+1 equally spaced instants of one period",
         "law": "u = u_ff(t) - K_F (x - x_d(t)) - K_I w,  dw/dt = r - y  (law 46+FF; u_ff includes u_g)",
         "layout": "[c0, a1, b1, ..., aN, bN]: s(t) = c0 + sum_k a_k cos(k omega t) + b_k sin(k omega t)",
         # ω unrounded: the controller's angle is the reference's own, so its phase must match over long runs.
