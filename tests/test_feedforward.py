@@ -216,6 +216,50 @@ def test_bad_feedforward_is_refused_in_one_line(case: str, tmp_path: Path) -> No
     assert not list((gen / "ffpend").glob("*.tmp*"))
 
 
+SPRING = '''
+import sympy as sp
+
+from derive.model import MechanicalModel, OperatingPoint, coordinates, parameter
+from derive.spec import Controller, Reference
+
+
+def model() -> MechanicalModel:
+    m1 = parameter("m1", 1.0, "kg", "driven mass")
+    m2 = parameter("m2", 1.0, "kg", "free mass")
+    k = parameter("k", 4.0, "N/m", "spring between them")
+    (x1, x2), (v1, v2) = coordinates("x1 x2")
+    f, t = sp.Symbol("f", real=True), sp.Symbol("t", real=True)
+    return MechanicalModel(
+        name="ffspring", title="Two masses and a spring", source="test",
+        parameters=(m1, m2, k), q=(x1, x2), qd=(v1, v2),
+        kinetic=(m1.symbol * v1**2 + m2.symbol * v2**2) / 2, potential=k.symbol * (x1 - x2) ** 2 / 2,
+        inputs=(f,), B=sp.Matrix([[1], [0]]), outputs={"x1": x1},
+        operating_point=OperatingPoint(state={x1: 0, x2: 0, v1: 0, v2: 0}, inputs={f: 0}),
+        controller=Controller(kind="lq_servo", reference=Reference(time=t, r={x1: 0.01 * sp.sin(2 * t)}),
+                              options={"feedforward": 1}),
+    )
+'''
+
+
+def test_resonant_internal_dynamics_are_refused_by_synth(tmp_path: Path) -> None:
+    """x1 tracked at 2 rad/s leaves x2'' = (k/m2)(x1 - x2): eigenvalues ±2j at harmonic 1, no bounded x2."""
+    models, gen = tmp_path / "models", tmp_path / "generated"
+    models.mkdir()
+    (models / "ffspring.py").write_text(SPRING)
+    env = {**os.environ, "UNDERACT_MODEL_PATH": str(models)}
+
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True, text=True,
+                              check=False, timeout=300)
+
+    assert run("-m", "derive", "--out", str(gen), "ffspring").returncode == 0
+    s = run("-m", "synth", "--out", str(gen), "ffspring")
+    lines = s.stderr.strip().splitlines()
+    assert s.returncode == 2 and len(lines) == 1, s.stderr
+    assert re.search(r"^error: synth: .*eigenvalue on the imaginary axis at harmonic 1 of the reference", lines[0])
+    assert not (gen / "ffspring" / "design.json").exists()
+
+
 def test_feedforward_option_is_checked_by_derive(tmp_path: Path) -> None:
     models, gen = tmp_path / "models", tmp_path / "generated"
     models.mkdir()
