@@ -5,7 +5,8 @@ The controller kind is the model's (``Controller.kind``) or the default (:func:`
 linearisation (CasADi, cross-checked against SymPy) → the design state (excluded cyclic coordinates removed) →
 weights → equilibrium → for ``lq_servo`` (seed 001 §3.3–3.4): servo rank condition (eq. 41), controllability
 of the extended system (eq. 40), continuous LQ servo (eqs 42–43), the laws of eqs 44 and 46, discrete redesign
-and sampled continuous gains at each sample time; for ``lqr``: controllability, continuous and discrete state
+and sampled continuous gains at each sample time, and, when the model's controller asks for it (option
+``feedforward``), the periodic stable inversion of its reference for law 46+FF (:mod:`synth.inversion`); for ``lqr``: controllability, continuous and discrete state
 feedback (:mod:`synth.state_feedback`) → any printed linearisation the model declares, designed and closed around
 the exact plant. Each precondition refuses the design with a named exception (synth.errors).
 """

@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `make codegen`.
 # Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
 # Input generated/acrobot/model.json sha256 912ffe7f86ad7050381ed65a3791fdec61cc4eaf84ba8746575a01b8d7dba5fe
-# Input generated/acrobot/design.json sha256 45ec084285812009137d4f095e6cdb9485848e5c9dce48f6a148b4c23b9c8439
+# Input generated/acrobot/design.json sha256 dfe0ccc220e230ab702b3c9a07666ec1f1b6ea1838018c8d49457ae8aaed31cc
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 cmake_minimum_required(VERSION 3.10)
 project(acrobot C)
