@@ -6,9 +6,9 @@ linearisation (CasADi, cross-checked against SymPy) → the design state (exclud
 weights → equilibrium → for ``lq_servo`` (seed 001 §3.3–3.4): servo rank condition (eq. 41), controllability
 of the extended system (eq. 40), continuous LQ servo (eqs 42–43), the laws of eqs 44 and 46, discrete redesign
 and sampled continuous gains at each sample time, and, when the model's controller asks for it (option
-``feedforward``), the periodic stable inversion of its reference for law 46+FF (:mod:`synth.inversion`); for ``lqr``: controllability, continuous and discrete state
-feedback (:mod:`synth.state_feedback`) → any printed linearisation the model declares, designed and closed around
-the exact plant. Each precondition refuses the design with a named exception (synth.errors).
+``feedforward``), the periodic stable inversion of its reference for law 46+FF (:mod:`synth.inversion`); for
+``lqr``: controllability, continuous and discrete state feedback (:mod:`synth.state_feedback`) → any printed
+linearisation the model declares, designed and closed around the exact plant. Each precondition refuses the design with a named exception (synth.errors).
 """
 
 from __future__ import annotations
