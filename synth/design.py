@@ -8,7 +8,8 @@ of the extended system (eq. 40), continuous LQ servo (eqs 42–43), the laws of 
 and sampled continuous gains at each sample time, and, when the model's controller asks for it (option
 ``feedforward``), the periodic stable inversion of its reference for law 46+FF (:mod:`synth.inversion`); for
 ``lqr``: controllability, continuous and discrete state feedback (:mod:`synth.state_feedback`) → any printed
-linearisation the model declares, designed and closed around the exact plant. Each precondition refuses the design with a named exception (synth.errors).
+linearisation the model declares, designed and closed around the exact plant. Each precondition refuses the
+design with a named exception (synth.errors).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `make codegen`.
  * Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
  * Input generated/acrobot/model.json sha256 912ffe7f86ad7050381ed65a3791fdec61cc4eaf84ba8746575a01b8d7dba5fe
- * Input generated/acrobot/design.json sha256 a8b31c5fb55b6ceb78bc96ff4a5f66e1e13e5f6a7a961e3ed3530d52d8151cd8
+ * Input generated/acrobot/design.json sha256 c9a89dc7ac0d809c82bc3e742bb678cb8b6e1c940d44b40d97fa2d8f215f56b1
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef ACROBOT_PLANT_H

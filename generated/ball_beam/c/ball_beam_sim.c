@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `make codegen`.
  * Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
  * Input generated/ball_beam/model.json sha256 0e3cf1d67a399a439158b1ff2224d90819e2dca908d2cdd18bf3256d11b0d068
- * Input generated/ball_beam/design.json sha256 5bbaa9f38cbf6fd884f93c97dabb099479146274aea81162d965bbf8dcac3853
+ * Input generated/ball_beam/design.json sha256 b15feb751f9960ffc70c75af55d9278a5a020dc4d4db6d4c66bc70ca888d217e
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed-loop simulation driver: plant (full or reduced) + state-feedback controller (continuous or sampled).

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `make codegen`.
  * Model: Cart–pole balanced upright (cart_pole); Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg.
  * Input generated/cart_pole/model.json sha256 440c7c5fc35d90bea1e8b01453db8dc4b2724e50035c82e0defdaa00f8397a79
- * Input generated/cart_pole/design.json sha256 b475cd1312e11d3326dce635975e75ac0f10cb3963f0548ee23362599bc4a79d
+ * Input generated/cart_pole/design.json sha256 78b95c3a42e1e5df9cf9537254ec19b5df7323c81a11190d0a555ede1b3e0f3d
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef CART_POLE_PLANT_H

@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `make codegen`.
 # Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
 # Input generated/pivoted_ball_beam/model.json sha256 5fe87fa867232282c833ffce156a86e37fdbbc47a088f563a49a082bbdab7968
-# Input generated/pivoted_ball_beam/design.json sha256 b334c4cf307c4475421696e62d9700fff1500c569ae2b546a0df971d9e9ad9f1
+# Input generated/pivoted_ball_beam/design.json sha256 c981a5f4ba16bdbaf36f56953cab91b4e3a0744b853b27b3c53387888cdb9515
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 # Builds the library (plant + controller), a shared library for the Python binding, and the simulation driver.
 #   make                     double build into $(BUILD)

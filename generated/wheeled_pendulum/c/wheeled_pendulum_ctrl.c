@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `make codegen`.
  * Model: Two-wheeled inverted pendulum (wheeled_pendulum); Y. Kim, S. H. Kim, Y. K. Kwak, 'Dynamic Analysis of a Nonholonomic Two-Wheeled Inverted Pendulum Robot', J. Intelligent and Robotic Systems 44:25–46 (2005): the 3-DOF model (forward, yaw, pitch) with rolling constraints; the parameters here are a small hobby robot's, not the paper's.
  * Input generated/wheeled_pendulum/model.json sha256 58a61d1e214b8fdb86a0f9ccb1461bd253315c85ab9eb8704b3e945e7008cbef
- * Input generated/wheeled_pendulum/design.json sha256 cb3ba8ea197232582f2bd0dba07dd91eb1cbd252ebd2e56ccca1f9a965ee6262
+ * Input generated/wheeled_pendulum/design.json sha256 b3669c50c5d7adce606b20017fcccd723e303d4c0865e4ce6e3b61ac0dec2371
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #include "wheeled_pendulum_ctrl.h"
