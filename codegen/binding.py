@@ -124,7 +124,12 @@ class Library:
         self._ref_names = self._reference_fields()
         cfg_fields: list[tuple[str, Any]] = [("K_F", real * nxx * nu), ("K_I", real * ny * nu), ("u_g", real * nu),
                                              ("Ts", real)]
-        cfg_fields += [(n, real) for n in self._ref_names] + [("law", ct.c_int)]
+        cfg_fields += [(n, real) for n in self._ref_names]
+        #: law 46+FF (codegen.kinds.feedforward): its coefficients come before the law in the config.
+        self.feedforward_harmonics = self._feedforward_harmonics(cfg_fields)
+        if self.feedforward_harmonics:
+            cfg_fields += self._feedforward_fields(self.feedforward_harmonics)
+        cfg_fields += [("law", ct.c_int)]
         self._Config = type("CtrlConfig", (ct.Structure,), {"_fields_": cfg_fields})
         nk = max(len(self._reference_angles()), 1)
         self._State = type("CtrlState", (ct.Structure,), {"_fields_": [
@@ -200,6 +205,34 @@ class Library:
             raise BindingError(f"unknown controller {what} {int(value)} of {self.prefix} (the {what}s: "
                                + ", ".join(f"{m.name} = {int(m)}" for m in cls) + ")")
         return int(value)
+
+    def _feedforward_harmonics(self, base: list[tuple[str, Any]]) -> int:
+        """N of law 46+FF's Fourier series: the N whose config layout has the library's size (0 without 46+FF)."""
+        if not hasattr(self._lib, f"{self.prefix}_ctrl_feedforward"):
+            return 0
+        size = self._fn("ctrl_config_size")
+        size.restype = ct.c_size_t
+        for n in range(1, 65):
+            fields = base + self._feedforward_fields(n) + [("law", ct.c_int)]
+            if ct.sizeof(type("C", (ct.Structure,), {"_fields_": fields})) == int(size()):
+                return n
+        raise ValueError(f"{self.path}: no law 46+FF config layout has the library's {int(size())} bytes; regenerate "
+                         "the C (`make codegen`) and rebuild the library")
+
+    def _feedforward_fields(self, n: int) -> list[tuple[str, Any]]:
+        """The config fields of law 46+FF with n harmonics (ff_omega only when its angle is not the reference's)."""
+        from codegen import controller
+        from codegen.spec import spec_of
+
+        omega = [("ff_omega", self._real)] if controller.feedforward_omega_field(self.model, spec_of(self.model)) \
+            else []
+        return [*omega, ("ff_u", self._real * (2 * n + 1) * self.nu)]
+
+    def feedforward(self, cfg: Any, t: float) -> tuple[_Arr, _Arr]:
+        """``<model>_ctrl_feedforward``: x_d(t) and u_ff(t) of law 46+FF."""
+        xd, uff = self._out(self.n_state), self._out(self.nu)
+        self._fn("ctrl_feedforward")(ct.byref(cfg), self._real(t), self._p(xd), self._p(uff))
+        return xd.astype(float), uff.astype(float)
 
     def _reference_fields(self) -> list[str]:
         from codegen.spec import spec_of

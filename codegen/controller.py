@@ -11,11 +11,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
 from codegen.artefacts import DesignArtefact, ModelArtefact
 from codegen.errors import ArtefactError
 from codegen.functions import CFunction, Names, outputs
+from codegen.kinds import feedforward
 from codegen.plant import CNames
 from codegen.printer import real_literal
 from codegen.program import cse_program
@@ -114,15 +116,43 @@ class ReferenceTrig:
 
 
 def reference_trig(model: ModelArtefact, spec: CodegenSpec) -> ReferenceTrig:
-    """The time-only trigonometric arguments of the law and the integrand (see :class:`ReferenceTrig`)."""
+    """The time-only trigonometric arguments of the law and the integrand (see :class:`ReferenceTrig`).
+
+    With law 46+FF, also the angle of its Fourier series (:func:`feedforward_angle`), when that is a new one.
+    """
     _, u, wdot = servo_symbols(model, spec)
-    return _time_only_trig(spec, u, wdot)
+    base = _time_only_trig(spec, u, wdot)
+    if not feedforward.requested(model):
+        return base
+    return _time_only_trig(spec, u, wdot, extra=feedforward_angle(spec, base))
 
 
-def _time_only_trig(spec: CodegenSpec, u: sp.Matrix, wdot: sp.Matrix) -> ReferenceTrig:
+def feedforward_angle(spec: CodegenSpec, base: ReferenceTrig) -> sp.Expr:
+    """The angle θ(t) whose harmonics are law 46+FF's Fourier series.
+
+    The reference's own angle when it has exactly one, c·t (then x_d and u_ff stay in phase with the reference,
+    and the controller advances no further angle); otherwise a new angle ff_omega·t (a config field).
+    """
+    t = spec.time
+    if len(base.angles) == 1:
+        a = sp.expand(base.angles[0])
+        if a.is_polynomial(t) and sp.Poly(a, t).degree() == 1 and a.subs(t, 0) == 0:
+            return base.angles[0]
+    return feedforward.FF_OMEGA * t
+
+
+def feedforward_omega_field(model: ModelArtefact, spec: CodegenSpec) -> bool:
+    """Whether law 46+FF's angle is a new one, ff_omega·t (the config then has the field ff_omega)."""
+    if not feedforward.requested(model):
+        return False
+    _, u, wdot = servo_symbols(model, spec)
+    return feedforward_angle(spec, _time_only_trig(spec, u, wdot)) == feedforward.FF_OMEGA * spec.time
+
+
+def _time_only_trig(spec: CodegenSpec, u: sp.Matrix, wdot: sp.Matrix, *, extra: sp.Expr | None = None) -> ReferenceTrig:
     t = spec.time
     allowed = {t} | {s for s, *_ in spec.reference_parameters}
-    found: set[sp.Expr] = set()
+    found: set[sp.Expr] = {extra} if extra is not None else set()
     for e in list(u) + list(wdot):
         for f in e.atoms(sp.sin, sp.cos):
             arg = f.args[0]
@@ -144,7 +174,8 @@ def servo_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunc
     of x_d(t) that are identically zero and the loop and branch overhead.
     """
     names, u, wdot = servo_symbols(model, spec)
-    trig = _time_only_trig(spec, u, wdot)
+    ff = feedforward_omega_field(model, spec)
+    trig = reference_trig(model, spec)
     u, wdot = trig.substitute(u), trig.substitute(wdot)
     names.array("sc", list(trig.symbols))
     nx, nu, ny = 2 * len(model.x), len(model.u), len(model.outputs)
@@ -153,6 +184,8 @@ def servo_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> list[CFunc
     cfg, t_arg, sc_arg = f"const {c.prefix}_ctrl_config_t *cfg", f"{rt} t", f"const {rt} sc[{nsc}]"
     x_arg, w_arg = f"const {rt} x[{nx}]", f"const {rt} w[{ny}]"
     tn = Names().fields("cfg", [s for s, *_ in spec.reference_parameters]).scalar(spec.time, "t")
+    if ff:
+        tn.fields("cfg", [feedforward.FF_OMEGA])
     angles = CFunction(
         name=f"{c.prefix}_ctrl_ref_angles", args=(cfg, t_arg, f"{rt} th[{max(trig.size, 1)}]"), static=True,
         names=tn.table(), doc="The arguments th_i(t) of the reference's sines and cosines.",
@@ -226,3 +259,65 @@ def check_design(model: ModelArtefact, design: DesignArtefact) -> None:
     if max(abs(a - b) for a, b in zip(want, design.u_g, strict=True)) > 1e-9 * max(1.0, max(map(abs, want))):
         raise ArtefactError(f"design.json u_g = {list(design.u_g)} but model.json's operating input is {want}; "
                             "regenerate design.json with `underact synth`")
+
+
+def feedforward_laws(model: ModelArtefact, spec: CodegenSpec, c: CNames,
+                     ff: feedforward.FeedForward) -> list[CFunction]:
+    """Law 46+FF printed as straight-line code (static helpers), like law 46 (:func:`servo_laws`).
+
+    ``<p>_ctrl_ff_sc``: x_d and u_ff from the reference angles' sines and cosines ``sc`` (harmonics of
+    ff_omega·t by angle addition, the x_d coefficients from the ``static const`` table, u_ff's from the config,
+    entries that are zero left out); ``<p>_ctrl_law46ff_sc``: u = u_ff − K_F (x − x_d) − K_I w and w' = r − y.
+    """
+    names, u46, wdot = servo_symbols(model, spec)
+    trig = reference_trig(model, spec)
+    angle = feedforward_angle(spec, _time_only_trig(spec, u46, wdot))
+    wdot = trig.substitute(wdot)
+    names.array("sc", list(trig.symbols))
+    if angle == feedforward.FF_OMEGA * spec.time:
+        names.fields("cfg", [feedforward.FF_OMEGA])
+    else:
+        defaults = {s: v for s, v, *_ in spec.reference_parameters}
+        w = float(sp.diff(angle, spec.time).xreplace(defaults))
+        if abs(w - ff.omega) > 1e-9 * ff.omega:
+            raise ArtefactError(f"design.json's feed-forward has omega {ff.omega!r} rad/s but the reference's angle "
+                                f"{angle} turns at {w!r} rad/s; regenerate design.json with `underact synth`")
+    i = trig.angles.index(angle)
+    basis = feedforward.harmonic_basis(trig.symbols[2 * i], trig.symbols[2 * i + 1], ff.harmonics)
+    nx, nu, ny = 2 * len(model.x), len(model.u), len(model.outputs)
+    nff = 2 * ff.harmonics + 1
+    X = feedforward.coefficient_symbols("ff_x", nx, nff)
+    U = feedforward.coefficient_symbols("ff_u", nu, nff)
+    for r in range(nx):
+        for k in range(nff):
+            names.scalar(X[r, k], f"{c.prefix}_ctrl_ff_x[{r}][{k}]")
+    for r in range(nu):
+        for k in range(nff):
+            names.scalar(U[r, k], f"cfg->ff_u[{r}][{k}]")
+    u_any = np.any(np.array([h for v in ff.u.values() for h in v.values()]) != 0.0, axis=0)
+    xd = sp.Matrix(feedforward.series(ff.x, X, basis))
+    uff = sp.Matrix(feedforward.series(u_any.astype(float), U, basis))
+    KF = sp.Matrix(nu, nx, lambda a, b: sp.Symbol(f"K_F_{a}_{b}", real=True))
+    KI = sp.Matrix(nu, ny, lambda a, b: sp.Symbol(f"K_I_{a}_{b}", real=True))
+    w = integrator_symbols(ny)
+    xs = sp.Matrix(list(model.x) + list(model.xd))
+    u = uff - KF * (xs - xd) - KI * w
+    rt = c.ctrl_real
+    nsc = max(2 * trig.size, 1)
+    cfg, sc_arg = f"const {c.prefix}_ctrl_config_t *cfg", f"const {rt} sc[{nsc}]"
+    ff_sc = CFunction(
+        name=f"{c.prefix}_ctrl_ff_sc", args=(cfg, sc_arg, f"{rt} xd[{nx}]", f"{rt} uff[{nu}]"), static=True,
+        names=names.table(), doc="x_d and u_ff of law 46+FF from the reference angles' sines and cosines sc.",
+        program=cse_program(outputs("xd", list(xd)) + outputs("uff", list(uff)), reserved=names.symbols),
+    )
+    law = CFunction(
+        name=f"{c.prefix}_ctrl_law46ff_sc",
+        args=(cfg, f"{rt} t", sc_arg, f"const {rt} x[{nx}]", f"const {rt} w[{ny}]", f"{rt} u[{nu}]",
+              f"{rt} wdot[{ny}]"),
+        static=True, names=names.table(),
+        doc="Law 46+FF: u = u_ff(t) - K_F (x - x_d(t)) - K_I w and the integrand w' = r(t) - y(x) of eq. 39;\n"
+            "x_d, u_ff: the periodic stable inversion (design.json feedforward); sc: the reference's sines and\n"
+            "cosines at t.",
+        program=cse_program(outputs("u", list(u)) + outputs("wdot", list(wdot)), reserved=names.symbols),
+    )
+    return [ff_sc, law]

@@ -5,9 +5,11 @@ The controller kind is the model's (``Controller.kind``) or the default (:func:`
 linearisation (CasADi, cross-checked against SymPy) → the design state (excluded cyclic coordinates removed) →
 weights → equilibrium → for ``lq_servo`` (seed 001 §3.3–3.4): servo rank condition (eq. 41), controllability
 of the extended system (eq. 40), continuous LQ servo (eqs 42–43), the laws of eqs 44 and 46, discrete redesign
-and sampled continuous gains at each sample time; for ``lqr``: controllability, continuous and discrete state
-feedback (:mod:`synth.state_feedback`) → any printed linearisation the model declares, designed and closed around
-the exact plant. Each precondition refuses the design with a named exception (synth.errors).
+and sampled continuous gains at each sample time, and, when the model's controller asks for it (option
+``feedforward``), the periodic stable inversion of its reference for law 46+FF (:mod:`synth.inversion`); for
+``lqr``: controllability, continuous and discrete state feedback (:mod:`synth.state_feedback`) → any printed
+linearisation the model declares, designed and closed around the exact plant. Each precondition refuses the
+design with a named exception (synth.errors).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from synth import discrete, laws, lqr, paper, state_feedback
+from synth import discrete, inversion, laws, lqr, paper, state_feedback
 from synth.checks import (
     ControllabilityCheck,
     RankCheck,
@@ -28,6 +30,7 @@ from synth.checks import (
 )
 from synth.discrete import DiscreteServo, SampledGains
 from synth.errors import SynthError
+from synth.inversion import Inversion
 from synth.laws import LawAnalysis
 from synth.linearise import LinearModel, linearise
 from synth.load import PlantModel
@@ -88,6 +91,8 @@ class Design:
     paper: tuple[PrintedModelDesign, ...]
     #: Units of the state, inputs, outputs and coordinates (:mod:`derive.units`), when known.
     units: Units | None = None
+    #: The periodic stable inversion (law 46+FF), when the model's lq_servo controller asks for it.
+    feedforward: Inversion | None = None
 
 
 def synthesise(lin: LinearModel, names: Names, params: DesignParameters) -> Synthesis:
@@ -168,9 +173,12 @@ def design(plant: PlantModel, overrides: DesignParameters | None = None) -> Desi
     names = Names(state=state, inputs=plant.input_names, outputs=plant.output_names)
     servo = kind == "lq_servo"
     syn: Synthesis | StateFeedback
+    ff: Inversion | None = None
     if servo:
         syn = synthesise(lin, names, params)
         Q, R = syn.continuous.Q, syn.continuous.R
+        if inversion.requested(plant):
+            ff = inversion.invert(plant, lin_full)
     else:
         syn = state_feedback.synthesise(lin.A, lin.B, lin.residual, state_names=state, params=params)
         Q, R = syn.Q, syn.R
@@ -178,4 +186,5 @@ def design(plant: PlantModel, overrides: DesignParameters | None = None) -> Desi
                           state_names=names.state, input_names=names.inputs, output_names=names.outputs)
     return Design(model=plant.name, model_sha256=plant.model_sha256, kind=kind, defaults=defaults,
                   parameters=params, plant_parameters=dict(plant.parameters), names=names, reduction=red,
-                  x_eq=plant.x_eq, u_eq=plant.u_eq, linear=lin, synthesis=syn, paper=audit, units=plant.units)
+                  x_eq=plant.x_eq, u_eq=plant.u_eq, linear=lin, synthesis=syn, paper=audit, units=plant.units,
+                  feedforward=ff)

@@ -54,6 +54,8 @@ class PlantModel:
     energy: sp.Expr | None = None
     #: Units of the state, inputs, outputs and coordinates, inferred from the mechanics (:mod:`derive.units`).
     units: Units | None = None
+    #: The outputs y(x_c, ẋ_c) as expressions (model.json outputs), in ``output_names`` order.
+    output_exprs: tuple[sp.Expr, ...] = ()
 
     @property
     def state(self) -> tuple[sp.Symbol, ...]:
@@ -138,6 +140,8 @@ def load(path: Path, name: str) -> PlantModel:
         x_kinematics=x_kin, controller=controller, printed=spec_json.read_printed(doc), reference_values=ref_values,
         actuators=spec_json.read_actuators(doc, by_name),
         energy=load_expr(doc["energy_c"]) if "energy_c" in doc else None, units=infer(doc),
+        output_exprs=tuple(load_expr(doc["outputs"][k], where=f"model.json['outputs'][{k!r}]")
+                           for k in outputs if k in doc.get("outputs", {})),
     )
     x_eq = plant.numeric(_matrix(lin["x_eq"], "linearisation x_eq", (n, 1))).ravel()
     u_eq = plant.numeric(_matrix(lin["u_eq"], "linearisation u_eq", (m, 1))).ravel()

@@ -11,7 +11,7 @@ from codegen import controller, indices
 from codegen.artefacts import DesignArtefact
 from codegen.emit_common import template
 from codegen.functions import CFunction, prototype, render
-from codegen.kinds import KindContext, identity, index_blocks
+from codegen.kinds import KindContext, feedforward, identity, index_blocks
 from codegen.kinds.state_feedback import sim_driver
 from codegen.printer import real_literal
 
@@ -20,14 +20,21 @@ LAWS = (("44", 44), ("46", 46))
 
 
 def law_macros(design: dict[str, object]) -> tuple[tuple[str, int], ...]:
-    """``<P>_LAW44``, ``<P>_LAW46`` (without the prefix) and their numbers."""
-    del design
-    return tuple((f"LAW{n}", v) for n, v in LAWS)
+    """``<P>_LAW44``, ``<P>_LAW46`` (and the 46+FF laws when design.json has a feed-forward), without the prefix,
+    with their numbers."""
+    ff = tuple(("LAW" + k.replace("46+FF", "46FF").replace(":", "_").upper(), v)
+               for k, v in feedforward.LAW_NUMBERS.items()) if "feedforward" in design else ()
+    return tuple((f"LAW{n}", v) for n, v in LAWS) + ff
 
 
 def variant_macros(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
     """``<P>_CTRL_CONTINUOUS``, ``<P>_CTRL_TS0_02``, … (without the prefix): design.json's designs in order."""
     return tuple((controller.variant_symbol(g.label), i) for i, g in enumerate(design.variants))
+
+
+def extra_laws(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
+    """Laws beyond :data:`LAWS` that this design has: 46+FF when design.json has a feed-forward (firmware runs it)."""
+    return (("46+FF", feedforward.LAW_NUMBERS["46+FF"]),) if "feedforward" in design.doc else ()
 
 
 def emit(ctx: KindContext) -> dict[str, str]:
@@ -46,6 +53,13 @@ def emit(ctx: KindContext) -> dict[str, str]:
     ref_defaults = "\n".join(f"  cfg->{s.name} = {c.ctrl_macro}R({real_literal(v)});"
                              for s, v, *_ in spec.reference_parameters)
     trig = controller.reference_trig(m, spec)
+    ff = feedforward.load(m, d, n_x=nx, n_u=nu)
+    ff_fns = "" if ff is None else "\n".join(render(f, macro_prefix=c.ctrl_macro, real_t=c.ctrl_real)
+                                              for f in controller.feedforward_laws(m, spec, c, ff))
+    ffs = feedforward.substitutions(
+        ff, prefix=p, PREFIX=P, macro=c.ctrl_macro, ctrl_real=c.ctrl_real, n_x=nx, n_u=nu,
+        variants=tuple(g.label for g in variants), functions=ff_fns, nsc=max(2 * trig.size, 1),
+        omega_field=controller.feedforward_omega_field(m, spec))
     cc = dict(prefix=p, PREFIX=P, NX=nx, NU=nu, NY=ny, NV=len(variants), NANGLES=trig.size,
               NK=max(trig.size, 1), NSC=max(2 * trig.size, 1),
               **{f"c{k}": real_literal(1.0 / k) for k in (6, 24, 120, 720, 5040, 40320, 362880)})
@@ -54,7 +68,7 @@ def emit(ctx: KindContext) -> dict[str, str]:
         f"{p}_ctrl.h": template("lq_servo_ctrl.h.in").substitute(
             cc, provenance=ctx.prov("codegen.kinds.lq_servo", "lq_servo_ctrl.h.in"), variant_defines=variant_defines,
             ref_fields=ref_fields, integrator_doc="w_{k+1} = w_k + Ts (r(t_k) - y(x_k)) (eq. 39, forward Euler)",
-            prototypes="\n".join(prototype(f) for f in cfns), **ids,
+            prototypes="\n".join(prototype(f) for f in cfns), **ids, **ffs,
             index_defines=index_blocks(ctx, extra=(
                 ("Y", indices.outputs(m), f"Index of each servo output in y ({P}_CTRL_NY)."),
                 ("W", indices.integrators(m), f"Index of each integrator in st->w ({P}_CTRL_NY; eq. 39).")))),
@@ -62,7 +76,8 @@ def emit(ctx: KindContext) -> dict[str, str]:
             cc, provenance=ctx.prov("codegen.kinds.lq_servo", "lq_servo_ctrl.c.in"),
             tables=controller.gain_tables(d, c), ref_defaults=ref_defaults, **ids,
             functions="\n".join(render(f, macro_prefix=c.ctrl_macro, real_t=c.ctrl_real)
-                                for f in cfns + controller.servo_laws(m, spec, c))),
+                                for f in cfns + controller.servo_laws(m, spec, c)), **ffs),
     }
-    files[f"{p}_sim.c"] = sim_driver(ctx, laws=LAWS, integrators=True, reference=True)
+    laws = LAWS + (tuple(feedforward.LAW_NUMBERS.items()) if ff is not None else ())
+    files[f"{p}_sim.c"] = sim_driver(ctx, laws=laws, integrators=True, reference=True)
     return files
