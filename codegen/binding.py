@@ -147,7 +147,7 @@ class Library:
         sym = f"{self.prefix}_{name}"
         if not hasattr(self._lib, sym):
             raise BindingError(f"{self.path} exports no {sym}: it is not a library of model {self.prefix!r} from this "
-                               "codegen; regenerate the C (`make codegen`) and rebuild it")
+                               "codegen; regenerate the C (`underact codegen`) and rebuild it")
         f = getattr(self._lib, sym)
         f.restype, f.argtypes = restype, []
         return f()
@@ -169,7 +169,7 @@ class Library:
             if got != self.model.sha256:
                 raise BindingError(f"{path} was generated from a model.json with sha256 {got[:12]}..., not the given "
                                    f"one ({self.model.sha256[:12]}...); rebuild the library from this model.json's C "
-                                   "(`make codegen build`) or load the matching model.json")
+                                   "(`underact codegen` and `underact build`) or load the matching model.json")
         sizes = {"nq": self.nq, "nx": self.n_state, "nu": self.nu, "ny": self.ny,
                  "nparams": len(self.model.parameters), "ctrl_nx": self.n_state, "ctrl_nu": self.nu}
         if hasattr(self._lib, f"{p}_ctrl_integrand"):  # lq_servo: the binding lays out w with ny entries
@@ -179,7 +179,7 @@ class Library:
             if got != self.design.sha256:
                 raise BindingError(f"{path}'s controller was generated from a design.json with sha256 {got[:12]}..., "
                                    f"not the given one ({self.design.sha256[:12]}...); rebuild the library from this "
-                                   "design.json's C (`make codegen build`) or load the matching design.json")
+                                   "design.json's C (`underact codegen` and `underact build`) or load the matching design.json")
             from codegen import kinds
 
             sizes["ctrl_nvariants"] = len(kinds.variants(self.design))
@@ -217,7 +217,7 @@ class Library:
             if ct.sizeof(type("C", (ct.Structure,), {"_fields_": fields})) == int(size()):
                 return n
         raise ValueError(f"{self.path}: no law 46+FF config layout has the library's {int(size())} bytes; regenerate "
-                         "the C (`make codegen`) and rebuild the library")
+                         "the C (`underact codegen`) and rebuild the library")
 
     def _feedforward_fields(self, n: int) -> list[tuple[str, Any]]:
         """The config fields of law 46+FF with n harmonics (ff_omega only when its angle is not the reference's)."""

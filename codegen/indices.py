@@ -41,7 +41,7 @@ def _text(where: str, v: object, *, optional: bool = False) -> str | None:
         return None
     if not isinstance(v, str) or "*/" in v or "\n" in v or "\r" in v:
         raise ArtefactError(f"model.json {where} is {v!r}, not one line of text without '*/' (it goes into a C "
-                            "comment); regenerate model.json with `make derive`")
+                            "comment); regenerate model.json with `underact derive`")
     return v
 
 

@@ -150,7 +150,7 @@ class MechanicalModel:
         contact_normals: constraint frame name → index of its normal component (the others are tangential):
             the simulation reports the minimum normal force and the friction coefficient the contact needs.
         controller: the controller the model asks for (:class:`derive.spec.Controller`); ``None``: defaults.
-        scenarios: the closed-loop runs of ``make sim``; none: one regulation run from a stated perturbation.
+        scenarios: the closed-loop runs of ``underact sim``; none: one regulation run from a stated perturbation.
         printed_linearisations: a paper's printed linear models, to design on and close around the exact one.
         actuators: actuators driving coordinates of the reduced state (:class:`derive.spec.ServoActuator`);
             a simulation then computes the inputs they supply from the equations of motion.

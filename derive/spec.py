@@ -103,7 +103,7 @@ class Impulse:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A closed-loop run of ``make sim``.
+    """A closed-loop run of ``underact sim``.
 
     ``initial`` maps state symbols (coordinates of the reduced state and their velocities) to initial values;
     every other state starts at the operating point, the controller's integrators at zero. ``step`` is the plant

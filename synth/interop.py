@@ -113,17 +113,17 @@ def _array(doc: dict[str, Any], *keys: str, cols: int | None = None) -> np.ndarr
     for i, k in enumerate(keys):
         if not isinstance(v, dict) or k not in v:
             where = "".join(f"[{x!r}]" for x in keys[:i + 1])
-            raise InteropError(f"design.json has no {where}; regenerate it with `make synth`")
+            raise InteropError(f"design.json has no {where}; regenerate it with `underact synth`")
         v = v[k]
     try:
         a = np.asarray(v, dtype=float)
     except (TypeError, ValueError) as e:
         raise InteropError(f"design.json {path} is not a matrix of numbers ({e}); regenerate it with "
-                           "`make synth`") from e
+                           "`underact synth`") from e
     if a.size == 0 and cols is not None:
         a = a.reshape(0, cols)
     if a.ndim != 2 or not np.all(np.isfinite(a)):
-        raise InteropError(f"design.json {path} is not a finite matrix; regenerate it with `make synth`")
+        raise InteropError(f"design.json {path} is not a finite matrix; regenerate it with `underact synth`")
     return a
 
 
@@ -132,10 +132,10 @@ def from_files(design_json: Path, model_json: Path | None = None) -> LinearDesig
     try:
         doc = json.loads(design_json.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise InteropError(f"cannot read {design_json} as design.json ({e}); regenerate it with `make synth`") from e
+        raise InteropError(f"cannot read {design_json} as design.json ({e}); regenerate it with `underact synth`") from e
     if not isinstance(doc, dict) or "kind" not in doc or "names" not in doc:
         raise InteropError(f"{design_json} is not a design.json (no 'kind' or 'names'); regenerate it with "
-                           "`make synth`")
+                           "`underact synth`")
     names = doc["names"]
     state, inputs, outputs = (tuple(str(s) for s in names[k]) for k in ("state", "inputs", "outputs"))
     kind = str(doc["kind"])
@@ -152,7 +152,7 @@ def from_files(design_json: Path, model_json: Path | None = None) -> LinearDesig
         K_I = _array(doc, *where, "K_I", cols=len(outputs)) if servo else np.zeros((m, 0))
         if K_F.shape != (m, n) or K_I.shape[0] != m:
             raise InteropError(f"design.json {'/'.join(where)} gains have shape {K_F.shape}, expected {(m, n)}; "
-                               "regenerate it with `make synth`")
+                               "regenerate it with `underact synth`")
         return Gains(label, ts, K_F, K_I)
 
     variants = [gains("continuous", None, "continuous")]
@@ -171,7 +171,7 @@ def _oscillator(doc: dict[str, Any], design_json: Path, model_json: Path | None,
     plant = load(path, str(doc["model"]))
     if plant.model_sha256 != doc.get("input_sha256", {}).get("model_json"):
         raise InteropError(f"{path} is not the model.json {design_json} was designed from (hash differs); pass the "
-                           "matching one or regenerate with `make synth`")
+                           "matching one or regenerate with `underact synth`")
     return LinearDesign(model=str(doc["model"]), kind="oscillator", state=state, inputs=inputs, outputs=outputs,
                         A=plant.numeric(plant.A_sym), B=plant.numeric(plant.B_sym), C=plant.numeric(plant.C_sym),
                         D=plant.numeric(plant.D_sym), variants=())

@@ -315,7 +315,7 @@ def _problem(plant: PlantModel) -> _Problem:
         raise InversionError("the controller option 'feedforward' needs a reference (Controller.reference); declare "
                              "one or drop the option")
     if len(plant.output_exprs) != len(plant.output_names) or not plant.output_exprs:
-        raise InversionError("the inversion needs the outputs' expressions in model.json; run `make derive`")
+        raise InversionError("the inversion needs the outputs' expressions in model.json; run `underact derive`")
     if sp.Matrix(plant.x_kinematics) != sp.Matrix(plant.velocities):
         raise InversionError("the inversion needs velocities that are the positions' derivatives (ẋ_c); this model "
                              "declares quasi-velocities: drop the controller option 'feedforward'")

@@ -312,7 +312,7 @@ def _feedforward(ff: dict[str, Any], outs: Sequence[str]) -> list[str]:
     if "law46_linear_error" in ff:
         e = ff["law46_linear_error"]
         L += ["Why law 46 drifts and 46+FF does not (the three laws on the linear closed loop, periodic steady "
-              "state; `make sim` measures them on the full plant, README): law 46's x_d = [r; ṙ] holds the other "
+              "state; `underact sim` measures them on the full plant, README): law 46's x_d = [r; ṙ] holds the other "
               "coordinates at their operating values, which the dynamics do not allow while the outputs follow "
               "r, so its feed-forward K_F x_d pushes against the plant and leaves an output error; 46+FF's x_d "
               "and u_ff satisfy the dynamics, so x = x_d, w = const is a solution of the closed loop and its "

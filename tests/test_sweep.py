@@ -240,4 +240,4 @@ def test_unknown_sweep_is_refused_in_one_line(tmp_path: Path) -> None:
     assert res.returncode == 2
     assert res.stderr.strip() == ("error: sweep: model 'ball_beam' declares no sweep 'nosuch' (its sweeps: "
                                   "mismatch); name one of them or declare it with Sweep(...) in the model file and "
-                                  "run `make derive`")
+                                  "run `underact derive`")

@@ -54,10 +54,10 @@ def _mat(v: Any, shape: tuple[int, int], where: str) -> np.ndarray:
     try:
         a = np.array(v, dtype=float)
     except (TypeError, ValueError) as e:
-        raise ArtefactError(f"design.json {where} is not a matrix of numbers; regenerate it with `make synth`") from e
+        raise ArtefactError(f"design.json {where} is not a matrix of numbers; regenerate it with `underact synth`") from e
     if a.shape != shape or not np.all(np.isfinite(a)):
         raise ArtefactError(f"design.json {where} has shape {a.shape} (need {shape}, finite); regenerate it with "
-                            "`make synth`")
+                            "`underact synth`")
     return a
 
 
@@ -68,17 +68,17 @@ def load(model: ModelArtefact, design: DesignArtefact, *, n_x: int, n_u: int) ->
         return None
     if not isinstance(ff, dict):
         raise ArtefactError("model.json asks for law 46+FF (controller option feedforward) but design.json has no "
-                            "feedforward; regenerate it with `make synth`")
+                            "feedforward; regenerate it with `underact synth`")
     try:
         omega, nh = float(ff["omega_rad_s"]), int(ff["harmonics"])
         hold = ff["hold"]
         holds, default = tuple(hold["options"]), str(hold["default"])
     except (KeyError, TypeError, ValueError) as e:
-        raise ArtefactError(f"design.json feedforward lacks {e}; regenerate it with `make synth`") from e
+        raise ArtefactError(f"design.json feedforward lacks {e}; regenerate it with `underact synth`") from e
     if not (np.isfinite(omega) and omega > 0.0 and 1 <= nh <= 64) or default not in holds \
             or set(LAW_HOLD.values()) - set(holds):
         raise ArtefactError(f"design.json feedforward: omega {omega}, {nh} harmonics, holds {holds} (default "
-                            f"{default}) are not a valid feed-forward; regenerate it with `make synth`")
+                            f"{default}) are not a valid feed-forward; regenerate it with `underact synth`")
     shape_x, shape_u = (n_x, 2 * nh + 1), (n_u, 2 * nh + 1)
     x = _mat(ff["x_d"]["coefficients"], shape_x, "feedforward.x_d.coefficients")
     u0 = _mat(ff["u_ff"]["coefficients"], shape_u, "feedforward.u_ff.coefficients")
@@ -90,7 +90,7 @@ def load(model: ModelArtefact, design: DesignArtefact, *, n_x: int, n_u: int) ->
         sets = hold.get("sample_times", {}).get(repr(g.Ts))
         if not isinstance(sets, dict):
             raise ArtefactError(f"design.json feedforward.hold has no coefficients for Ts = {g.Ts!r}; regenerate it "
-                                "with `make synth`")
+                                "with `underact synth`")
         u[g.label] = {h: _mat(sets.get(h), shape_u, f"feedforward.hold.sample_times[{g.Ts!r}][{h!r}]")
                       for h in holds}
     return FeedForward(omega=omega, harmonics=nh, x=x, u=u, default_hold=default, holds=holds)
