@@ -11,7 +11,7 @@ from codegen import controller
 from codegen.emit_common import template
 from codegen.functions import CFunction, prototype, render
 from codegen.kinds import KindContext
-from codegen.kinds.state_feedback import sim_driver
+from codegen.kinds.state_feedback import batch_files, sim_driver
 from codegen.printer import real_literal
 
 #: The laws of this kind: name on the driver's command line → C law number.
@@ -49,4 +49,5 @@ def emit(ctx: KindContext) -> dict[str, str]:
                                 for f in cfns + controller.servo_laws(m, spec, c))),
     }
     files[f"{p}_sim.c"] = sim_driver(ctx, laws=LAWS, integrators=True, reference=True)
+    files.update(batch_files(ctx, integrators=True))
     return files

@@ -10,7 +10,7 @@ from __future__ import annotations
 from codegen.controller import lit, variant_symbol
 from codegen.emit_common import template
 from codegen.kinds import KindContext
-from codegen.kinds.state_feedback import sim_driver
+from codegen.kinds.state_feedback import batch_files, sim_driver
 from codegen.printer import real_literal
 
 LAWS = (("lqr", 0),)
@@ -48,10 +48,12 @@ def emit(ctx: KindContext) -> dict[str, str]:
                                 for i, g in enumerate(variants))
     cc = dict(prefix=p, PREFIX=P, NX=len(states), NU=len(m.u), NK=len(d.kept), NV=len(variants),
               state_doc=", ".join(s.name for s in states), input_doc=", ".join(s.name for s in m.u))
-    return {
+    files = {
         f"{p}_ctrl.h": template("lqr_ctrl.h.in").substitute(
             cc, provenance=ctx.prov("codegen.kinds.lqr", "lqr_ctrl.h.in"), variant_defines=variant_defines),
         f"{p}_ctrl.c": template("lqr_ctrl.c.in").substitute(
             cc, provenance=ctx.prov("codegen.kinds.lqr", "lqr_ctrl.c.in"), tables=_tables(ctx)),
         f"{p}_sim.c": sim_driver(ctx, laws=LAWS, integrators=False, reference=False),
     }
+    files.update(batch_files(ctx, integrators=False))
+    return files

@@ -46,3 +46,86 @@ def sim_driver(ctx: KindContext, *, laws: Sequence[tuple[str, int]], integrators
         diverge_limit=real_literal(DIVERGE_LIMIT), csv_header=",".join(cols),
         normal=normal, tangential=1 - normal,
     )
+
+
+def _flat_copy(blocks: Sequence[tuple[str, int, int]], *, into_config: bool) -> str:
+    """C loops copying config gain matrices (member, rows, columns) to or from a flat array ``g``, in order."""
+    lines = []
+    for member, rows, cols in blocks:
+        body = f"cfg->{member}[i][j] = g[c++];" if into_config else f"g[c++] = cfg->{member}[i][j];"
+        lines += [f"  for (i = 0; i < {rows}; ++i) {{", f"    for (j = 0; j < {cols}; ++j) {{", f"      {body}",
+                  "    }", "  }"]
+    return "\n".join(lines)
+
+
+def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
+    """``<p>_batch.h`` and ``<p>_batch.c``: single and batched closed loops, RK4 or adaptive DOPRI5.
+
+    The tracked errors are the servo's r(t) − y(x) (``<p>_ctrl_integrand``) with integrators, the regulation
+    error x − x_eq of the design states without; the flat gains are the config's gain matrices in order.
+    """
+    m, d, spec, c = ctx.model, ctx.design, ctx.spec, ctx.c
+    P, p = c.macro.rstrip("_"), c.prefix
+    nx, nu = len(m.x) + len(m.xd), len(m.u)
+    constrained = spec.constrained
+    contact = spec.contact_frame is not None and constrained
+    states = [s.name for s in (*m.x, *m.xd)]
+    if integrators:
+        ny = len(m.outputs)
+        ne, error_doc = ny, "r(t) - y(x) per servo output (" + ", ".join(k for k, _ in m.outputs) + ")"
+        blocks = [("K_F", nu, nx), ("K_I", nu, ny)]
+        error_code = "\n".join([
+            "  creal xc[NX], ec[NY];", "  int i;", "  for (i = 0; i < NX; ++i) xc[i] = (creal)x[i];",
+            f"  {p}_ctrl_integrand(L->cfg, (creal)t, xc, ec);", "  for (i = 0; i < NE; ++i) e[i] = (double)ec[i];"])
+        tables = ""
+    else:
+        ne = len(d.kept)
+        error_doc = "x - x_eq per design state (" + ", ".join(states[i] for i in d.kept) + ")"
+        blocks = [("K", nu, ne)]
+        error_code = "\n".join([
+            "  int i;", "  (void)t;",
+            f"  for (i = 0; i < NE; ++i) e[i] = (double)x[{p}_sim_kept[i]] - (double)L->cfg->x_eq[i];"])
+        tables = (f"/* Index in x of each design state (design.json). */\n"
+                  f"static const int {p}_sim_kept[{ne}] = {{{', '.join(str(i) for i in d.kept)}}};\n")
+    ng = sum(r * k for _, r, k in blocks)
+    gain_doc = ", ".join(f"{name} ({r}x{k}, row-major)" for name, r, k in blocks)
+    cols = ["t"] + ([f"z ({2 * len(m.q)})"] if constrained else []) + [f"x ({nx})"] \
+        + ([f"w ({len(m.outputs)})"] if integrators else []) + [f"u ({nu})"]
+    traj_cols = 1 + (2 * len(m.q) if constrained else 0) + nx + (len(m.outputs) if integrators else 0) + nu
+    fields, init = [], []
+    if integrators:
+        fields.append(f"  {c.real} w_final[{len(m.outputs)}];  /* the servo integrators at t_end */")
+    if contact:
+        fields += [f"  {c.real} fn_min;              /* least normal force in frame '{spec.contact_frame}' */",
+                   f"  {c.real} mu_max;              /* largest |tangential / normal| force ratio there */"]
+        init += ["  res->fn_min = (real)INFINITY;", "  res->mu_max = R(0.0);"]
+    if constrained:
+        fields += [f"  {c.real} residual_max;        /* largest |psi| (position-level constraint residual) */",
+                   f"  {c.real} velocity_residual_max; /* largest |A q'| */"]
+        init += ["  res->residual_max = R(0.0);", "  res->velocity_residual_max = R(0.0);"]
+    if integrators:
+        init.append("  for (i = 0; i < NY; ++i) res->w_final[i] = R(0.0);")
+    sc = next((s for s in spec.scenarios if s.default), spec.scenarios[0])
+    defaults = [f"  s->x0[{i}] = {_lit(c.macro, v)};" for i, v in enumerate(sc.x0)]
+    defaults += [f"  s->duration = {_lit(c.macro, sc.duration)};", f"  s->h = {_lit(c.macro, sc.step)};",
+                 f"  s->plant = {P}_SIM_{'FULL' if constrained else 'REDUCED'};"]
+    features = {"SIM_CONSTRAINED": constrained, "SIM_CONTACT": contact, "SIM_HAS_W": integrators}
+    normal = spec.normal_index if spec.normal_index is not None else 0
+    common = dict(prefix=p, PREFIX=P, NX=nx, NU=nu, NE=ne, NG=ng, TRAJ_COLS=traj_cols,
+                  diverge_limit=real_literal(DIVERGE_LIMIT))
+    return {
+        f"{p}_batch.h": template("state_feedback_batch.h.in").substitute(
+            common, provenance=ctx.prov("codegen.kinds.state_feedback", "state_feedback_batch.h.in"),
+            NPARAMS=len(m.parameters), error_doc=error_doc, gain_doc=gain_doc, traj_doc=", ".join(cols),
+            result_fields="\n".join(fields),
+            default_doc=f"scenario '{sc.name}' (x0, duration {sc.duration:g} s, h {sc.step:g} s), "
+                        f"{'full' if constrained else 'reduced'} plant, RK4; DOPRI5 tolerances rtol 1e-9, atol "
+                        "1e-12; the metrics over the whole run; check points every h; no noise, no disturbance, "
+                        "no trajectory"),
+        f"{p}_batch.c": template("state_feedback_batch.c.in").substitute(
+            common, provenance=ctx.prov("codegen.kinds.state_feedback", "state_feedback_batch.c.in"),
+            feature_defines="\n".join(f"#define {k} {int(v)}" for k, v in features.items()), tables=tables,
+            error_code=error_code, result_init="\n".join(init), settings_defaults="\n".join(defaults),
+            gains_get=_flat_copy(blocks, into_config=False), gains_set=_flat_copy(blocks, into_config=True),
+            normal=normal, tangential=1 - normal),
+    }
