@@ -23,7 +23,7 @@ callers that use it directly.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import ctypes as ct
 from dataclasses import dataclass, field, replace
 from enum import IntEnum
 from pathlib import Path
@@ -31,8 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from codegen.artefacts import DesignArtefact, ModelArtefact
+from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from codegen.errors import CodegenError
+from codegen.spec import CodegenSpec, spec_of
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -129,10 +130,6 @@ class RunArrays:
         """The number of runs."""
         return int(self.x0.shape[0])
 
-    def with_params(self, names: Sequence[str] | None = None, **values: Any) -> RunArrays:
-        """A copy with the named parameter columns replaced (scalars broadcast to every run)."""
-        raise NotImplementedError  # replaced below by BatchSimulator-aware code (needs the names)
-
     def take(self, index: Any) -> RunArrays:
         """The runs selected by a NumPy index (a slice, an index array, a mask): one chunk of a sweep."""
         kw: dict[str, Any] = {}
@@ -192,8 +189,16 @@ class BatchResult:
     names: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     def columns(self) -> dict[str, _Arr]:
-        """Flat 1-D columns (``x_final_p_Ox``, ``err_rms_p_Ox``, ``status`` as text, ...) for a table."""
-        raise NotImplementedError  # implemented with the C binding below
+        """Flat 1-D columns (``x_final.p_Ox``, ``err_rms.p_Ox``, ``status`` as text, ...) for a table."""
+        out: dict[str, _Arr] = {"status": np.array([RunStatus(int(v)).name.lower() for v in self.status]),
+                                "reject_code": self.reject_code, "t_end": self.t_end, "fn_min": self.fn_min,
+                                "mu_max": self.mu_max, "steps": self.steps, "rejected_steps": self.rejected_steps,
+                                "rhs_evals": self.rhs_evals}
+        for key in ("x_final", "w_final", "err_rms", "err_max", "u_peak"):
+            a = getattr(self, key)
+            for j, name in enumerate(self.names.get(key, ())):
+                out[f"{key}.{name}"] = a[:, j]
+        return out
 
 
 #: reject_code of a REJECTED run: 1..n_params name a parameter ``<p>_params_check`` refused (its number);
@@ -205,31 +210,313 @@ REJECT_REASONS = {1000: "x0 not finite", 1001: "duration not finite and > 0", 10
                   1010: "controller config not finite", 1011: "params cache stale"}
 
 
+def _np_dtype(struct: Any) -> np.dtype:
+    """The NumPy structured dtype with the layout of a ctypes Structure (offsets and padding included)."""
+    kinds = {ct.c_double: "f8", ct.c_longlong: "i8", ct.c_long: "i8", ct.c_int: "i4", ct.c_ulonglong: "u8"}
+    names, formats, offsets = [], [], []
+    for name, typ in struct._fields_:
+        if hasattr(typ, "_length_"):
+            formats.append((kinds[typ._type_], (typ._length_,)))
+        else:
+            formats.append(kinds[typ])
+        names.append(name)
+        offsets.append(getattr(struct, name).offset)
+    return np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": ct.sizeof(struct)})
+
+
 class BatchSimulator:
-    """The compiled batch library of one model, with the layouts of its structs (see the module docstring)."""
+    """The compiled batch library of one model, with the layouts of its structs (see the module docstring).
+
+    Only the double build is bound (the float build of the same C compiles and is tested by the C tests).
+    """
 
     def __init__(self, lib_path: Path, model: ModelArtefact, design: DesignArtefact) -> None:
         """Bind ``lib_path`` (a ``lib<model>.so`` built from the generated C of ``model`` and ``design``)."""
-        raise NotImplementedError
+        from codegen import kinds
+
+        if design.kind not in ("lq_servo", "lqr"):
+            raise BatchInputError(f"model {model.name!r} has a {design.kind!r} controller; batched closed loops "
+                                  "exist for the state-feedback kinds (lq_servo, lqr)")
+        self.model, self.design, self.path = model, design, lib_path
+        self.spec: CodegenSpec = spec_of(model)
+        self._lib = ct.CDLL(str(lib_path))
+        p = self.prefix = model.name
+        self.param_names = tuple(q.name for q in model.parameters)
+        self.param_defaults = {q.name: float(q.numeric) for q in model.parameters}
+        self.state_names = tuple(s.name for s in (*model.x, *model.xd))
+        self.input_names = tuple(s.name for s in model.u)
+        self.nx, self.nu = len(self.state_names), len(self.input_names)
+        self.servo = design.kind == "lq_servo"
+        self.ny = len(model.outputs) if self.servo else 0
+        self.constrained = self.spec.constrained
+        self.contact = self.constrained and self.spec.contact_frame is not None
+        nxx, nu = self.nx, self.nu
+        if self.servo:
+            self.errors = tuple(k for k, _ in model.outputs)
+            self.gain_layout: tuple[tuple[str, int, int], ...] = (("K_F", nu, nxx), ("K_I", nu, self.ny))
+        else:
+            self.errors = tuple(self.state_names[i] for i in design.kept)
+            self.gain_layout = (("K", nu, len(design.kept)),)
+        self.ne = len(self.errors)
+        self.n_gains = sum(r * c for _, r, c in self.gain_layout)
+        self.laws = dict(kinds.module(design.kind).LAWS)
+        self.variants = tuple(g.label for g in design.variants)
+        self.variant_Ts = tuple(float(g.Ts or 0.0) for g in design.variants)
+        self.traj_cols = 1 + (2 * len(model.q) if self.constrained else 0) + nxx + self.ny + nu
+        self.ncache = max(int(self._fn("params_cache_size", ct.c_int)()), 1)
+        self.params_width = len(self.param_names) + self.ncache
+        d = ct.c_double
+        self._Settings = type("Settings", (ct.Structure,), {"_fields_": [
+            ("x0", d * nxx), ("dist", d * nu), ("noise_std", d * nxx), ("h", d), ("rtol", d), ("atol", d),
+            ("duration", d), ("window", d), ("monitor_dt", d), ("traj_dt", d), ("seed", ct.c_ulonglong),
+            ("max_steps", ct.c_long), ("plant", ct.c_int), ("integrator", ct.c_int)]})
+        res: list[tuple[str, Any]] = [("x_final", d * nxx)]
+        if self.servo:
+            res.append(("w_final", d * self.ny))
+        if self.contact:
+            res += [("fn_min", d), ("mu_max", d)]
+        if self.constrained:
+            res += [("residual_max", d), ("velocity_residual_max", d)]
+        res += [("err_rms", d * max(self.ne, 1)), ("err_max", d * max(self.ne, 1)), ("u_min", d * nu),
+                ("u_max", d * nu), ("t_end", d), ("steps", ct.c_long), ("rejected_steps", ct.c_long),
+                ("rhs_evals", ct.c_long), ("traj_rows", ct.c_long), ("status", ct.c_int), ("reject_code", ct.c_int)]
+        self._Result = type("Result", (ct.Structure,), {"_fields_": res})
+        for what, typ in (("settings", self._Settings), ("result", self._Result)):
+            size = int(self._fn(f"sim_{what}_size", ct.c_size_t)())
+            if size != ct.sizeof(typ):
+                raise BatchInputError(f"{lib_path}: <{p}>_sim_{what}_t has {size} bytes, the binding lays out "
+                                      f"{ct.sizeof(typ)}; regenerate the C (`make codegen`) and rebuild")
+        self._settings_dtype = _np_dtype(self._Settings)
+        self._result_dtype = _np_dtype(self._Result)
+        self.config_size = int(self._fn("ctrl_config_size", ct.c_size_t)())
+
+    def _fn(self, name: str, restype: Any = None) -> Any:
+        f = getattr(self._lib, f"{self.prefix}_{name}")
+        f.restype = restype
+        return f
 
     @classmethod
     def load(cls, name: str, *, generated: Path = ROOT / "generated", build: Path | None = None,
              src: Path | None = None, cc: str = "gcc") -> BatchSimulator:
         """Build (make, double) ``generated/<name>/c`` into ``build`` (default build/<name>/batch) and bind it."""
-        raise NotImplementedError
+        from codegen.build import BuildConfig, make
 
+        folder = generated / name
+        model = load_model(folder / "model.json")
+        design = load_design_for(folder / "design.json", model)
+        src = src or folder / "c"
+        if not (src / "Makefile").is_file():
+            raise CodegenError(f"{src} has no generated sources; run `make codegen` first")
+        bdir = (build or ROOT / "build" / name / "batch").resolve()
+        lib = bdir / f"lib{name}.so"
+        make(src, bdir, BuildConfig(cc=cc), str(lib))
+        return cls(lib, model, design)
+
+    # Runs --------------------------------------------------------------------------------------------------
     def defaults(self, n: int, *, plant: str = "full", law: str | int | None = None,
                  variant: str | int | None = None, scenario: str | None = None,
                  integrator: str = "rk4", rtol: float = 1e-9, atol: float = 1e-12) -> RunArrays:
-        """N copies of a scenario's run (default: the model's default scenario), as the driver would run it."""
-        raise NotImplementedError
+        """N copies of a scenario's run (default: the model's default scenario), as the driver would run it.
+
+        ``law`` is a law name of the kind (lq_servo: "44", "46"; lqr: "lqr") or its C number (default: the
+        last); ``variant`` a design label or index (default 0, the continuous design); ``plant`` "full"
+        (constrained models; "reduced" otherwise) or "reduced"; ``integrator`` "rk4" or "dopri5". Seeds 0..n−1.
+        """
+        if n < 1:
+            raise BatchInputError(f"a batch needs at least one run, not {n}")
+        scs = self.spec.scenarios
+        if scenario is None:
+            sc = next((s for s in scs if s.default), scs[0])
+        else:
+            found = [s for s in scs if s.name == scenario]
+            if not found:
+                raise BatchInputError(f"unknown scenario {scenario!r} (scenarios: {', '.join(s.name for s in scs)})")
+            sc = found[0]
+        if plant not in ("full", "reduced"):
+            raise BatchInputError(f"unknown plant {plant!r}; use 'full' or 'reduced'")
+        pl = Plant.FULL if plant == "full" and self.constrained else Plant.REDUCED
+        lawno = self._law(law)
+        vi = self._variant(variant)
+        integ = self._integrator(integrator)
+        P0 = np.array([self.param_defaults[k] for k in self.param_names])
+
+        def col(v: float, dtype: Any = float) -> _Arr:
+            return np.full(n, v, dtype=dtype)
+
+        return RunArrays(
+            params=np.tile(P0, (n, 1)), x0=np.tile(np.asarray(sc.x0, dtype=float), (n, 1)),
+            variant=col(vi, np.int64), law=col(lawno, np.int64), Ts=col(np.nan), noise_std=np.zeros((n, self.nx)),
+            seed=np.arange(n, dtype=np.uint64), dist=np.zeros((n, self.nu)), plant=col(int(pl), np.int64),
+            integrator=col(int(integ), np.int64), h=col(sc.step), rtol=col(rtol), atol=col(atol),
+            duration=col(sc.duration), window=col(sc.duration), monitor_dt=col(sc.step), traj_dt=col(0.0),
+            max_steps=col(0, np.int64))
+
+    def _law(self, law: str | int | None) -> int:
+        if law is None:
+            return list(self.laws.values())[-1]
+        if isinstance(law, str):
+            if law not in self.laws:
+                raise BatchInputError(f"unknown law {law!r} (laws of {self.design.kind}: {', '.join(self.laws)})")
+            return self.laws[law]
+        if int(law) not in self.laws.values():
+            raise BatchInputError(f"unknown law number {law} (laws: {self.laws})")
+        return int(law)
+
+    def _variant(self, variant: str | int | None) -> int:
+        if variant is None:
+            return 0
+        if isinstance(variant, str):
+            if variant not in self.variants:
+                raise BatchInputError(f"unknown design variant {variant!r} (variants: {', '.join(self.variants)})")
+            return self.variants.index(variant)
+        if not 0 <= int(variant) < len(self.variants):
+            raise BatchInputError(f"design variant {variant} out of range 0..{len(self.variants) - 1}")
+        return int(variant)
+
+    @staticmethod
+    def _integrator(name: str) -> Integrator:
+        try:
+            return Integrator[name.upper()]
+        except KeyError as e:
+            raise BatchInputError(f"unknown integrator {name!r}; use 'rk4' or 'dopri5'") from e
+
+    def with_params(self, runs: RunArrays, **values: Any) -> RunArrays:
+        """A copy of ``runs`` with the named parameter columns replaced (a scalar or one value per run)."""
+        P = runs.params.copy()
+        for k, v in values.items():
+            if k not in self.param_names:
+                raise BatchInputError(f"model {self.prefix!r} has no parameter {k!r} (parameters: "
+                                      f"{', '.join(self.param_names)})")
+            P[:, self.param_names.index(k)] = v
+        return replace(runs, params=P)
+
+    def default_gains(self, variant: str | int = 0, law: str | int | None = None) -> _Arr:
+        """The flat gains (:attr:`gain_layout`) of a design variant."""
+        cfg = self._configs(np.array([self._variant(variant)]), np.array([self._law(law)]))
+        g = np.zeros(self.n_gains)
+        self._fn("sim_config_gains")(ct.c_void_p(cfg.ctypes.data), g.ctypes.data_as(ct.c_void_p))
+        return g
+
+    def _configs(self, variant: _Arr, law: _Arr) -> _Arr:
+        n, size = len(variant), self.config_size
+        buf = np.zeros(n * size + 64, dtype=np.uint8)
+        base = buf.ctypes.data
+        off = (-base) % 16  # the struct's alignment (at most that of long double)
+        init = self._fn("ctrl_config_init", ct.c_int)
+        for i in range(n):
+            if init(ct.c_void_p(base + off + i * size), int(variant[i]), int(law[i])) != 0:
+                raise BatchInputError(f"run {i}: unknown controller variant {variant[i]} or law {law[i]}")
+        return buf[off:off + n * size]
+
+    def _check(self, runs: RunArrays) -> None:
+        n = runs.n
+        shapes = {"params": (n, len(self.param_names)), "x0": (n, self.nx), "noise_std": (n, self.nx),
+                  "dist": (n, self.nu)}
+        shapes |= {k: (n,) for k in ("variant", "law", "Ts", "seed", "plant", "integrator", "max_steps",
+                                     *SCALAR_SETTINGS)}
+        if runs.gains is not None:
+            shapes["gains"] = (n, self.n_gains)
+        for k, shape in shapes.items():
+            _check_shape(k, np.asarray(getattr(runs, k)), shape)
+
+        def first_bad(name: str, ok: _Arr, want: str) -> None:
+            bad = np.flatnonzero(~np.asarray(ok).reshape(n, -1).all(axis=1))
+            if bad.size:
+                i = int(bad[0])
+                val = np.asarray(getattr(runs, name))[i]
+                raise BatchInputError(f"run {i} (and {bad.size - 1} more): {name} = {val} must be {want}; "
+                                      "fix that row of the batch")
+
+        for k in ("params", "x0", "dist", "h", "duration"):
+            first_bad(k, np.isfinite(getattr(runs, k)), "finite")
+        for k in ("noise_std", "window", "monitor_dt", "traj_dt"):
+            v = np.asarray(getattr(runs, k))
+            first_bad(k, np.isfinite(v) & (v >= 0), "finite and >= 0")
+        for k in ("h", "duration"):
+            first_bad(k, np.asarray(getattr(runs, k)) > 0, "> 0")
+        first_bad("integrator", np.isin(runs.integrator, [int(v) for v in Integrator]), "0 (rk4) or 1 (dopri5)")
+        plants = [int(v) for v in Plant] if self.constrained else [int(Plant.REDUCED)]
+        first_bad("plant", np.isin(runs.plant, plants), f"one of {plants} (1, full, for constrained models only)")
+        adaptive = runs.integrator == int(Integrator.DOPRI5)
+        for k in ("rtol", "atol"):
+            v = np.asarray(getattr(runs, k))
+            first_bad(k, ~adaptive | (np.isfinite(v) & (v > 0)), "finite and > 0 (a tolerance <= 0 cannot be met)")
+        first_bad("variant", (runs.variant >= 0) & (runs.variant < len(self.variants)),
+                  f"a design index in 0..{len(self.variants) - 1}")
+        first_bad("law", np.isin(runs.law, list(self.laws.values())), f"a law number of {sorted(self.laws.values())}")
+        Ts = self._effective_Ts(runs)
+        first_bad("Ts", np.isfinite(Ts) & (Ts >= 0), "finite and >= 0 (NaN: the variant's own)")
+        first_bad("noise_std", (Ts > 0) | (runs.noise_std.max(axis=1) == 0),
+                  "0 for a continuous run (Ts = 0; noise is applied at the controller's samples)")
+        ratio = np.round(np.where(Ts > 0, Ts, 1.0) / runs.h)
+        multiple = (ratio >= 1) & (np.abs(ratio * runs.h - Ts) <= 1e-4 * Ts)
+        first_bad("Ts", adaptive | (Ts == 0) | multiple, "a multiple of h for an RK4 run (or use dopri5)")
+        if runs.gains is not None:
+            first_bad("gains", np.isfinite(runs.gains), "finite")
+
+    def _effective_Ts(self, runs: RunArrays) -> _Arr:
+        own = np.array(self.variant_Ts)[np.clip(runs.variant, 0, len(self.variants) - 1)]
+        return np.where(np.isnan(runs.Ts), own, runs.Ts)
+
+    def _params(self, runs: RunArrays) -> _Arr:
+        """The (N, n_params + ncache) rows of ``<p>_params_t``, derived parameters and cache updated, checked."""
+        n, npar = runs.n, len(self.param_names)
+        P = np.zeros((n, self.params_width))
+        P[:, :npar] = runs.params
+        update = self._fn("params_update_cache" if runs.keep_derived else "params_update_derived")
+        check = self._fn("params_check", ct.c_int)
+        base, stride = P.ctypes.data, P.strides[0]
+        for i in range(n):
+            update(ct.c_void_p(base + i * stride))
+            code = int(check(ct.c_void_p(base + i * stride)))
+            if code:
+                name = self.param_names[code - 1]
+                raise BatchInputError(f"run {i}: parameter {name} = {P[i, code - 1]!r} is not physical (not finite "
+                                      f"or without the sign model.json declares for it); fix that row of the batch")
+        return P
 
     def run(self, runs: RunArrays, *, traj_rows: int = 0) -> BatchResult:
-        """Check the runs (one-line :class:`BatchInputError`) and run them all in one ``<p>_sim_batch`` call."""
-        raise NotImplementedError
+        """Check the runs (one-line :class:`BatchInputError`) and run them all in one ``<p>_sim_batch`` call.
+
+        ``traj_rows`` > 0 keeps up to that many trajectory rows per run (rows every ``traj_dt``, and at t_end).
+        """
+        self._check(runs)
+        n = runs.n
+        P = self._params(runs)
+        cfg = self._configs(runs.variant, runs.law)
+        Ts = self._effective_Ts(runs)
+        set_ts, set_g = self._fn("sim_config_set_Ts"), self._fn("sim_config_set_gains")
+        gains = None if runs.gains is None else np.ascontiguousarray(runs.gains, dtype=float)
+        for i in range(n):
+            ptr = ct.c_void_p(cfg.ctypes.data + i * self.config_size)
+            set_ts(ptr, ct.c_double(float(Ts[i])))
+            if gains is not None:
+                set_g(ptr, ct.c_void_p(gains.ctypes.data + i * gains.strides[0]))
+        S = np.zeros(n, dtype=self._settings_dtype)
+        for k in ("x0", "dist", "noise_std", *SCALAR_SETTINGS):
+            S[k] = getattr(runs, k)
+        S["seed"] = np.asarray(runs.seed, dtype=np.uint64)
+        S["max_steps"], S["plant"], S["integrator"] = runs.max_steps, runs.plant, runs.integrator
+        R = np.zeros(n, dtype=self._result_dtype)
+        traj = np.zeros((n, traj_rows, self.traj_cols)) if traj_rows > 0 else None
+        self._fn("sim_batch", ct.c_long)(
+            ct.c_long(n), ct.c_void_p(P.ctypes.data), ct.c_void_p(cfg.ctypes.data), ct.c_void_p(S.ctypes.data),
+            ct.c_void_p(R.ctypes.data), ct.c_void_p(traj.ctypes.data if traj is not None else None),
+            ct.c_long(traj_rows))
+        nan = np.full(n, np.nan)
+        ne = self.ne
+        return BatchResult(
+            status=R["status"].astype(np.int64), reject_code=R["reject_code"].astype(np.int64), t_end=R["t_end"],
+            x_final=R["x_final"], w_final=R["w_final"] if self.servo else np.zeros((n, 0)),
+            err_rms=R["err_rms"][:, :ne], err_max=R["err_max"][:, :ne],
+            fn_min=R["fn_min"] if self.contact else nan, mu_max=R["mu_max"] if self.contact else nan,
+            u_peak=np.maximum(np.abs(R["u_min"]), np.abs(R["u_max"])), steps=R["steps"],
+            rejected_steps=R["rejected_steps"], rhs_evals=R["rhs_evals"], traj=traj,
+            traj_rows=R["traj_rows"] if traj is not None else None,
+            names={"x_final": self.state_names, "w_final": self.errors if self.servo else (),
+                   "err_rms": self.errors, "err_max": self.errors, "u_peak": self.input_names})
 
 
 def _check_shape(name: str, a: _Arr, shape: tuple[int, ...]) -> None:
     if a.shape != shape:
         raise BatchInputError(f"batch field {name} has shape {a.shape}, expected {shape}; give one row per run")
-

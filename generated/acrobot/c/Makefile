@@ -20,8 +20,8 @@ DEFS = -DACROBOT_FLOAT
 WARN += -Wdouble-promotion -Wconversion
 endif
 CFLAGS = $(WARN) $(OPT) $(DEFS)
-HEADERS = acrobot_ctrl.h acrobot_plant.h acrobot_real.h
-LIB_SRCS = acrobot_ctrl.c acrobot_plant.c
+HEADERS = acrobot_batch.h acrobot_ctrl.h acrobot_plant.h acrobot_real.h
+LIB_SRCS = acrobot_batch.c acrobot_ctrl.c acrobot_plant.c
 empty :=
 space := $(empty) $(empty)
 B = $(subst $(space),\$(space),$(BUILD))

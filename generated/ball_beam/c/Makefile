@@ -20,8 +20,8 @@ DEFS = -DBALL_BEAM_FLOAT
 WARN += -Wdouble-promotion -Wconversion
 endif
 CFLAGS = $(WARN) $(OPT) $(DEFS)
-HEADERS = ball_beam_ctrl.h ball_beam_plant.h ball_beam_real.h
-LIB_SRCS = ball_beam_ctrl.c ball_beam_plant.c
+HEADERS = ball_beam_batch.h ball_beam_ctrl.h ball_beam_plant.h ball_beam_real.h
+LIB_SRCS = ball_beam_batch.c ball_beam_ctrl.c ball_beam_plant.c
 empty :=
 space := $(empty) $(empty)
 B = $(subst $(space),\$(space),$(BUILD))

@@ -20,8 +20,8 @@ DEFS = -DCART_POLE_FLOAT
 WARN += -Wdouble-promotion -Wconversion
 endif
 CFLAGS = $(WARN) $(OPT) $(DEFS)
-HEADERS = cart_pole_ctrl.h cart_pole_plant.h cart_pole_real.h
-LIB_SRCS = cart_pole_ctrl.c cart_pole_plant.c
+HEADERS = cart_pole_batch.h cart_pole_ctrl.h cart_pole_plant.h cart_pole_real.h
+LIB_SRCS = cart_pole_batch.c cart_pole_ctrl.c cart_pole_plant.c
 empty :=
 space := $(empty) $(empty)
 B = $(subst $(space),\$(space),$(BUILD))

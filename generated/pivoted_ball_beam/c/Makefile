@@ -20,8 +20,8 @@ DEFS = -DPIVOTED_BALL_BEAM_FLOAT
 WARN += -Wdouble-promotion -Wconversion
 endif
 CFLAGS = $(WARN) $(OPT) $(DEFS)
-HEADERS = pivoted_ball_beam_ctrl.h pivoted_ball_beam_plant.h pivoted_ball_beam_real.h
-LIB_SRCS = pivoted_ball_beam_ctrl.c pivoted_ball_beam_plant.c
+HEADERS = pivoted_ball_beam_batch.h pivoted_ball_beam_ctrl.h pivoted_ball_beam_plant.h pivoted_ball_beam_real.h
+LIB_SRCS = pivoted_ball_beam_batch.c pivoted_ball_beam_ctrl.c pivoted_ball_beam_plant.c
 empty :=
 space := $(empty) $(empty)
 B = $(subst $(space),\$(space),$(BUILD))

@@ -20,8 +20,8 @@ DEFS = -DWHEELED_PENDULUM_FLOAT
 WARN += -Wdouble-promotion -Wconversion
 endif
 CFLAGS = $(WARN) $(OPT) $(DEFS)
-HEADERS = wheeled_pendulum_ctrl.h wheeled_pendulum_plant.h wheeled_pendulum_real.h
-LIB_SRCS = wheeled_pendulum_ctrl.c wheeled_pendulum_plant.c
+HEADERS = wheeled_pendulum_batch.h wheeled_pendulum_ctrl.h wheeled_pendulum_plant.h wheeled_pendulum_real.h
+LIB_SRCS = wheeled_pendulum_batch.c wheeled_pendulum_ctrl.c wheeled_pendulum_plant.c
 empty :=
 space := $(empty) $(empty)
 B = $(subst $(space),\$(space),$(BUILD))
