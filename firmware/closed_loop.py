@@ -121,7 +121,9 @@ def run(fw: ModelFirmware, out: Path, work: Path, *, driver: Path, timeout: floa
     name = f"{target.name}_closed_loop_f32"
     d = out / name
     c = fw.c_dir
-    srcs = [c / f"{fw.name}_sim.c", c / f"{fw.name}_plant.c", *(c / s for s in target.sources)]
+    # The state-feedback driver links the closed-loop runner of <p>_batch.c (its INTEGRATOR argument).
+    batch = [c / f"{fw.name}_batch.c"] if (c / f"{fw.name}_batch.c").is_file() else []
+    srcs = [c / f"{fw.name}_sim.c", c / f"{fw.name}_plant.c", *batch, *(c / s for s in target.sources)]
     units = [toolchain.Unit(toolchain.firmware_file("startup.c")),
              *(toolchain.Unit(s, warn=toolchain.CTRL_WARN if s.name in target.sources else STRICT) for s in srcs)]
     elf = toolchain.build_image(units, d / f"{name}.elf", defines=(target.float_define,), include=(c,))

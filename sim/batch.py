@@ -212,7 +212,7 @@ REJECT_REASONS = {1000: "x0 not finite", 1001: "duration not finite and > 0", 10
 
 def _np_dtype(struct: Any) -> np.dtype:
     """The NumPy structured dtype with the layout of a ctypes Structure (offsets and padding included)."""
-    kinds = {ct.c_double: "f8", ct.c_longlong: "i8", ct.c_long: "i8", ct.c_int: "i4", ct.c_ulonglong: "u8"}
+    kinds = {ct.c_double: "f8", ct.c_longlong: "i8", ct.c_long: "i8", ct.c_int: "i4", ct.c_ulong: "u8"}
     names, formats, offsets = [], [], []
     for name, typ in struct._fields_:
         if hasattr(typ, "_length_"):
@@ -268,7 +268,7 @@ class BatchSimulator:
         d = ct.c_double
         self._Settings = type("Settings", (ct.Structure,), {"_fields_": [
             ("x0", d * nxx), ("dist", d * nu), ("noise_std", d * nxx), ("h", d), ("rtol", d), ("atol", d),
-            ("duration", d), ("window", d), ("monitor_dt", d), ("traj_dt", d), ("seed", ct.c_ulonglong),
+            ("duration", d), ("window", d), ("monitor_dt", d), ("traj_dt", d), ("seed", ct.c_ulong),
             ("max_steps", ct.c_long), ("plant", ct.c_int), ("integrator", ct.c_int)]})
         res: list[tuple[str, Any]] = [("x_final", d * nxx)]
         if self.servo:

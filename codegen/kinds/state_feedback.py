@@ -98,7 +98,7 @@ def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
     if contact:
         fields += [f"  {c.real} fn_min;              /* least normal force in frame '{spec.contact_frame}' */",
                    f"  {c.real} mu_max;              /* largest |tangential / normal| force ratio there */"]
-        init += ["  res->fn_min = (real)INFINITY;", "  res->mu_max = R(0.0);"]
+        init += ["  res->fn_min = (real)HUGE_VAL;", "  res->mu_max = R(0.0);"]
     if constrained:
         fields += [f"  {c.real} residual_max;        /* largest |psi| (position-level constraint residual) */",
                    f"  {c.real} velocity_residual_max; /* largest |A q'| */"]

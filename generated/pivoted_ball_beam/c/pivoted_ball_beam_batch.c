@@ -46,6 +46,7 @@ typedef pivoted_ball_beam_ctrl_real_t creal;
 #define COLS PIVOTED_BALL_BEAM_SIM_TRAJ_COLS
 #define R(v) PIVOTED_BALL_BEAM_R(v)
 #define FINITE(v) ((v) == (v) && (v) - (v) == R(0.0))
+#define CFINITE(v) ((v) == (v) && (v) - (v) == PIVOTED_BALL_BEAM_CTRL_R(0.0))
 #define DIVERGE_LIMIT 10.0
 #define MAX_STEPS_DEFAULT 1000000000L
 
@@ -66,7 +67,7 @@ typedef struct {
   int continuous;
   int n;                  /* entries of the integrated state: the plant's, and w for a continuous servo */
   real u[NU];             /* the held input (sampled), disturbance included */
-  unsigned long long rng; /* splitmix64 state */
+  unsigned long rng[4];   /* xoshiro128** state */
   real t_win;             /* start of the metrics window */
   /* check-point bookkeeping */
   int have_prev;          /* a check point inside the window has been recorded */
@@ -80,22 +81,57 @@ typedef struct {
 } loop_t;
 
 /* ---------------------------------------------------------------------------------------------------------- */
-/* Noise: splitmix64 (S. Vigna), Gaussian by Box-Muller (one value per two draws). */
+/* Noise: xoshiro128** (D. Blackman, S. Vigna) on 32-bit words held in unsigned long (C89), seeded through
+ * splitmix32 steps; Gaussian by Box-Muller (one value per two 53-bit uniforms). */
 
-static double uniform01(unsigned long long *state)
+#define MASK32 0xFFFFFFFFUL
+
+static unsigned long rotl32(unsigned long x, int k)
 {
-  unsigned long long z = (*state += 0x9E3779B97F4A7C15ULL);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  z ^= z >> 31;
-  return ((double)(z >> 11) + 0.5) * (1.0 / 9007199254740992.0); /* in (0, 1) */
+  return ((x << k) | (x >> (32 - k))) & MASK32;
 }
 
-static double gaussian(unsigned long long *state)
+static unsigned long next32(unsigned long s[4])
 {
-  double a = uniform01(state), b = uniform01(state);
+  unsigned long r = (rotl32((s[1] * 5UL) & MASK32, 7) * 9UL) & MASK32, t = (s[1] << 9) & MASK32;
+  s[2] ^= s[0];
+  s[3] ^= s[1];
+  s[1] ^= s[2];
+  s[0] ^= s[3];
+  s[2] ^= t;
+  s[3] = rotl32(s[3], 11);
+  return r;
+}
+
+static void seed_rng(unsigned long s[4], unsigned long seed)
+{
+  unsigned long z = (seed ^ ((seed >> 16) >> 16)) & MASK32; /* both halves of a 64-bit seed */
+  int i;
+  for (i = 0; i < 4; ++i) {
+    unsigned long v;
+    z = (z + 0x9E3779B9UL) & MASK32;
+    v = z;
+    v = ((v ^ (v >> 16)) * 0x85EBCA6BUL) & MASK32;
+    v = ((v ^ (v >> 13)) * 0xC2B2AE35UL) & MASK32;
+    s[i] = v ^ (v >> 16);
+  }
+  if ((s[0] | s[1] | s[2] | s[3]) == 0) s[0] = 1UL;
+}
+
+static double uniform01(unsigned long s[4])
+{
+  double hi = (double)(next32(s) >> 5), lo = (double)(next32(s) >> 6); /* 27 + 26 bits */
+  return (hi * 67108864.0 + lo + 0.5) * (1.0 / 9007199254740992.0); /* in (0, 1) */
+}
+
+static double gaussian(unsigned long s[4])
+{
+  double a = uniform01(s), b = uniform01(s);
   return sqrt(-2.0 * log(a)) * cos(6.283185307179586 * b);
 }
+
+static double dmax(double a, double b) { return a > b ? a : b; }
+static double dmin(double a, double b) { return a < b ? a : b; }
 
 /* ---------------------------------------------------------------------------------------------------------- */
 /* The closed loop's right-hand side (the same arithmetic as the simulation driver's). */
@@ -225,7 +261,7 @@ static void sample(loop_t *L, real t, const real *y)
   to_reduced(L, y, x);
   for (i = 0; i < NX; ++i) {
     real v = x[i];
-    if (L->s->noise_std[i] > 0) v += (real)((double)L->s->noise_std[i] * gaussian(&L->rng));
+    if (L->s->noise_std[i] > 0) v += (real)((double)L->s->noise_std[i] * gaussian(L->rng));
     xc[i] = (creal)v;
   }
   pivoted_ball_beam_ctrl_step(L->cfg, &L->cst, (creal)t, xc, uc);
@@ -403,9 +439,9 @@ static int reject_code(const pivoted_ball_beam_params_t *p, const pivoted_ball_b
 #endif
   pivoted_ball_beam_sim_config_gains(cfg, g);
   for (i = 0; i < NG; ++i) {
-    if (!FINITE(g[i])) return PIVOTED_BALL_BEAM_SIM_BAD_CONFIG;
+    if (!CFINITE(g[i])) return PIVOTED_BALL_BEAM_SIM_BAD_CONFIG;
   }
-  if (!(FINITE(cfg->Ts) && cfg->Ts >= 0)) return PIVOTED_BALL_BEAM_SIM_BAD_SAMPLE_TIME;
+  if (!(CFINITE(cfg->Ts) && cfg->Ts >= 0)) return PIVOTED_BALL_BEAM_SIM_BAD_SAMPLE_TIME;
   if (cfg->Ts == 0) {
     for (i = 0; i < NX; ++i) {
       if (s->noise_std[i] > 0) return PIVOTED_BALL_BEAM_SIM_NOISE_CONTINUOUS;
@@ -510,7 +546,7 @@ static double dopri_step(loop_t *L, double t, double h, const real *y, real k[7]
     ynew[i] = tmp[i];
     for (j = 0; j < 7; ++j) e += dp_e[j] * (double)k[j][i];
     e *= h;
-    sk = (double)L->s->atol + (double)L->s->rtol * fmax(fabs((double)y[i]), fabs((double)ynew[i]));
+    sk = (double)L->s->atol + (double)L->s->rtol * dmax(fabs((double)y[i]), fabs((double)ynew[i]));
     acc += (e / sk) * (e / sk);
   }
   return sqrt(acc / (double)n);
@@ -548,7 +584,7 @@ static double locate_contact(loop_t *L, double t, double h, const real *y, real 
 {
   real yt[NMAX], u[NU], f[2];
   int it, side = 0;
-  for (it = 0; it < 60 && (b - a) * h > 4.0 * DBL_EPSILON * fmax(t, 1.0); ++it) {
+  for (it = 0; it < 60 && (b - a) * h > 4.0 * DBL_EPSILON * dmax(t, 1.0); ++it) {
     double c = b - fb * (b - a) / (fb - fa), fc;
     if (!(c > a && c < b)) c = 0.5 * (a + b);
     fc = force_at(L, t, c, h, y, k, yt, u, f);
@@ -653,7 +689,7 @@ static void run_dopri(loop_t *L, real *y)
   real k[7][NMAX], ynew[NMAX], u[NU], u_end[NU];
   const double T = (double)s->duration, Ts = L->continuous ? 0.0 : (double)L->cfg->Ts;
   const double expo = 0.2 - 0.04 * 0.75, beta = 0.04, safe = 0.9;
-  double h = fmin((double)s->h, T), t = 0.0, facold = 1e-4;
+  double h = dmin((double)s->h, T), t = 0.0, facold = 1e-4;
   long j = 0, n_samples = 0, max_steps = s->max_steps > 0 ? s->max_steps : MAX_STEPS_DEFAULT;
   int i, reject_prev = 0, status = PIVOTED_BALL_BEAM_SIM_OK;
   if (Ts > 0) {
@@ -682,17 +718,17 @@ static void run_dopri(loop_t *L, real *y)
         hh = t_seg - t;
         last = 1;
       }
-      if (r->steps + r->rejected_steps >= max_steps || !(hh > 16.0 * DBL_EPSILON * fmax(fabs(t), 1e-3))) {
+      if (r->steps + r->rejected_steps >= max_steps || !(hh > 16.0 * DBL_EPSILON * dmax(fabs(t), 1e-3))) {
         status = PIVOTED_BALL_BEAM_SIM_STEP_FAILED;
         break;
       }
       err = dopri_step(L, t, hh, y, k, ynew, u_end);
       if (err <= 1.0) {
         double fac11 = pow(err, expo), fac = fac11 / pow(facold, beta), hnew;
-        fac = fmax(0.1, fmin(5.0, fac / safe));
+        fac = dmax(0.1, dmin(5.0, fac / safe));
         hnew = hh / fac;
-        facold = fmax(err, 1e-4);
-        if (reject_prev) hnew = fmin(hnew, hh);
+        facold = dmax(err, 1e-4);
+        if (reject_prev) hnew = dmin(hnew, hh);
         reject_prev = 0;
         ++r->steps;
         status = check_step(L, t, hh, y, k, ynew, u_end, &t_stop, ystop, u_stop);
@@ -710,10 +746,10 @@ static void run_dopri(loop_t *L, real *y)
         }
         for (i = 0; i < NU; ++i) u[i] = u_end[i];
         t = last ? t_seg : t + hh;
-        if (!(last && hh < h)) h = fmin(hnew, T);
+        if (!(last && hh < h)) h = dmin(hnew, T);
       } else {
         double fac11 = err == err ? pow(err, expo) : 5.0 * safe;
-        h = hh / fmin(5.0, fac11 / safe);
+        h = hh / dmin(5.0, fac11 / safe);
         reject_prev = 1;
         ++r->rejected_steps;
       }
@@ -765,14 +801,14 @@ int pivoted_ball_beam_sim_run_stream(const pivoted_ball_beam_params_t *p, const 
   res->status = PIVOTED_BALL_BEAM_SIM_OK;
   for (i = 0; i < NX; ++i) res->x_final[i] = s->x0[i];
   for (i = 0; i < NU; ++i) {
-    res->u_min[i] = (real)INFINITY;
-    res->u_max[i] = -(real)INFINITY;
+    res->u_min[i] = (real)HUGE_VAL;
+    res->u_max[i] = -(real)HUGE_VAL;
   }
   for (i = 0; i < NE; ++i) {
-    res->err_rms[i] = (real)NAN;
+    res->err_rms[i] = (real)(HUGE_VAL * 0.0);
     res->err_max[i] = R(0.0);
   }
-  res->fn_min = (real)INFINITY;
+  res->fn_min = (real)HUGE_VAL;
   res->mu_max = R(0.0);
   res->residual_max = R(0.0);
   res->velocity_residual_max = R(0.0);
@@ -792,7 +828,7 @@ int pivoted_ball_beam_sim_run_stream(const pivoted_ball_beam_params_t *p, const 
   L.full = s->plant == PIVOTED_BALL_BEAM_SIM_FULL;
   L.continuous = !(cfg->Ts > 0);
   L.n = n_plant(&L) + (L.continuous ? NY : 0);
-  L.rng = s->seed;
+  seed_rng(L.rng, s->seed);
   L.t_win = s->duration - s->window;
   L.have_prev = 0;
   L.t_prev = L.t_first = R(0.0);

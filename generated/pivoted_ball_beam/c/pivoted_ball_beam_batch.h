@@ -21,7 +21,7 @@ extern "C" {
 /* Closed loops of plant + state-feedback controller, one or many per call, with a fixed-step RK4 or an adaptive
  * Dormand-Prince 5(4) integrator (error control by rtol/atol, PI step-size control, dense output). No heap, no
  * globals: every array is the caller's, the integrator's work arrays are on the stack (sizes fixed at compile
- * time). A sampled controller (cfg.Ts > 0) runs pivoted_ball_beam_ctrl_step at t = k Ts and holds u in between; the
+ * time). C99; the double build is also C90-clean. A sampled controller (cfg.Ts > 0) runs pivoted_ball_beam_ctrl_step at t = k Ts and holds u in between; the
  * adaptive steps end exactly at every sample instant. A continuous one (cfg.Ts = 0) is integrated with the plant
  * (the law, and the integrators' w' where the controller has them, at every stage). */
 
@@ -67,7 +67,7 @@ typedef struct {
   pivoted_ball_beam_real_t window;             /* the error metrics cover t >= duration - window */
   pivoted_ball_beam_real_t monitor_dt;         /* DOPRI5: check points at least this dense inside steps (0: step ends) */
   pivoted_ball_beam_real_t traj_dt;            /* trajectory row spacing (0: none; RK4: rounded to a multiple of h) */
-  unsigned long long seed;          /* the noise generator's seed (splitmix64) */
+  unsigned long seed;               /* the noise generator's seed (xoshiro128**) */
   long max_steps;                   /* DOPRI5: accepted + rejected steps before STEP_FAILED (<= 0: 10^9) */
   int plant;                        /* PIVOTED_BALL_BEAM_SIM_REDUCED or PIVOTED_BALL_BEAM_SIM_FULL */
   int integrator;                   /* PIVOTED_BALL_BEAM_SIM_RK4 or PIVOTED_BALL_BEAM_SIM_DOPRI5 */
