@@ -206,14 +206,17 @@ class BatchResult:
 REJECT_REASONS = {1000: "x0 not finite", 1001: "duration not finite and > 0", 1002: "h not finite and > 0",
                   1003: "rtol not finite and > 0", 1004: "atol not finite and > 0", 1005: "unknown integrator",
                   1006: "unknown plant (or full plant of an unconstrained model)", 1007: "noise on a continuous run",
-                  1008: "noise_std, dist or window not finite and >= 0", 1009: "Ts not a multiple of h (RK4)",
-                  1010: "controller config not finite", 1011: "params cache stale"}
+                  1008: "noise_std, dist, window, monitor_dt or traj_dt not finite and >= 0",
+                  1009: "Ts not finite and >= 0, or (RK4) no multiple of h", 1010: "a gain of the config not finite",
+                  1011: "params cache stale"}
 
 
 def _np_dtype(struct: Any) -> np.dtype:
     """The NumPy structured dtype with the layout of a ctypes Structure (offsets and padding included)."""
     kinds = {ct.c_double: "f8", ct.c_longlong: "i8", ct.c_long: "i8", ct.c_int: "i4", ct.c_ulong: "u8"}
-    names, formats, offsets = [], [], []
+    names: list[str] = []
+    formats: list[Any] = []
+    offsets: list[int] = []
     for name, typ in struct._fields_:
         if hasattr(typ, "_length_"):
             formats.append((kinds[typ._type_], (typ._length_,)))
@@ -410,8 +413,8 @@ class BatchSimulator:
 
     def _check(self, runs: RunArrays) -> None:
         n = runs.n
-        shapes = {"params": (n, len(self.param_names)), "x0": (n, self.nx), "noise_std": (n, self.nx),
-                  "dist": (n, self.nu)}
+        shapes: dict[str, tuple[int, ...]] = {"params": (n, len(self.param_names)), "x0": (n, self.nx),
+                                              "noise_std": (n, self.nx), "dist": (n, self.nu)}
         shapes |= {k: (n,) for k in ("variant", "law", "Ts", "seed", "plant", "integrator", "max_steps",
                                      *SCALAR_SETTINGS)}
         if runs.gains is not None:
@@ -458,7 +461,7 @@ class BatchSimulator:
         own = np.array(self.variant_Ts)[np.clip(runs.variant, 0, len(self.variants) - 1)]
         return np.where(np.isnan(runs.Ts), own, runs.Ts)
 
-    def _params(self, runs: RunArrays) -> _Arr:
+    def _params(self, runs: RunArrays, *, validate: bool = True) -> _Arr:
         """The (N, n_params + ncache) rows of ``<p>_params_t``, derived parameters and cache updated, checked."""
         n, npar = runs.n, len(self.param_names)
         P = np.zeros((n, self.params_width))
@@ -467,22 +470,30 @@ class BatchSimulator:
         check = self._fn("params_check", ct.c_int)
         base, stride = P.ctypes.data, P.strides[0]
         for i in range(n):
-            update(ct.c_void_p(base + i * stride))
-            code = int(check(ct.c_void_p(base + i * stride)))
-            if code:
-                name = self.param_names[code - 1]
-                raise BatchInputError(f"run {i}: parameter {name} = {P[i, code - 1]!r} is not physical (not finite "
-                                      f"or without the sign model.json declares for it); fix that row of the batch")
+            row = ct.c_void_p(base + i * stride)
+            for stage in ("given", "derived"):  # the values as given first: a derived one follows from them
+                if stage == "derived":
+                    update(row)
+                code = int(check(row))
+                if code and validate:
+                    name = self.param_names[code - 1]
+                    what = "" if stage == "given" else " (computed from the others by <p>_params_update_derived)"
+                    raise BatchInputError(f"run {i}: parameter {name} = {float(P[i, code - 1])!r}{what} is not "
+                                          "physical (not finite or without the sign model.json declares for it); "
+                                          "fix that row of the batch")
         return P
 
-    def run(self, runs: RunArrays, *, traj_rows: int = 0) -> BatchResult:
+    def run(self, runs: RunArrays, *, traj_rows: int = 0, validate: bool = True) -> BatchResult:
         """Check the runs (one-line :class:`BatchInputError`) and run them all in one ``<p>_sim_batch`` call.
 
         ``traj_rows`` > 0 keeps up to that many trajectory rows per run (rows every ``traj_dt``, and at t_end).
+        ``validate=False`` hands the settings to C unchecked (shapes aside): the C side's own checks then report
+        a refused run as :attr:`RunStatus.REJECTED` with its ``reject_code`` (:data:`REJECT_REASONS`).
         """
-        self._check(runs)
+        if validate:
+            self._check(runs)
         n = runs.n
-        P = self._params(runs)
+        P = self._params(runs, validate=validate)
         cfg = self._configs(runs.variant, runs.law)
         Ts = self._effective_Ts(runs)
         set_ts, set_g = self._fn("sim_config_set_Ts"), self._fn("sim_config_set_gains")

@@ -47,11 +47,15 @@ def plan(kind: str, variants: list[str], scenarios: list[str], *, plant: str) ->
 
 
 def execute(exe: Path, run: Run, csv: Path | None, *, log_every: int = 1, disturbance: tuple[float, ...] = (),
-            sample_time: float = 0.0, monitor_every: int = 1) -> dict[str, Any]:
-    """Run the driver once; its JSON status line (exit 0 ok, 3 contact lost or diverged; anything else fails)."""
+            sample_time: float = 0.0, monitor_every: int = 1, integrator: str = "rk4") -> dict[str, Any]:
+    """Run the driver once; its JSON status line (exit 0 ok, 3 contact lost or diverged; anything else fails).
+
+    ``integrator`` is the driver's INTEGRATOR argument: "rk4" (the scenario's fixed step) or
+    "dopri5[:RTOL[:ATOL]]" (adaptive, ``<p>_sim_run_stream``).
+    """
     args = [str(exe), run.plant, run.law, run.variant, str(csv) if csv else "-", str(log_every),
             ",".join(repr(float(d)) for d in disturbance) or "0", repr(float(sample_time)), str(int(monitor_every)),
-            run.scenario]
+            run.scenario, integrator]
     res = subprocess.run(args, capture_output=True, text=True, check=False)
     if res.returncode not in (0, 3):
         raise RuntimeError(f"{exe.name} {' '.join(args[1:])} failed ({res.returncode}): {res.stderr.strip()}")

@@ -78,6 +78,7 @@ typedef struct {
   long traj_next;         /* index of the next trajectory row time */
   long traj_every;        /* RK4: row every this many steps */
   double fn_prev;         /* normal force at the last check point */
+  real last_row_t;        /* time of the last trajectory row (-1: none yet) */
 } loop_t;
 
 /* ---------------------------------------------------------------------------------------------------------- */
@@ -164,8 +165,10 @@ static void plant_rhs(loop_t *L, const real *y, const real u[NU], real *d)
   ball_beam_reduced_rhs(L->p, y, u, d);
 }
 
-/* u of the continuous law at (t, y) (disturbance included); for a sampled run, the held input. */
-static void loop_input(loop_t *L, real t, const real *y, real u[NU])
+/* u of the continuous law at (t, y) (disturbance included); for a sampled run, the held input. The law is
+ * evaluated on a copy of the controller state, so that check points and trajectory rows (dense output) do not
+ * change the run: its reference trigonometry advances with the integrator's stages only. */
+static void loop_input(const loop_t *L, real t, const real *y, real u[NU])
 {
   int i;
   if (L->continuous) {
@@ -174,12 +177,13 @@ static void loop_input(loop_t *L, real t, const real *y, real u[NU])
 #if SIM_HAS_W
     creal wc[NY], wd[NY];
     int n = n_plant(L);
+    ball_beam_ctrl_state_t scratch = L->cst;
 #endif
     to_reduced(L, y, x);
     for (i = 0; i < NX; ++i) xc[i] = (creal)x[i];
 #if SIM_HAS_W
     for (i = 0; i < NY; ++i) wc[i] = (creal)y[n + i];
-    ball_beam_ctrl_eval(L->cfg, &L->cst, (creal)t, xc, wc, uc, wd);
+    ball_beam_ctrl_eval(L->cfg, &scratch, (creal)t, xc, wc, uc, wd);
 #else
     (void)t;
     ball_beam_ctrl_law(L->cfg, xc, uc);
@@ -316,6 +320,7 @@ static void emit_row(loop_t *L, real t, const real *y, const real u[NU])
   for (i = 0; i < NU; ++i) row[c++] = u[i];
   (void)c;
   L->row(L->row_ctx, row);
+  L->last_row_t = t;
   ++L->res->traj_rows;
 }
 
@@ -764,6 +769,7 @@ static void run_dopri(loop_t *L, real *y)
     ++j;
     if (!(Ts > 0) || j >= n_samples) {
       r->t_end = (real)T;
+      if (L->row != NULL && L->last_row_t < r->t_end) emit_row(L, r->t_end, y, u);
       break;
     }
   }
@@ -840,6 +846,7 @@ int ball_beam_sim_run_stream(const ball_beam_params_t *p, const ball_beam_ctrl_c
     L.traj_every = e < 1.0 ? 1 : (e < 2e9 ? (long)e : 2000000000L);
   }
   L.fn_prev = 1.0;
+  L.last_row_t = -R(1.0);
 #if SIM_CONSTRAINED
   ball_beam_baumgarte_for_step(s->h, &L.bg);
 #endif
