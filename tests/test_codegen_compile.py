@@ -35,7 +35,7 @@ def test_makefile_builds_warning_free(config: BuildConfig, src: testing.Sources,
 def test_float_controller_with_double_plant(cc: str, src: testing.Sources, tmp_path: Path) -> None:
     if not have_compiler(cc):
         pytest.skip(f"{cc} is not installed; `make build` installs clang with apt-get (needs root)")
-    exe = compile_c([src.folder / f for f in ("ball_beam_plant.c", "ball_beam_ctrl.c", "ball_beam_batch.c", "ball_beam_sim.c")],
+    exe = compile_c([src.folder / f"ball_beam_{f}.c" for f in ("plant", "ctrl", "batch", "sim")],
                     tmp_path / "mixed", cc=cc, flags=(*STRICT, *FLOAT_STRICT, "-O2"),
                     extra=("-DBALL_BEAM_CTRL_FLOAT",))
     out = subprocess.run([str(exe), "full", "46", "continuous", "-", "1"], capture_output=True, text=True, check=True)
@@ -48,7 +48,7 @@ def test_double_build_is_c89_clean(cc: str, src: testing.Sources, tmp_path: Path
     sinf/cosf."""
     if not have_compiler(cc):
         pytest.skip(f"{cc} is not installed; `make build` installs clang with apt-get (needs root)")
-    exe = compile_c([src.folder / f for f in ("ball_beam_plant.c", "ball_beam_ctrl.c", "ball_beam_batch.c", "ball_beam_sim.c")],
+    exe = compile_c([src.folder / f"ball_beam_{f}.c" for f in ("plant", "ctrl", "batch", "sim")],
                     tmp_path / "c89", cc=cc, flags=("-std=c89", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2"))
     out = subprocess.run([str(exe), "reduced", "46", "Ts0.02", "-", "1"], capture_output=True, text=True, check=True)
     assert '"status": "ok"' in out.stdout

@@ -623,7 +623,12 @@ static void dense_rows(loop_t *L, double t, double h, double theta_end, const re
     } else if (tr > t * (1.0 + 1e-12)) {
       return;
     }
-    dense(L, theta, h, y, k, yt);
+    if (h > 0) {
+      dense(L, theta, h, y, k, yt);
+    } else {
+      int i;
+      for (i = 0; i < L->n; ++i) yt[i] = y[i]; /* the start of a run: no step, k[1..6] not yet computed */
+    }
     loop_input(L, (real)tr, yt, u);
     emit_row(L, (real)tr, yt, u);
     ++L->traj_next;
