@@ -490,6 +490,15 @@ class BatchSimulator:
         ``validate=False`` hands the settings to C unchecked (shapes aside): the C side's own checks then report
         a refused run as :attr:`RunStatus.REJECTED` with its ``reject_code`` (:data:`REJECT_REASONS`).
         """
+        prepared = self.prepare(runs, traj_rows=traj_rows, validate=validate)
+        prepared.call()
+        return prepared.result()
+
+    def prepare(self, runs: RunArrays, *, traj_rows: int = 0, validate: bool = True) -> PreparedBatch:
+        """The checked C arrays of a batch (parameters, configs, settings), ready for :meth:`PreparedBatch.call`.
+
+        :meth:`run` is ``prepare``, ``call``, ``result``; a benchmark times ``call`` alone (the C, nothing else).
+        """
         if validate:
             self._check(runs)
         n = runs.n
@@ -508,12 +517,11 @@ class BatchSimulator:
             S[k] = getattr(runs, k)
         S["seed"] = np.asarray(runs.seed, dtype=np.uint64)
         S["max_steps"], S["plant"], S["integrator"] = runs.max_steps, runs.plant, runs.integrator
-        R = np.zeros(n, dtype=self._result_dtype)
-        traj = np.zeros((n, traj_rows, self.traj_cols)) if traj_rows > 0 else None
-        self._fn("sim_batch", ct.c_long)(
-            ct.c_long(n), ct.c_void_p(P.ctypes.data), ct.c_void_p(cfg.ctypes.data), ct.c_void_p(S.ctypes.data),
-            ct.c_void_p(R.ctypes.data), ct.c_void_p(traj.ctypes.data if traj is not None else None),
-            ct.c_long(traj_rows))
+        return PreparedBatch(self, P, cfg, S, np.zeros(n, dtype=self._result_dtype),
+                             np.zeros((n, traj_rows, self.traj_cols)) if traj_rows > 0 else None)
+
+    def _result(self, R: _Arr, traj: _Arr | None) -> BatchResult:
+        n = len(R)
         nan = np.full(n, np.nan)
         ne = self.ne
         return BatchResult(
@@ -527,6 +535,30 @@ class BatchSimulator:
             names={"x_final": self.state_names, "w_final": self.errors if self.servo else (),
                    "err_rms": self.errors, "err_max": self.errors, "u_peak": self.input_names})
 
+
+@dataclass(eq=False)
+class PreparedBatch:
+    """The C arrays of one batch (:meth:`BatchSimulator.prepare`); :meth:`call` runs it, :meth:`result` reads it."""
+
+    sim: BatchSimulator
+    params: _Arr
+    configs: _Arr
+    settings: _Arr
+    results: _Arr
+    traj: _Arr | None
+
+    def call(self) -> int:
+        """One ``<p>_sim_batch`` call over every run (results overwritten); the number of runs that ended ok."""
+        n = len(self.settings)
+        rows = 0 if self.traj is None else self.traj.shape[1]
+        return int(self.sim._fn("sim_batch", ct.c_long)(
+            ct.c_long(n), ct.c_void_p(self.params.ctypes.data), ct.c_void_p(self.configs.ctypes.data),
+            ct.c_void_p(self.settings.ctypes.data), ct.c_void_p(self.results.ctypes.data),
+            ct.c_void_p(self.traj.ctypes.data if self.traj is not None else None), ct.c_long(rows)))
+
+    def result(self) -> BatchResult:
+        """The outcome of the last :meth:`call` (copies)."""
+        return self.sim._result(self.results.copy(), None if self.traj is None else self.traj.copy())
 
 def _check_shape(name: str, a: _Arr, shape: tuple[int, ...]) -> None:
     if a.shape != shape:
