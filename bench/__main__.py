@@ -24,7 +24,7 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
-from bench import check, closed_loop, derivation, kernels, kinds, report, timing
+from bench import check, closed_loop, derivation, equal_accuracy, kernels, kinds, report, timing
 from bench.cheader import prototype, read_layout
 from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from codegen.build import compiler_version, have_compiler
@@ -39,8 +39,10 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGETS: dict[str, float | None] = {
     "reduced_rhs_vs_sympy_cse": 0.7, "reduced_rhs_vs_casadi": 0.4, "full_dynamics_vs_sympy_cse": None,
     "full_dynamics_vs_casadi": None, "ctrl_step_vs_sympy_cse": 0.8, "ctrl_step_vs_casadi": None,
-    "sim_speedup_vs_scipy": 1000.0, "derive_vs_lagranges": 0.5}
-AT_LEAST = ("sim_speedup_vs_scipy",)
+    "sim_speedup_vs_scipy": 1000.0, "derive_vs_lagranges": 0.5,
+    # issue 13: speed-ups of the closed loop at equal final-state error (1e-10), bench.equal_accuracy
+    "closed_loop_vs_casadi_cvodes": 10.0, "closed_loop_vs_scipy": 1000.0}
+AT_LEAST = ("sim_speedup_vs_scipy", "closed_loop_vs_casadi_cvodes", "closed_loop_vs_scipy")
 
 
 @dataclass(frozen=True)
@@ -127,6 +129,21 @@ def closed_loop_section(model: ModelArtefact, design: DesignArtefact, src: Path,
     return doc
 
 
+def equal_accuracy_section(model: ModelArtefact, design: DesignArtefact, src: Path, work: Path, *,
+                           cfg: Config) -> dict[str, Any] | None:
+    """Issue 13's closed loop at equal accuracy (:mod:`bench.equal_accuracy`); None for a kind without a law."""
+    mod = kinds.module(design.kind)
+    if mod is None or not hasattr(mod, "symbolic_law") or design.continuous is None:
+        return None
+    spec = spec_of(model)
+    c = CNames(model.name)
+    ctx = kinds.KindContext(model=model, design=design, spec=spec, c=c, layout=read_layout(src, c.prefix),
+                            step=prototype((src / f"{c.prefix}_ctrl.h").read_text(encoding="utf-8"),
+                                           f"{c.prefix}_ctrl_step"))
+    return equal_accuracy.run(model, spec, mod.continuous_law(ctx), mod.symbolic_law(ctx), mod.LAW[1], src,
+                              work.resolve(), duration=cfg.cl_duration, repeats=1 if cfg.tiny else 5)
+
+
 def derivation_section(name: str, *, cc: str, opt: str, lagranges_timeout: float) -> dict[str, Any]:
     """Per-stage pipeline seconds, the engine alone, and LagrangesMethod on the same model."""
     with tempfile.TemporaryDirectory(prefix=f"bench_{name}_") as tmp:
@@ -159,6 +176,9 @@ def ratios_of(name: str, m: dict[str, Any], tiny: bool) -> tuple[dict[str, float
             head[f"{name}.{r}"] = every[f"{name}.{r}"]
     if m.get("closed_loop") is not None:
         head[f"{name}.sim_speedup_vs_scipy"] = None if tiny else m["closed_loop"]["speedup"]
+    if m.get("equal_accuracy") is not None:
+        for k, v in m["equal_accuracy"]["ratios"].items():
+            head[f"{name}.{k}"] = None if tiny else v
     if not tiny:
         d = m["derive"]
         head[f"{name}.derive_vs_lagranges"] = d["cli_s"] / d["lagranges"]["total_s"]
@@ -213,6 +233,10 @@ def bench(names: list[str], *, generated: Path, cc: str, opt: str, tiny: bool, l
                                                              cfg=cfg, rhs_ns=rhs)
         if cl is not None:
             m["closed_loop"] = cl
+        eq = None if design is None else equal_accuracy_section(model, design, src, out / "work" / name / "equal",
+                                                                cfg=cfg)
+        if eq is not None:
+            m["equal_accuracy"] = eq
         elif design is not None:
             m["skipped"]["closed_loop"] = (f"controller kind {design.kind!r} has no continuous state-feedback law "
                                            "in bench.kinds")

@@ -66,6 +66,23 @@ def _closed_loop(doc: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _equal_accuracy(doc: dict[str, Any]) -> list[str]:
+    rows = [(n, m["equal_accuracy"]) for n, m in doc["models"].items() if "equal_accuracy" in m]
+    if not rows:
+        return []
+    lines = ["## Closed loop at equal accuracy: final state within 1e-10 of DOP853 (rtol 1e-13)\n",
+             "| model | method | setting | time s | final-state error | RHS evaluations | met |",
+             "|---|---|---|---|---|---|---|"]
+    for n, eq in rows:
+        for r in eq["rows"]:
+            lines.append(f"| {n} | {r['method']} | {r['setting']} | {r['seconds']:.4g} | {r['error']:.2g} | "
+                         f"{r['rhs_evals'] if r['rhs_evals'] is not None else '–'} | {'yes' if r['met'] else 'no'} |")
+    lines += ["", "Each method's first setting (cheapest first) within the target, timed best of the repeats; "
+              "underact rows are the C call of `<p>_sim_batch` alone (unmonitored unless the name says "
+              "monitored). Ratios: CVODES's and RK45's time over the faster underact row (reduced plant).", ""]
+    return lines
+
+
 def _derivation(doc: dict[str, Any]) -> list[str]:
     rows = [(n, m) for n, m in doc["models"].items() if "derive" in m]
     if not rows:
@@ -106,6 +123,6 @@ def markdown(doc: dict[str, Any]) -> str:
     if doc["skipped_models"]:
         lines += ["Models not benchmarked:", *(f"- {n}: {why}" for n, why in sorted(doc["skipped_models"].items())),
                   ""]
-    lines += _kernels(doc) + _closed_loop(doc) + _derivation(doc) + _ratios(doc)
+    lines += _kernels(doc) + _closed_loop(doc) + _equal_accuracy(doc) + _derivation(doc) + _ratios(doc)
     lines.append(f"\nWhole run: {doc['seconds']:.0f} s.\n")
     return "\n".join(lines)

@@ -52,6 +52,7 @@ class RunStatus(IntEnum):
     DIVERGED = 2       # |x - x0| >= the divergence limit, or a non-finite state; t_end is the check point
     REJECTED = 3       # the run's input was refused before integrating (reject_code says which field)
     STEP_FAILED = 4    # the adaptive step size underflowed or max_steps was reached; t_end is where
+    UNMONITORED = 5    # reached the duration with monitor_dt < 0: checked at the end only
 
 
 class Integrator(IntEnum):
@@ -98,7 +99,8 @@ class RunArrays:
         window: (N,) the error metrics cover t ≥ duration − window (≥ duration: the whole run).
         monitor_dt: (N,) largest spacing of the check points (contact force, divergence, metrics): RK4 checks
             every step; DOPRI5 checks every accepted step's end and dense-output points in between so that no
-            two are further apart than this (0: step ends only).
+            two are further apart than this (0: step ends only); < 0: the end only (status UNMONITORED, for
+            timing the integration alone).
         traj_dt: (N,) spacing of the recorded trajectory rows (0: none).
         max_steps: (N,) step limit (accepted + rejected), status STEP_FAILED when reached.
         keep_derived: take ``params`` as given, without ``<p>_params_update_derived``.
@@ -206,7 +208,7 @@ class BatchResult:
 REJECT_REASONS = {1000: "x0 not finite", 1001: "duration not finite and > 0", 1002: "h not finite and > 0",
                   1003: "rtol not finite and > 0", 1004: "atol not finite and > 0", 1005: "unknown integrator",
                   1006: "unknown plant (or full plant of an unconstrained model)", 1007: "noise on a continuous run",
-                  1008: "noise_std, dist, window, monitor_dt or traj_dt not finite and >= 0",
+                  1008: "noise_std, dist, window or traj_dt not finite and >= 0, or monitor_dt not finite",
                   1009: "Ts not finite and >= 0, or (RK4) no multiple of h", 1010: "a gain of the config not finite",
                   1011: "params cache stale"}
 
@@ -432,7 +434,8 @@ class BatchSimulator:
 
         for k in ("params", "x0", "dist", "h", "duration"):
             first_bad(k, np.isfinite(getattr(runs, k)), "finite")
-        for k in ("noise_std", "window", "monitor_dt", "traj_dt"):
+        first_bad("monitor_dt", np.isfinite(runs.monitor_dt), "finite (< 0: check the end only)")
+        for k in ("noise_std", "window", "traj_dt"):
             v = np.asarray(getattr(runs, k))
             first_bad(k, np.isfinite(v) & (v >= 0), "finite and >= 0")
         for k in ("h", "duration"):

@@ -248,3 +248,15 @@ def test_c_refuses_what_python_would(built: _Built) -> None:
     assert all(c in REJECT_REASONS for c in codes[1:4])
     assert np.all(np.isfinite(np.delete(res.x_final, 2, axis=0)))  # a rejected run's x_final is its x0
 
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "dopri5"])
+def test_unmonitored_runs_integrate_the_same(integrator: str, built: _Built) -> None:
+    """monitor_dt < 0 checks the end only (status UNMONITORED): the same final state, fewer evaluations."""
+    sim, _ = built["ball_beam"]
+    runs = sim.defaults(1, law="46", integrator=integrator).replace(duration=5.0)
+    a, b = sim.run(runs), sim.run(runs.replace(monitor_dt=-1.0))
+    assert a.status[0] == RunStatus.OK and b.status[0] == RunStatus.UNMONITORED
+    assert np.array_equal(a.x_final, b.x_final) and b.rhs_evals[0] < a.rhs_evals[0]
+    lost = sim.run(runs.replace(monitor_dt=-1.0, dist=[(0.0, -10.0, 0.0)], duration=0.5))
+    assert lost.status[0] != RunStatus.OK  # what the end shows is still reported

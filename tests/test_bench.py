@@ -111,6 +111,15 @@ def test_tiny_run_covers_every_kind(tiny: tuple[Path, dict]) -> None:
         assert m["skipped"] == {}
         cl = m["closed_loop"]
         assert cl["c_status"] in ("ok", "unmonitored") and cl["steps_c"] > 0 and np.all(np.isfinite(cl["final_c"]))
+        eq = m["equal_accuracy"]
+        methods = {r["method"] for r in eq["rows"]}
+        want_m = {"underact_rk4", "underact_dopri5", "underact_dopri5_monitored", "underact_rk4_at_step_monitored",
+                  "casadi_cvodes", "casadi_rk", "scipy_rk45", "scipy_dop853"}
+        if m["constrained"]:
+            want_m |= {f"underact_full_{k}" for k in ("rk4", "dopri5", "dopri5_monitored", "rk4_at_step_monitored")}
+        assert methods == want_m, name
+        assert all(np.isfinite(r["error"]) and r["seconds"] > 0 for r in eq["rows"]), name
+        assert all(r["met"] for r in eq["rows"] if r["method"] in ("underact_dopri5", "casadi_cvodes")), name
     assert doc["machine"]["nproc"] >= 1 and doc["compiler"]["version"]
     assert (out / "bench.md").read_text(encoding="utf-8").startswith("# underact benchmark")
 
@@ -124,10 +133,11 @@ def test_every_variant_was_checked_against_numpy(tiny: tuple[Path, dict]) -> Non
 def test_ratios_are_keyed_by_model(tiny: tuple[Path, dict]) -> None:
     doc = tiny[1]
     want = {f"{m}.{k}_vs_{v}" for m, ks in KERNELS.items() for k in ks for v in ("sympy_cse", "casadi")}
-    want |= {f"{m}.sim_speedup_vs_scipy" for m in STATE_FEEDBACK}
+    closed = ("sim_speedup_vs_scipy", "closed_loop_vs_casadi_cvodes", "closed_loop_vs_scipy")
+    want |= {f"{m}.{k}" for m in STATE_FEEDBACK for k in closed}
     assert set(doc["ratios"]) == want
     assert set(doc["targets"]) == want
-    assert all(doc["ratios"][f"{m}.sim_speedup_vs_scipy"] is None for m in STATE_FEEDBACK)  # tiny: shorter SciPy
+    assert all(doc["ratios"][f"{m}.{k}"] is None for m in STATE_FEEDBACK for k in closed)  # tiny: shorter horizon
     assert f"{SERVO}.full_dynamics_vs_numpy" in doc["ratios_all_kernels"]
 
 

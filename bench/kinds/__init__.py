@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from types import ModuleType
 
 import numpy as np
+import sympy as sp
 
 from bench.cheader import Layout
 from codegen.artefacts import DesignArtefact, ModelArtefact
@@ -43,6 +44,21 @@ class ContinuousLaw:
 
     n_w: int
     law: Callable[[float, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True, eq=False)
+class SymbolicLaw:
+    """The continuous design's law as SymPy expressions in t, the reduced state x and the integrators w.
+
+    ``u`` and ``w_dot`` are expressions over ``t``, ``x`` (model.json's x_c, ẋ_c symbols) and ``w``; for the
+    CasADi integrators of the equal-accuracy benchmark (:mod:`bench.equal_accuracy`).
+    """
+
+    t: sp.Symbol
+    x: tuple[sp.Symbol, ...]
+    w: tuple[sp.Symbol, ...]
+    u: tuple[sp.Expr, ...]
+    w_dot: tuple[sp.Expr, ...]
 
 
 def module(kind: str) -> ModuleType | None:

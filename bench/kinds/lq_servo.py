@@ -11,7 +11,7 @@ import numpy as np
 import sympy as sp
 
 from bench.kernels import Kernel
-from bench.kinds import ContinuousLaw, KindContext, ctrl_setup
+from bench.kinds import ContinuousLaw, KindContext, SymbolicLaw, ctrl_setup
 from codegen.controller import integrator_symbols, reference_trig, servo_symbols
 
 #: The law benchmarked: the driver's name for it and its C number.
@@ -58,3 +58,20 @@ def continuous_law(ctx: KindContext) -> ContinuousLaw:
         return u, np.subtract(f_y(*xd), f_y(*x))
 
     return ContinuousLaw(len(m.outputs), law)
+
+
+def symbolic_law(ctx: KindContext) -> SymbolicLaw:
+    """:func:`continuous_law` as SymPy expressions: u = u_g − K_F (x − x_d(t)) − K_I w, ẇ = y(x_d(t)) − y(x)."""
+    m, spec, d = ctx.model, ctx.spec, ctx.design
+    g = d.continuous
+    if g is None:
+        raise ValueError(f"{m.name}: design.json has no continuous design")
+    xs = (*m.x, *m.xd)
+    t = spec.time
+    refp = {s: v for s, v, *_ in spec.reference_parameters}
+    xd = sp.Matrix(list(spec.reference.subs(refp)) + list(spec.reference.diff(t).subs(refp)))
+    ws = sp.symbols(f"w0:{len(m.outputs)}", real=True)
+    u = sp.Matrix(d.u_g) - sp.Matrix(g.K_F) * (sp.Matrix(xs) - xd) - sp.Matrix(g.K_I) * sp.Matrix(ws)
+    sub = dict(zip(xs, xd, strict=True))
+    wd = [e.subs(sub, simultaneous=True) - e for _, e in m.outputs]
+    return SymbolicLaw(t, xs, tuple(ws), tuple(u), tuple(wd))

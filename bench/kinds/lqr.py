@@ -11,7 +11,7 @@ import numpy as np
 import sympy as sp
 
 from bench.kernels import Kernel
-from bench.kinds import ContinuousLaw, KindContext, ctrl_setup
+from bench.kinds import ContinuousLaw, KindContext, SymbolicLaw, ctrl_setup
 
 #: The law benchmarked: the driver's name for it and its C number.
 LAW = ("lqr", 0)
@@ -53,3 +53,15 @@ def continuous_law(ctx: KindContext) -> ContinuousLaw:
         return ueq - K @ (x[kept] - xeq), np.zeros(0)
 
     return ContinuousLaw(0, law)
+
+
+def symbolic_law(ctx: KindContext) -> SymbolicLaw:
+    """:func:`continuous_law` as SymPy expressions (no integrators)."""
+    m, d = ctx.model, ctx.design
+    g = d.continuous
+    if g is None:
+        raise ValueError(f"{m.name}: design.json has no continuous design")
+    xs = (*m.x, *m.xd)
+    xk = sp.Matrix([xs[i] for i in d.kept]) - sp.Matrix([d.x_op[i] for i in d.kept])
+    u = sp.Matrix(d.u_g) - sp.Matrix(g.K_F) * xk
+    return SymbolicLaw(ctx.spec.time, xs, (), tuple(u), ())

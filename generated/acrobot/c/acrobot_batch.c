@@ -67,6 +67,7 @@ typedef struct {
   acrobot_ctrl_state_t cst;
   int full;
   int continuous;
+  int lean;               /* monitor_dt < 0: check the last point only */
   int n;                  /* entries of the integrated state: the plant's, and w for a continuous servo */
   real u[NU];             /* the held input (sampled), disturbance included */
   unsigned long rng[4];   /* xoshiro128** state */
@@ -428,7 +429,7 @@ static int reject_code(const acrobot_params_t *p, const acrobot_ctrl_config_t *c
   }
   if (!(FINITE(s->duration) && s->duration > 0)) return ACROBOT_SIM_BAD_DURATION;
   if (!(FINITE(s->h) && s->h > 0)) return ACROBOT_SIM_BAD_STEP;
-  if (!(FINITE(s->window) && s->window >= 0) || !(FINITE(s->monitor_dt) && s->monitor_dt >= 0)
+  if (!(FINITE(s->window) && s->window >= 0) || !FINITE(s->monitor_dt)
       || !(FINITE(s->traj_dt) && s->traj_dt >= 0)) {
     return ACROBOT_SIM_BAD_SETTING;
   }
@@ -483,17 +484,19 @@ static void run_rk4(loop_t *L, real *y)
       closed_loop_rhs(L, t, y, k1, u); /* u for the record; k1 for the step */
     }
     r->t_end = t;
-    to_reduced(L, y, x);
-    if (diverged(L, x)) {
-      r->status = ACROBOT_SIM_DIVERGED;
-    } else if (!(normal_force(L, y, u, f) > 0)) {
-      r->status = ACROBOT_SIM_CONTACT_LOST;
+    if (!L->lean || k == n_steps) {
+      to_reduced(L, y, x);
+      if (diverged(L, x)) {
+        r->status = ACROBOT_SIM_DIVERGED;
+      } else if (!(normal_force(L, y, u, f) > 0)) {
+        r->status = ACROBOT_SIM_CONTACT_LOST;
+      }
+      if (r->status != ACROBOT_SIM_OK) {
+        emit_row(L, t, y, u);
+        return;
+      }
+      record(L, t, y, u, f);
     }
-    if (r->status != ACROBOT_SIM_OK) {
-      emit_row(L, t, y, u);
-      return;
-    }
-    record(L, t, y, u, f);
     if (row) emit_row(L, t, y, u);
     if (k == n_steps) break;
     if (!L->continuous) {
@@ -713,7 +716,7 @@ static void run_dopri(loop_t *L, real *y)
       if (j + 1 < n_samples) t_seg = (double)(j + 1) * Ts;
     }
     closed_loop_rhs(L, (real)t, y, k[0], u);
-    status = check_here(L, t, y, u);
+    status = L->lean ? ACROBOT_SIM_OK : check_here(L, t, y, u);
     if (status == ACROBOT_SIM_OK && j == 0) dense_rows(L, t, 0.0, 0.0, y, k);
     if (status != ACROBOT_SIM_OK) {
       r->t_end = (real)t;
@@ -741,7 +744,7 @@ static void run_dopri(loop_t *L, real *y)
         if (reject_prev) hnew = dmin(hnew, hh);
         reject_prev = 0;
         ++r->steps;
-        status = check_step(L, t, hh, y, k, ynew, u_end, &t_stop, ystop, u_stop);
+        status = L->lean ? ACROBOT_SIM_OK : check_step(L, t, hh, y, k, ynew, u_end, &t_stop, ystop, u_stop);
         if (status != ACROBOT_SIM_OK) {
           dense_rows(L, t, hh, (t_stop - t) / hh - 1e-9, y, k);
           for (i = 0; i < L->n; ++i) y[i] = ystop[i];
@@ -774,6 +777,8 @@ static void run_dopri(loop_t *L, real *y)
     ++j;
     if (!(Ts > 0) || j >= n_samples) {
       r->t_end = (real)T;
+      if (L->lean) status = check_here(L, T, y, u);
+      if (status != ACROBOT_SIM_OK) break;
       if (L->row != NULL && L->last_row_t < r->t_end) emit_row(L, r->t_end, y, u);
       break;
     }
@@ -834,6 +839,7 @@ int acrobot_sim_run_stream(const acrobot_params_t *p, const acrobot_ctrl_config_
   L.row_ctx = ctx;
   L.full = s->plant == ACROBOT_SIM_FULL;
   L.continuous = !(cfg->Ts > 0);
+  L.lean = s->monitor_dt < 0;
   L.n = n_plant(&L) + (L.continuous ? NY : 0);
   seed_rng(L.rng, s->seed);
   L.t_win = s->duration - s->window;
@@ -868,6 +874,7 @@ int acrobot_sim_run_stream(const acrobot_params_t *p, const acrobot_ctrl_config_
   } else {
     run_dopri(&L, y);
   }
+  if (L.lean && res->status == ACROBOT_SIM_OK) res->status = ACROBOT_SIM_UNMONITORED;
   to_reduced(&L, y, x);
   for (i = 0; i < NX; ++i) res->x_final[i] = x[i];
 #if SIM_HAS_W

@@ -25,7 +25,8 @@
  *     INTEGRATOR  rk4 (default: fixed step, the scenario's h) or dopri5[:RTOL[:ATOL]] (adaptive Dormand-Prince
  *              5(4) of acrobot_sim_run, acrobot_batch.h; default tolerances 1e-9 and 1e-12): rows every
  *              LOG_EVERY h by dense output; the contact force checked at every step end and every MONITOR_EVERY h
- *              in between (0: step ends only), a contact loss located inside its step; the JSON adds
+ *              in between (0: at the end only, status "unmonitored"), a contact loss located inside its step;
+ *              the JSON adds
  *              "integrator", "rhs_evals" and "rejected_steps" (status "step_failed": the step size underflowed)
  *
  * Scenarios:
@@ -337,7 +338,7 @@ static int parse_integrator(const char *text, double *rtol, double *atol)
 static int run_adaptive(sim_t *s, const real *x0, real duration, real h, double rtol, double atol, long log_every,
     long monitor_every, FILE *out)
 {
-  static const char *const names[] = {"ok", "contact_lost", "diverged", "rejected", "step_failed"};
+  static const char *const names[] = {"ok", "contact_lost", "diverged", "rejected", "step_failed", "unmonitored"};
   acrobot_sim_settings_t set;
   acrobot_sim_result_t res;
   csv_sink_t sink;
@@ -352,7 +353,7 @@ static int run_adaptive(sim_t *s, const real *x0, real duration, real h, double 
   set.rtol = (real)rtol;
   set.atol = (real)atol;
   set.window = duration;
-  set.monitor_dt = (real)((double)monitor_every * (double)h);
+  set.monitor_dt = monitor_every > 0 ? (real)((double)monitor_every * (double)h) : -ACROBOT_R(1.0);
   set.traj_dt = out != NULL ? (real)((double)log_every * (double)h) : ACROBOT_R(0.0);
   set.plant = s->full ? ACROBOT_SIM_FULL : ACROBOT_SIM_REDUCED;
   set.integrator = ACROBOT_SIM_DOPRI5;
@@ -387,7 +388,7 @@ static int run_adaptive(sim_t *s, const real *x0, real duration, real h, double 
   printf("], \"u_max\": [");
   for (i = 0; i < NU; ++i) json_item(i, (double)res.u_max[i]);
   printf("]}\n");
-  return st == ACROBOT_SIM_OK ? 0 : 3;
+  return st == ACROBOT_SIM_OK || st == ACROBOT_SIM_UNMONITORED ? 0 : 3;
 }
 
 int main(int argc, char **argv)

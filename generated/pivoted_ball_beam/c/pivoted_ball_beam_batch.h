@@ -36,6 +36,8 @@ extern "C" {
 #define PIVOTED_BALL_BEAM_SIM_DIVERGED 2      /* |x - x0| >= 10.0 in some entry, or not finite, at t_end */
 #define PIVOTED_BALL_BEAM_SIM_REJECTED 3      /* refused before integrating: reject_code says why (below) */
 #define PIVOTED_BALL_BEAM_SIM_STEP_FAILED 4   /* adaptive step below 16 eps t, or max_steps reached, at t_end */
+#define PIVOTED_BALL_BEAM_SIM_UNMONITORED 5   /* reached the duration with monitor_dt < 0: checked at the end only (a
+                                     * contact lost and regained, or a divergence, in between is not seen) */
 
 /* reject_code of a REJECTED run: 1..9 the parameter pivoted_ball_beam_params_check refuses (its number), or one of: */
 #define PIVOTED_BALL_BEAM_SIM_BAD_X0 1000         /* an entry of x0 is not finite */
@@ -46,7 +48,7 @@ extern "C" {
 #define PIVOTED_BALL_BEAM_SIM_BAD_INTEGRATOR 1005 /* integrator neither RK4 nor DOPRI5 */
 #define PIVOTED_BALL_BEAM_SIM_BAD_PLANT 1006      /* plant neither REDUCED nor FULL (FULL: constrained models only) */
 #define PIVOTED_BALL_BEAM_SIM_NOISE_CONTINUOUS 1007 /* noise_std > 0 with cfg.Ts = 0 (noise is applied at samples) */
-#define PIVOTED_BALL_BEAM_SIM_BAD_SETTING 1008    /* noise_std, dist, window, monitor_dt or traj_dt not finite and >= 0 */
+#define PIVOTED_BALL_BEAM_SIM_BAD_SETTING 1008    /* noise_std, dist, window, traj_dt not finite and >= 0; monitor_dt not finite */
 #define PIVOTED_BALL_BEAM_SIM_BAD_SAMPLE_TIME 1009 /* cfg.Ts not finite and >= 0, or (RK4) no multiple of h */
 #define PIVOTED_BALL_BEAM_SIM_BAD_CONFIG 1010     /* a gain of cfg is not finite */
 #define PIVOTED_BALL_BEAM_SIM_STALE_CACHE 1011    /* p->cache does not match p (pivoted_ball_beam_params_update_cache) */
@@ -65,7 +67,8 @@ typedef struct {
   pivoted_ball_beam_real_t rtol, atol;         /* DOPRI5 tolerances on every entry of [plant state; w] */
   pivoted_ball_beam_real_t duration;           /* s */
   pivoted_ball_beam_real_t window;             /* the error metrics cover t >= duration - window */
-  pivoted_ball_beam_real_t monitor_dt;         /* DOPRI5: check points at least this dense inside steps (0: step ends) */
+  pivoted_ball_beam_real_t monitor_dt;         /* DOPRI5: check points at least this dense inside steps (0: step ends);
+                                      * < 0: only at the end (status UNMONITORED; for timing the integration) */
   pivoted_ball_beam_real_t traj_dt;            /* trajectory row spacing (0: none; RK4: rounded to a multiple of h) */
   unsigned long seed;               /* the noise generator's seed (xoshiro128**) */
   long max_steps;                   /* DOPRI5: accepted + rejected steps before STEP_FAILED (<= 0: 10^9) */
