@@ -11,9 +11,16 @@ Typical use (the sweep stage builds its chunks this way)::
 
     sim = BatchSimulator.load("ball_beam")               # builds build/<model>/batch/lib<model>.so if needed
     runs = sim.defaults(100, plant="full", law="46", variant="continuous")
-    runs = runs.with_params(m_O=np.linspace(0.7, 1.3, 100) * sim.param_defaults["m_O"])
+    runs = sim.with_params(runs, m_O=np.linspace(0.7, 1.3, 100) * sim.param_defaults["m_O"])
+    runs = runs.replace(Ts=0.01, noise_std=1e-4, window=10.0)  # scalars broadcast; Ts=0: continuous
     res = sim.run(runs)                                   # BatchResult: res.status, res.err_rms, ...
+    chunk = sim.run(runs.take(slice(0, 50)))              # a chunk of a sweep: the same rows, bit for bit
     table = res.columns()                                 # flat dict of 1-D arrays (pandas.DataFrame(table))
+
+A :class:`BatchSimulator` holds a loaded shared library: make one per process (per Dask worker, say) with
+:meth:`BatchSimulator.load`; :class:`RunArrays` and :class:`BatchResult` are plain NumPy and travel between
+processes. The library is built once per build folder (make's timestamps); concurrent first builds into the same
+folder should be avoided (build it once before starting workers).
 
 Bad input (a shape that does not match, a non-finite entry, a parameter that ``<p>_params_check`` refuses, a
 tolerance ≤ 0, noise on a continuous design) raises :class:`BatchInputError` with one line naming the run, the
