@@ -109,7 +109,7 @@ class RunArrays:
             two are further apart than this (0: step ends only); < 0: the end only (status UNMONITORED, for
             timing the integration alone).
         traj_dt: (N,) spacing of the recorded trajectory rows (0: none).
-        max_steps: (N,) step limit (accepted + rejected), status STEP_FAILED when reached.
+        max_steps: (N,) DOPRI5 step limit (accepted + rejected; <= 0: 10^7), status STEP_FAILED when reached.
         keep_derived: take ``params`` as given, without ``<p>_params_update_derived``.
     """
 
@@ -213,7 +213,7 @@ class BatchResult:
 #: reject_code of a REJECTED run: 1..n_params name a parameter ``<p>_params_check`` refused (its number);
 #: these larger codes name the other fields.
 REJECT_REASONS = {1000: "x0 not finite", 1001: "duration not finite and > 0", 1002: "h not finite and > 0",
-                  1003: "rtol not finite and > 0", 1004: "atol not finite and > 0", 1005: "unknown integrator",
+                  1003: "rtol not finite and >= 10 eps", 1004: "atol not finite and > 0", 1005: "unknown integrator",
                   1006: "unknown plant (or full plant of an unconstrained model)", 1007: "noise on a continuous run",
                   1008: "noise_std, dist, window or traj_dt not finite and >= 0, or monitor_dt not finite",
                   1009: "Ts not finite and >= 0, or (RK4) no multiple of h", 1010: "a gain of the config not finite",
@@ -454,6 +454,8 @@ class BatchSimulator:
         for k in ("rtol", "atol"):
             v = np.asarray(getattr(runs, k))
             first_bad(k, ~adaptive | (np.isfinite(v) & (v > 0)), "finite and > 0 (a tolerance <= 0 cannot be met)")
+        first_bad("rtol", ~adaptive | (runs.rtol >= 10 * np.finfo(float).eps),
+                  f"at least 10 eps = {10 * np.finfo(float).eps:.3g} (double cannot resolve less)")
         first_bad("variant", (runs.variant >= 0) & (runs.variant < len(self.variants)),
                   f"a design index in 0..{len(self.variants) - 1}")
         first_bad("law", np.isin(runs.law, list(self.laws.values())), f"a law number of {sorted(self.laws.values())}")

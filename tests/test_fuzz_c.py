@@ -174,13 +174,16 @@ class Builds:
         out.mkdir(parents=True, exist_ok=True)
         flags = [*self._flags(snap, build), *SANITIZE]
         objs = {}
-        for name in (f"{model}_plant", f"{model}_ctrl", f"fuzz_{model}", f"{model}_sim"):
+        # the state-feedback driver links the closed-loop runner of <p>_batch.c (its INTEGRATOR argument)
+        batch = [f"{model}_batch"] if (snap.src / f"{model}_batch.c").is_file() else []
+        for name in (f"{model}_plant", f"{model}_ctrl", *batch, f"fuzz_{model}", f"{model}_sim"):
             objs[name] = out / f"{name}.o"
             _run_cc([cc, *flags, "-c", str(snap.src / f"{name}.c"), "-o", str(objs[name])])
         lib = [str(objs[f"{model}_plant"]), str(objs[f"{model}_ctrl"])]
         exes = {"fuzz": out / f"fuzz_{model}", "sim": out / f"{model}_sim"}
         _run_cc([cc, *SANITIZE, *lib, str(objs[f"fuzz_{model}"]), "-o", str(exes["fuzz"]), "-lm"])
-        _run_cc([cc, *SANITIZE, *lib, str(objs[f"{model}_sim"]), "-o", str(exes["sim"]), "-lm"])
+        _run_cc([cc, *SANITIZE, *lib, *(str(objs[b]) for b in batch), str(objs[f"{model}_sim"]), "-o",
+                 str(exes["sim"]), "-lm"])
         return exes
 
     def _plain(self, model: str, build: str) -> Path:

@@ -48,7 +48,7 @@ typedef acrobot_ctrl_real_t creal;
 #define FINITE(v) ((v) == (v) && (v) - (v) == R(0.0))
 #define CFINITE(v) ((v) == (v) && (v) - (v) == ACROBOT_CTRL_R(0.0))
 #define DIVERGE_LIMIT 10.0
-#define MAX_STEPS_DEFAULT 1000000000L
+#define MAX_STEPS_DEFAULT 10000000L
 
 /* Index in x of each design state (design.json). */
 static const int acrobot_sim_kept[4] = {0, 1, 2, 3};
@@ -435,7 +435,7 @@ static int reject_code(const acrobot_params_t *p, const acrobot_ctrl_config_t *c
   }
   if (s->integrator != ACROBOT_SIM_RK4 && s->integrator != ACROBOT_SIM_DOPRI5) return ACROBOT_SIM_BAD_INTEGRATOR;
   if (s->integrator == ACROBOT_SIM_DOPRI5) {
-    if (!(FINITE(s->rtol) && s->rtol > 0)) return ACROBOT_SIM_BAD_RTOL;
+    if (!(FINITE(s->rtol) && s->rtol >= R(10.0) * ACROBOT_EPS)) return ACROBOT_SIM_BAD_RTOL;
     if (!(FINITE(s->atol) && s->atol > 0)) return ACROBOT_SIM_BAD_ATOL;
   }
 #if SIM_CONSTRAINED
@@ -731,7 +731,7 @@ static void run_dopri(loop_t *L, real *y)
         hh = t_seg - t;
         last = 1;
       }
-      if (r->steps + r->rejected_steps >= max_steps || !(hh > 16.0 * DBL_EPSILON * dmax(fabs(t), 1e-3))) {
+      if (r->steps + r->rejected_steps >= max_steps || !(hh > 16.0 * (double)ACROBOT_EPS * dmax(fabs(t), 1e-3))) {
         status = ACROBOT_SIM_STEP_FAILED;
         break;
       }

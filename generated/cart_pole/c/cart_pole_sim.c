@@ -364,8 +364,13 @@ static int run_adaptive(sim_t *s, const real *x0, real duration, real h, double 
   c0 = clock() - c0;
   if (out != NULL) fclose(out);
   if (st == CART_POLE_SIM_REJECTED) {
-    fprintf(stderr, "error: the adaptive run refused its settings (reject code %d of cart_pole_batch.h); check "
-            "RTOL and ATOL (> 0) and SAMPLE_TIME\n", res.reject_code);
+    if (res.reject_code == CART_POLE_SIM_BAD_RTOL) {
+      fprintf(stderr, "error: RTOL %g is below 10 eps of the plant's real type (%g); give a larger RTOL\n", rtol,
+              10.0 * (double)CART_POLE_EPS);
+    } else {
+      fprintf(stderr, "error: the adaptive run refused its settings (reject code %d of cart_pole_batch.h); check "
+              "RTOL and ATOL (> 0) and SAMPLE_TIME\n", res.reject_code);
+    }
     return 2;
   }
 #if SIM_CONTACT

@@ -48,7 +48,7 @@ typedef pivoted_ball_beam_ctrl_real_t creal;
 #define FINITE(v) ((v) == (v) && (v) - (v) == R(0.0))
 #define CFINITE(v) ((v) == (v) && (v) - (v) == PIVOTED_BALL_BEAM_CTRL_R(0.0))
 #define DIVERGE_LIMIT 10.0
-#define MAX_STEPS_DEFAULT 1000000000L
+#define MAX_STEPS_DEFAULT 10000000L
 
 
 /* One closed loop in progress. */
@@ -435,7 +435,7 @@ static int reject_code(const pivoted_ball_beam_params_t *p, const pivoted_ball_b
   }
   if (s->integrator != PIVOTED_BALL_BEAM_SIM_RK4 && s->integrator != PIVOTED_BALL_BEAM_SIM_DOPRI5) return PIVOTED_BALL_BEAM_SIM_BAD_INTEGRATOR;
   if (s->integrator == PIVOTED_BALL_BEAM_SIM_DOPRI5) {
-    if (!(FINITE(s->rtol) && s->rtol > 0)) return PIVOTED_BALL_BEAM_SIM_BAD_RTOL;
+    if (!(FINITE(s->rtol) && s->rtol >= R(10.0) * PIVOTED_BALL_BEAM_EPS)) return PIVOTED_BALL_BEAM_SIM_BAD_RTOL;
     if (!(FINITE(s->atol) && s->atol > 0)) return PIVOTED_BALL_BEAM_SIM_BAD_ATOL;
   }
 #if SIM_CONSTRAINED
@@ -731,7 +731,7 @@ static void run_dopri(loop_t *L, real *y)
         hh = t_seg - t;
         last = 1;
       }
-      if (r->steps + r->rejected_steps >= max_steps || !(hh > 16.0 * DBL_EPSILON * dmax(fabs(t), 1e-3))) {
+      if (r->steps + r->rejected_steps >= max_steps || !(hh > 16.0 * (double)PIVOTED_BALL_BEAM_EPS * dmax(fabs(t), 1e-3))) {
         status = PIVOTED_BALL_BEAM_SIM_STEP_FAILED;
         break;
       }

@@ -35,7 +35,7 @@ extern "C" {
 #define PIVOTED_BALL_BEAM_SIM_CONTACT_LOST 1  /* the normal force reached 0 at t_end (located inside the step) */
 #define PIVOTED_BALL_BEAM_SIM_DIVERGED 2      /* |x - x0| >= 10.0 in some entry, or not finite, at t_end */
 #define PIVOTED_BALL_BEAM_SIM_REJECTED 3      /* refused before integrating: reject_code says why (below) */
-#define PIVOTED_BALL_BEAM_SIM_STEP_FAILED 4   /* adaptive step below 16 eps t, or max_steps reached, at t_end */
+#define PIVOTED_BALL_BEAM_SIM_STEP_FAILED 4   /* adaptive step below 16 eps max(t, 1 ms), or max_steps reached, at t_end */
 #define PIVOTED_BALL_BEAM_SIM_UNMONITORED 5   /* reached the duration with monitor_dt < 0: checked at the end only (a
                                      * contact lost and regained, or a divergence, in between is not seen) */
 
@@ -43,7 +43,7 @@ extern "C" {
 #define PIVOTED_BALL_BEAM_SIM_BAD_X0 1000         /* an entry of x0 is not finite */
 #define PIVOTED_BALL_BEAM_SIM_BAD_DURATION 1001   /* duration not finite and > 0 */
 #define PIVOTED_BALL_BEAM_SIM_BAD_STEP 1002       /* h not finite and > 0 */
-#define PIVOTED_BALL_BEAM_SIM_BAD_RTOL 1003       /* DOPRI5: rtol not finite and > 0 */
+#define PIVOTED_BALL_BEAM_SIM_BAD_RTOL 1003       /* DOPRI5: rtol not finite and >= 10 PIVOTED_BALL_BEAM_EPS (the real type's) */
 #define PIVOTED_BALL_BEAM_SIM_BAD_ATOL 1004       /* DOPRI5: atol not finite and > 0 */
 #define PIVOTED_BALL_BEAM_SIM_BAD_INTEGRATOR 1005 /* integrator neither RK4 nor DOPRI5 */
 #define PIVOTED_BALL_BEAM_SIM_BAD_PLANT 1006      /* plant neither REDUCED nor FULL (FULL: constrained models only) */
@@ -71,7 +71,7 @@ typedef struct {
                                       * < 0: only at the end (status UNMONITORED; for timing the integration) */
   pivoted_ball_beam_real_t traj_dt;            /* trajectory row spacing (0: none; RK4: rounded to a multiple of h) */
   unsigned long seed;               /* the noise generator's seed (xoshiro128**) */
-  long max_steps;                   /* DOPRI5: accepted + rejected steps before STEP_FAILED (<= 0: 10^9) */
+  long max_steps;                   /* DOPRI5: accepted + rejected steps before STEP_FAILED (<= 0: 10^7) */
   int plant;                        /* PIVOTED_BALL_BEAM_SIM_REDUCED or PIVOTED_BALL_BEAM_SIM_FULL */
   int integrator;                   /* PIVOTED_BALL_BEAM_SIM_RK4 or PIVOTED_BALL_BEAM_SIM_DOPRI5 */
 } pivoted_ball_beam_sim_settings_t;
