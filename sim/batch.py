@@ -9,9 +9,10 @@ model.json and design.json, and is checked against the sizes the compiled librar
 
 Typical use (the sweep stage builds its chunks this way)::
 
-    sim = BatchSimulator.load("ball_beam")               # builds build/<model>/batch/lib<model>.so if needed
-    runs = sim.defaults(100, plant="full", law="46", variant="continuous")
-    runs = sim.with_params(runs, m_O=np.linspace(0.7, 1.3, 100) * sim.param_defaults["m_O"])
+    sim = BatchSimulator.load(name)                      # builds build/<name>/batch/lib<name>.so if needed
+    runs = sim.defaults(100, plant="full", law="46", variant="continuous")   # an lq_servo model's law names
+    m = sim.param_names[0]                                # a parameter, scaled by ±30 % over the runs
+    runs = sim.with_params(runs, **{m: np.linspace(0.7, 1.3, 100) * sim.param_defaults[m]})
     runs = runs.replace(Ts=0.01, noise_std=1e-4, window=10.0)  # scalars broadcast; Ts=0: continuous
     res = sim.run(runs)                                   # BatchResult: res.status, res.err_rms, ...
     chunk = sim.run(runs.take(slice(0, 50)))              # a chunk of a sweep: the same rows, bit for bit
