@@ -12,7 +12,7 @@ from codegen.artefacts import DesignArtefact
 from codegen.emit_common import template
 from codegen.functions import CFunction, prototype, render
 from codegen.kinds import KindContext, feedforward, identity, index_blocks
-from codegen.kinds.state_feedback import sim_driver
+from codegen.kinds.state_feedback import batch_files, sim_driver
 from codegen.printer import real_literal
 
 #: The laws of this kind: name on the driver's command line → C law number.
@@ -80,4 +80,5 @@ def emit(ctx: KindContext) -> dict[str, str]:
     }
     laws = LAWS + (tuple(feedforward.LAW_NUMBERS.items()) if ff is not None else ())
     files[f"{p}_sim.c"] = sim_driver(ctx, laws=laws, integrators=True, reference=True)
+    files.update(batch_files(ctx, integrators=True))
     return files

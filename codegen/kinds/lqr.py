@@ -12,7 +12,7 @@ from codegen.artefacts import DesignArtefact
 from codegen.controller import lit, variant_symbol
 from codegen.emit_common import template
 from codegen.kinds import KindContext, identity, index_blocks
-from codegen.kinds.state_feedback import sim_driver
+from codegen.kinds.state_feedback import batch_files, sim_driver
 from codegen.printer import real_literal
 
 LAWS = (("lqr", 0),)
@@ -66,7 +66,7 @@ def emit(ctx: KindContext) -> dict[str, str]:
     ids = identity(ctx, extra=(("nk", f"{P}_CTRL_NK", "the number of design states (columns of K)"),))
     blocks = index_blocks(ctx, extra=(("XK", kept, f"Index of each design state in the columns of K and in x_eq "
                                                    f"({P}_CTRL_NK)."),))
-    return {
+    files = {
         f"{p}_ctrl.h": template("lqr_ctrl.h.in").substitute(
             cc, provenance=ctx.prov("codegen.kinds.lqr", "lqr_ctrl.h.in"), variant_defines=variant_defines,
             index_defines=blocks, **ids),
@@ -74,3 +74,5 @@ def emit(ctx: KindContext) -> dict[str, str]:
             cc, provenance=ctx.prov("codegen.kinds.lqr", "lqr_ctrl.c.in"), tables=_tables(ctx), **ids),
         f"{p}_sim.c": sim_driver(ctx, laws=LAWS, integrators=False, reference=False),
     }
+    files.update(batch_files(ctx, integrators=False))
+    return files
