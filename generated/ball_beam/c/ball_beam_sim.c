@@ -8,7 +8,8 @@
  */
 /* Closed-loop simulation driver: plant (full or reduced) + state-feedback controller (continuous or sampled).
  *
- *   ball_beam_sim PLANT LAW VARIANT OUT.csv [LOG_EVERY [DISTURBANCE [SAMPLE_TIME [MONITOR_EVERY [SCENARIO]]]]]
+ *   ball_beam_sim PLANT LAW VARIANT OUT.csv [LOG_EVERY [DISTURBANCE [SAMPLE_TIME [MONITOR_EVERY [SCENARIO
+ *       [INTEGRATOR]]]]]]
  *     PLANT    full | reduced
  *     LAW      44 | 46 | 46+FF | 46+FF:tk | 46+FF:mid
  *     VARIANT  continuous | Ts0.001 | Ts0.02
@@ -21,6 +22,12 @@
  *              steps (default 1), and at the last; 0: at the last step and the logged rows only (for timing
  *              the integration alone)
  *     SCENARIO paper41 (default: the first)
+ *     INTEGRATOR  rk4 (default: fixed step, the scenario's h) or dopri5[:RTOL[:ATOL]] (adaptive Dormand-Prince
+ *              5(4) of ball_beam_sim_run, ball_beam_batch.h; default tolerances 1e-9 and 1e-12): rows every
+ *              LOG_EVERY h by dense output; the contact force checked at every step end and every MONITOR_EVERY h
+ *              in between (0: at the end only, status "unmonitored"), a contact loss located inside its step;
+ *              the JSON adds
+ *              "integrator", "rhs_evals" and "rejected_steps" (status "step_failed": the step size underflowed)
  *
  * Scenarios:
  *   paper41: seed 001 §4.1: p_F(0) = 0, φ_F(0) = −5°, α_F(0) = 0.1 m, α_O(0) = −90°, at rest, 20 s
@@ -42,6 +49,7 @@
 
 #include "ball_beam_plant.h"
 #include "ball_beam_ctrl.h"
+#include "ball_beam_batch.h"
 
 typedef ball_beam_real_t real;
 typedef ball_beam_ctrl_real_t creal;
@@ -279,6 +287,115 @@ static int parse_long(const char *text, long lo, long hi, long *out)
   return 0;
 }
 
+/* Where the adaptive run's trajectory rows go: the CSV, with the monitored quantities recomputed per row. */
+typedef struct {
+  FILE *out;
+  sim_t *s;
+} csv_sink_t;
+
+static void csv_row(void *ctx, const real row[BALL_BEAM_SIM_TRAJ_COLS])
+{
+  csv_sink_t *k = (csv_sink_t *)ctx;
+  monitor_t m;
+  const real *state, *after;
+  real w[NY + 1];
+  int i;
+#if SIM_CONSTRAINED
+  state = k->s->full ? row + 1 : row + 1 + NZ;
+  after = row + 1 + NZ + NX;
+#else
+  state = row + 1;
+  after = row + 1 + NX;
+#endif
+  for (i = 0; i < NY; ++i) w[i] = after[i];
+  m.unused = 0;
+  monitor(k->s, state, after + NY, &m);
+  write_row(k->out, k->s, row[0], state, w, after + NY, &m);
+}
+
+/* INTEGRATOR dopri5[:RTOL[:ATOL]]: the tolerances, or -1 for another text. */
+static int parse_integrator(const char *text, double *rtol, double *atol)
+{
+  char *end;
+  *rtol = 1e-9;
+  *atol = 1e-12;
+  if (strcmp(text, "rk4") == 0) return 0;
+  if (strncmp(text, "dopri5", 6) != 0) return -1;
+  text += 6;
+  if (*text == '\0') return 1;
+  if (*text != ':') return -1;
+  *rtol = strtod(text + 1, &end);
+  if (end == text + 1) return -1;
+  if (*end == ':') {
+    text = end + 1;
+    *atol = strtod(text, &end);
+    if (end == text) return -1;
+  }
+  return *end == '\0' ? 1 : -1;
+}
+
+/* The run by ball_beam_sim_run_stream (adaptive integrator): CSV rows, the JSON line, the exit status. */
+static int run_adaptive(sim_t *s, const real *x0, real duration, real h, double rtol, double atol, long log_every,
+    long monitor_every, FILE *out)
+{
+  static const char *const names[] = {"ok", "contact_lost", "diverged", "rejected", "step_failed", "unmonitored"};
+  ball_beam_sim_settings_t set;
+  ball_beam_sim_result_t res;
+  csv_sink_t sink;
+  clock_t c0;
+  double fn = HUGE_VAL * 0.0, mu = fn, rmax = fn, vmax = fn;
+  int i, st;
+  ball_beam_sim_settings_default(&set);
+  for (i = 0; i < NX; ++i) set.x0[i] = x0[i];
+  for (i = 0; i < NU; ++i) set.dist[i] = s->dist[i];
+  set.duration = duration;
+  set.h = h;
+  set.rtol = (real)rtol;
+  set.atol = (real)atol;
+  set.window = duration;
+  set.monitor_dt = monitor_every > 0 ? (real)((double)monitor_every * (double)h) : -BALL_BEAM_R(1.0);
+  set.traj_dt = out != NULL ? (real)((double)log_every * (double)h) : BALL_BEAM_R(0.0);
+  set.plant = s->full ? BALL_BEAM_SIM_FULL : BALL_BEAM_SIM_REDUCED;
+  set.integrator = BALL_BEAM_SIM_DOPRI5;
+  sink.out = out;
+  sink.s = s;
+  c0 = clock();
+  st = ball_beam_sim_run_stream(&s->p, &s->cfg, &set, &res, out != NULL ? csv_row : NULL, &sink);
+  c0 = clock() - c0;
+  if (out != NULL) fclose(out);
+  if (st == BALL_BEAM_SIM_REJECTED) {
+    if (res.reject_code == BALL_BEAM_SIM_BAD_RTOL) {
+      fprintf(stderr, "error: RTOL %g is below 10 eps of the plant's real type (%g); give a larger RTOL\n", rtol,
+              10.0 * (double)BALL_BEAM_EPS);
+    } else {
+      fprintf(stderr, "error: the adaptive run refused its settings (reject code %d of ball_beam_batch.h); check "
+              "RTOL and ATOL (> 0) and SAMPLE_TIME\n", res.reject_code);
+    }
+    return 2;
+  }
+#if SIM_CONTACT
+  fn = (double)res.fn_min;
+  mu = (double)res.mu_max;
+#endif
+#if SIM_CONSTRAINED
+  rmax = (double)res.residual_max;
+  vmax = (double)res.velocity_residual_max;
+#endif
+  printf("{\"status\": \"%s\", \"t_end\": %.17g, \"steps\": %ld", names[st], (double)res.t_end, res.steps);
+  json_number("fn_min", fn);
+  json_number("mu_required", mu);
+  json_number("residual_max", rmax);
+  json_number("velocity_residual_max", vmax);
+  printf(", \"loop_cpu_s\": %.9g, \"integrator\": \"dopri5\", \"rtol\": %.17g, \"atol\": %.17g, "
+         "\"rhs_evals\": %ld, \"rejected_steps\": %ld, \"u_min\": [", (double)c0 / (double)CLOCKS_PER_SEC, rtol,
+         atol, res.rhs_evals, res.rejected_steps);
+  for (i = 0; i < NU; ++i) json_item(i, (double)res.u_min[i]);
+  printf("], \"u_max\": [");
+  for (i = 0; i < NU; ++i) json_item(i, (double)res.u_max[i]);
+  printf("]}\n");
+  return st == BALL_BEAM_SIM_OK || st == BALL_BEAM_SIM_UNMONITORED ? 0 : 3;
+}
+
 int main(int argc, char **argv)
 {
   sim_t s;
@@ -295,11 +412,12 @@ int main(int argc, char **argv)
   double u_min[NU], u_max[NU];
   real h, t = BALL_BEAM_R(0.0), scenario_duration;
   const real *scenario_x0;
-  int sc = 0;
+  int sc = 0, adaptive = 0;
+  double rtol = 1e-9, atol = 1e-12;
 
   if (argc < 5) {
     fprintf(stderr, "usage: %s full | reduced 44 | 46 | 46+FF | 46+FF:tk | 46+FF:mid VARIANT OUT.csv [LOG_EVERY [DISTURBANCE [SAMPLE_TIME "
-            "[MONITOR_EVERY [SCENARIO]]]]]\n", argv[0]);
+            "[MONITOR_EVERY [SCENARIO [INTEGRATOR]]]]]]\n", argv[0]);
     return 2;
   }
   s.full = strcmp(argv[1], "full") == 0;
@@ -351,6 +469,13 @@ int main(int argc, char **argv)
       return 2;
     }
   }
+  if (argc > 10) {
+    adaptive = parse_integrator(argv[10], &rtol, &atol);
+    if (adaptive < 0 || !(rtol > 0.0 && rtol < HUGE_VAL) || !(atol > 0.0 && atol < HUGE_VAL)) {
+      fprintf(stderr, "INTEGRATOR must be rk4 or dopri5[:RTOL[:ATOL]] with tolerances > 0, got '%s'\n", argv[10]);
+      return 2;
+    }
+  }
   scenario_x0 = scenario_x0s[sc];
   scenario_duration = scenario_durations[sc];
   ball_beam_params_default(&s.p);
@@ -383,7 +508,7 @@ int main(int argc, char **argv)
     return 2;
   }
   ball_beam_ctrl_init(&s.cfg, &cst);
-  if (s.cfg.Ts > 0) {
+  if (s.cfg.Ts > 0 && !adaptive) {
     double r = (double)s.cfg.Ts / (double)h + 0.5;
     ratio = r < 1e9 ? (long)r : 0;
     if (ratio < 1 || fabs((double)ratio * (double)h - (double)s.cfg.Ts) > 1e-4 * (double)s.cfg.Ts) {
@@ -398,6 +523,9 @@ int main(int argc, char **argv)
       return 1;
     }
     write_header(out);
+  }
+  if (adaptive) {
+    return run_adaptive(&s, scenario_x0, scenario_duration, h, rtol, atol, log_every, monitor_every, out);
   }
   n = n_plant(&s);
 #if SIM_CONSTRAINED
