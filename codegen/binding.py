@@ -179,7 +179,8 @@ class Library:
             if got != self.design.sha256:
                 raise BindingError(f"{path}'s controller was generated from a design.json with sha256 {got[:12]}..., "
                                    f"not the given one ({self.design.sha256[:12]}...); rebuild the library from this "
-                                   "design.json's C (`underact codegen` and `underact build`) or load the matching design.json")
+                                   "design.json's C (`underact codegen` and `underact build`) or load the matching "
+                                   "design.json")
             from codegen import kinds
 
             sizes["ctrl_nvariants"] = len(kinds.variants(self.design))

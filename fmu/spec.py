@@ -20,8 +20,8 @@ import hashlib
 from dataclasses import dataclass, field, replace
 
 from codegen.artefacts import DesignArtefact, ModelArtefact
-from derive import units
 from codegen.spec import CodegenSpec
+from derive import units
 from fmu.errors import FmuError
 
 #: Controller kinds a closed-loop FMU is built for, keyed by kind: how its loop runs. ``state_feedback``: the

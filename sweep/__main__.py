@@ -17,7 +17,6 @@ from sweep.stage import Settings, run_sweep, sweeps_to_run
 from underact import cli, project
 
 
-
 def _progress(enabled: bool) -> Callable[[int, int], Callable[[int], None]] | None:
     if not enabled:
         return None

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from derive.units import Units
 from synth import discrete, inversion, laws, lqr, paper, state_feedback
 from synth.checks import (
     ControllabilityCheck,
@@ -38,7 +39,6 @@ from synth.lqr import ContinuousServo
 from synth.paper import PrintedModelDesign
 from synth.params import DesignParameters, declared
 from synth.state_feedback import StateFeedback
-from derive.units import Units
 
 #: The controller kinds synth designs (the oscillator kind has its own module, :mod:`synth.oscillator`).
 KINDS = ("lq_servo", "lqr")

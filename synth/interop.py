@@ -132,7 +132,8 @@ def from_files(design_json: Path, model_json: Path | None = None) -> LinearDesig
     try:
         doc = json.loads(design_json.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise InteropError(f"cannot read {design_json} as design.json ({e}); regenerate it with `underact synth`") from e
+        raise InteropError(f"cannot read {design_json} as design.json ({e}); regenerate it with "
+                           "`underact synth`") from e
     if not isinstance(doc, dict) or "kind" not in doc or "names" not in doc:
         raise InteropError(f"{design_json} is not a design.json (no 'kind' or 'names'); regenerate it with "
                            "`underact synth`")

@@ -15,8 +15,8 @@ import sympy as sp
 from derive import spec_json
 from derive.serialise import load_expr
 from derive.spec import Controller, PrintedLinearisation, ServoActuator
-from synth.errors import DimensionError, ModelFileError
 from derive.units import Units, infer
+from synth.errors import DimensionError, ModelFileError
 
 _REQUIRED = ("parameters", "x_c", "xd_c", "u", "xc_ddot", "linearisation")
 _REQUIRED_LIN = ("state", "inputs", "outputs", "x_eq", "u_eq", "A", "B", "C", "D")

@@ -14,8 +14,7 @@ import control
 import numpy as np
 import pytest
 
-from derive import registry
-from derive import units
+from derive import registry, units
 from synth import discrete, interop
 from synth.design import Design, Synthesis, design
 from synth.load import load

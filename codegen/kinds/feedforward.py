@@ -54,7 +54,8 @@ def _mat(v: Any, shape: tuple[int, int], where: str) -> np.ndarray:
     try:
         a = np.array(v, dtype=float)
     except (TypeError, ValueError) as e:
-        raise ArtefactError(f"design.json {where} is not a matrix of numbers; regenerate it with `underact synth`") from e
+        raise ArtefactError(f"design.json {where} is not a matrix of numbers; regenerate it with "
+                            "`underact synth`") from e
     if a.shape != shape or not np.all(np.isfinite(a)):
         raise ArtefactError(f"design.json {where} has shape {a.shape} (need {shape}, finite); regenerate it with "
                             "`underact synth`")

@@ -20,8 +20,7 @@ LAWS = (("44", 44), ("46", 46))
 
 
 def law_macros(design: dict[str, object]) -> tuple[tuple[str, int], ...]:
-    """``<P>_LAW44``, ``<P>_LAW46`` (and the 46+FF laws when design.json has a feed-forward), without the prefix,
-    with their numbers."""
+    """``<P>_LAW44``, ``<P>_LAW46`` and their numbers, without the prefix; also the 46+FF laws of a feed-forward."""
     ff = tuple(("LAW" + k.replace("46+FF", "46FF").replace(":", "_").upper(), v)
                for k, v in feedforward.LAW_NUMBERS.items()) if "feedforward" in design else ()
     return tuple((f"LAW{n}", v) for n, v in LAWS) + ff

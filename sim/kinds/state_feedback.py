@@ -16,11 +16,11 @@ from typing import Any
 import numpy as np
 
 from derive import registry
+from derive import units as synth_units
 from sim import metrics as sim_metrics
 from sim import plots
 from sim.kinds import SimContext
 from underact import fmt
-from derive import units as synth_units
 
 #: The laws each kind's driver knows, by the name its command line takes.
 LAWS = {"lq_servo": ("44", "46"), "lqr": ("lqr",)}

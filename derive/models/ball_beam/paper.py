@@ -23,8 +23,8 @@ from matplotlib.artist import Artist  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 
 from sim.metrics import sinusoid_fit, wrap_deg  # noqa: E402  (a plug-in of the sim stage: sim calls it)
-from underact import fmt  # noqa: E402
 from sim.plots import run_styles  # noqa: E402
+from underact import fmt  # noqa: E402
 
 from . import three_laws  # noqa: E402
 
