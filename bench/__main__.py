@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from bench import check, closed_loop, derivation, equal_accuracy, kernels, kinds, report, timing
+from bench import sweep as bench_sweep
 from bench.cheader import prototype, read_layout
 from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from codegen.build import compiler_version, have_compiler
@@ -40,8 +41,12 @@ TARGETS: dict[str, float | None] = {
     "full_dynamics_vs_casadi": None, "ctrl_step_vs_sympy_cse": 0.8, "ctrl_step_vs_casadi": None,
     "sim_speedup_vs_scipy": 1000.0, "derive_vs_lagranges": 0.5,
     # issue 13: speed-ups of the closed loop at equal final-state error (1e-10), bench.equal_accuracy
-    "closed_loop_vs_casadi_cvodes": 10.0, "closed_loop_vs_scipy": 1000.0}
-AT_LEAST = ("sim_speedup_vs_scipy", "closed_loop_vs_casadi_cvodes", "closed_loop_vs_scipy")
+    "closed_loop_vs_casadi_cvodes": 10.0, "closed_loop_vs_scipy": 1000.0,
+    # issue 13: a model's first declared sweep through the sweep stage (bench.sweep): 10^4 runs in <= 60 s on 2
+    # workers, i.e. >= 1e4/60 runs per second of compute, and 2 workers >= 1.7x one worker's throughput
+    "sweep_runs_per_s": 1e4 / 60.0, "sweep_scaling_2_workers": 1.7}
+AT_LEAST = ("sim_speedup_vs_scipy", "closed_loop_vs_casadi_cvodes", "closed_loop_vs_scipy", "sweep_runs_per_s",
+            "sweep_scaling_2_workers")
 
 
 @dataclass(frozen=True)
@@ -178,6 +183,9 @@ def ratios_of(name: str, m: dict[str, Any], tiny: bool) -> tuple[dict[str, float
     if m.get("equal_accuracy") is not None:
         for k, v in m["equal_accuracy"]["ratios"].items():
             head[f"{name}.{k}"] = None if tiny else v
+    if m.get("sweep") is not None:
+        for k in ("sweep_runs_per_s", "sweep_scaling_2_workers"):
+            head[f"{name}.{k}"] = m["sweep"][k]
     if not tiny:
         d = m["derive"]
         head[f"{name}.derive_vs_lagranges"] = d["cli_s"] / d["lagranges"]["total_s"]
@@ -210,7 +218,7 @@ def select(names: list[str], generated: Path) -> tuple[dict[str, tuple[ModelArte
 
 
 def bench(names: list[str], *, generated: Path, cc: str, opt: str, tiny: bool, lagranges_timeout: float,
-          out: Path) -> dict[str, Any]:
+          out: Path, sweep_runs: int = 0) -> dict[str, Any]:
     """Every section for every model; the JSON document."""
     t_start = time.perf_counter()
     cfg = Config.of(tiny)
@@ -242,6 +250,10 @@ def bench(names: list[str], *, generated: Path, cc: str, opt: str, tiny: bool, l
                                            "in bench.kinds")
         if not tiny:
             m |= derivation_section(name, cc=cc, opt=opt, lagranges_timeout=lagranges_timeout)
+        if sweep_runs > 0:  # the model's first declared sweep on 1 and 2 local workers (None when it declares none)
+            sw = bench_sweep.measure(name, runs=sweep_runs, generated=generated, work=out / "work" / name / "sweep")
+            if sw is not None:
+                m["sweep"] = sw
         m["seconds"] = time.perf_counter() - t0
         models[name] = m
         print(f"bench {name}: {fmt.seconds(m['seconds'])}", file=sys.stderr, flush=True)
@@ -276,6 +288,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cc", default="gcc")
     ap.add_argument("--opt", default="-O2")
     ap.add_argument("--tiny", action="store_true", help="seconds-long configuration (tests)")
+    ap.add_argument("--sweep-runs", type=int, default=None,
+                    help="runs of each model's first declared sweep, on 1 and on 2 workers (default 2000; 0 skips; "
+                         "--tiny: 0)")
     ap.add_argument("--lagranges-timeout", type=float, default=60.0,
                     help="seconds LagrangesMethod may take per model before it is reported as a lower bound "
                          "(default 60)")
@@ -286,7 +301,8 @@ def main(argv: list[str] | None = None) -> int:
     def body() -> int:
         args.out.mkdir(parents=True, exist_ok=True)
         doc = bench(args.models, generated=generated.resolve(), cc=args.cc, opt=args.opt, tiny=args.tiny,
-                    lagranges_timeout=args.lagranges_timeout, out=args.out)
+                    lagranges_timeout=args.lagranges_timeout, out=args.out,
+                    sweep_runs=(0 if args.tiny else 2000) if args.sweep_runs is None else args.sweep_runs)
         md = report.markdown(doc)
         golden.write_all_atomic({args.out / "bench.json": json.dumps(doc, indent=2, sort_keys=True, allow_nan=False)
                                  + "\n", args.out / "bench.md": md})

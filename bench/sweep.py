@@ -1,6 +1,7 @@
 """Sweep throughput: ``sweep_runs_per_s`` and ``sweep_scaling_2_workers`` into build/bench/bench.json.
 
-``python -m bench.sweep [--runs N] [MODEL…]`` (default: every model that declares a sweep; N = 40) runs the
+``underact bench`` measures it (``--sweep-runs N``, default 2000) beside the other sections; ``python -m bench.sweep
+[--runs N] [MODEL…]`` alone (default: every model that declares a sweep; N = 40) runs the
 model's first declared sweep, its first N runs at their declared length, on a local Dask cluster of one and of
 two worker processes, through the same stage code as ``make sweep``. Throughput is runs per second of compute
 (first task submitted to last result; the cluster's start-up, a few seconds, is reported beside it as the wall
@@ -28,8 +29,8 @@ from codegen.build import BuildConfig, make
 from codegen.spec import spec_of
 from derive import golden, registry
 from sweep import sample, stage
+from underact import project
 
-ROOT = Path(__file__).resolve().parent.parent
 #: Runs per measurement (per worker count).
 DEFAULT_RUNS = 40
 
@@ -83,8 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench.sweep", description=__doc__)
     ap.add_argument("models", nargs="*")
     ap.add_argument("--runs", type=int, default=DEFAULT_RUNS)
-    ap.add_argument("--generated", type=Path, default=ROOT / "generated")
-    ap.add_argument("--out", type=Path, default=ROOT / "build" / "bench")
+    ap.add_argument("--generated", type=Path, default=project.generated())
+    ap.add_argument("--out", type=Path, default=project.build() / "bench")
     args = ap.parse_args(argv)
     if args.runs < 2:
         ap.error("--runs must be at least 2")
