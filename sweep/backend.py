@@ -262,6 +262,13 @@ def _simulator(path: str, model_json: str) -> Any:
     return _batch.BatchSimulator(Path(path), model, design)
 
 
+def prepare(job: StateFeedbackJob) -> None:
+    """Load the job's library (and the batch simulator, when sim.batch is there) into this process's caches."""
+    _library(job.library, job.model_json)
+    if _batch is not None:
+        _simulator(job.library, job.model_json)
+
+
 def _run_batch(job: StateFeedbackJob, cases: Sequence[dict[str, float]]) -> list[Outcome]:
     """The cases in one ``<p>_sim_batch`` call (sim.batch); errors over the last tenth, online at every step."""
     sim = _simulator(job.library, job.model_json)

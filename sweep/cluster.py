@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from sweep.errors import SweepError
-from sweep.runners import Chunk, run_chunk
+from sweep.runners import Chunk, prepare, run_chunk
 
 #: Seconds to wait for a scheduler given with --scheduler.
 CONNECT_TIMEOUT_S = 3.0
@@ -57,6 +57,8 @@ def run(chunks: Sequence[Chunk], *, scheduler: str | None = None, workers: int |
                                silence_logs=40)
         client = Client(cluster, set_as_default=False)
     try:
+        if chunks:  # every worker imports and loads what the chunks use before the clock starts
+            client.run(prepare, chunks[0])
         t0 = time.perf_counter()
         futures = client.map(run_chunk, list(chunks), pure=False)
         index = {f.key: i for i, f in enumerate(futures)}

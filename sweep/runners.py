@@ -121,6 +121,19 @@ def _oscillator(chunk: Chunk) -> list[dict[str, Any]]:
     return rows
 
 
+def prepare(chunk: Chunk) -> None:
+    """Load what every chunk of this sweep uses (modules, artefacts, the shared library) into a worker's caches.
+
+    The stage runs it once on every worker before it starts the clock (:func:`sweep.cluster.run`): a worker's
+    first import of SymPy, the artefacts and the library would otherwise be timed as compute.
+    """
+    _artefacts(chunk.model_json, chunk.design_json)
+    if chunk.model in registry.available():
+        registry.hook(chunk.model, "sweep_metrics")
+    if chunk.job is not None:
+        backend.prepare(chunk.job)
+
+
 def run_chunk(chunk: Chunk) -> list[dict[str, Any]]:
     """The rows of one chunk (in case order)."""
     return _oscillator(chunk) if chunk.kind == "oscillator" else _state_feedback(chunk)
