@@ -42,14 +42,14 @@ def figure(runs: Mapping[str, Cols], out: Path) -> Path | None:
             a3.plot(c["t"], np.degrees(c["x.phi_F"]), **kw)
     a1.set_ylabel(r"$\alpha_F - r$ [mm]")
     a1.set_ylim(-30, 30)
-    a2.set_ylabel(r"$|p_O|$ [mm]")
+    a2.set_ylabel(r"$|p_O|$ [mm] (floor $10^{-4}$)")
     a2.axhline(0.05, color="k", lw=0.5, ls=":")
     a3.set_ylabel(r"$\phi_F$ [deg]")
     a3.set_xlabel("t [s]")
-    a1.legend(fontsize=7, ncol=3)
+    a1.legend(fontsize=7, ncol=3, loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
     for a in (a1, a2, a3):
         a.grid(True, lw=0.3)
-    a1.set_title("laws 44, 46, 46+FF on the full plant (dotted: the 0.05 mm target)", fontsize=9)
+    fig.suptitle("laws 44, 46, 46+FF on the full plant (dotted: the 0.05 mm target)", fontsize=9)
     fig.tight_layout()
     path = out / "three_laws.png"
     fig.savefig(path, dpi=110)
