@@ -64,10 +64,11 @@ class RunStatus(IntEnum):
 
 
 class Integrator(IntEnum):
-    """``<P>_SIM_RK4`` / ``<P>_SIM_DOPRI5``."""
+    """``<P>_SIM_RK4`` / ``<P>_SIM_DOPRI5`` / ``<P>_SIM_DOP853``."""
 
     RK4 = 0
-    DOPRI5 = 1
+    DOPRI5 = 1   # Dormand-Prince 5(4), dense output of order 4
+    DOP853 = 2   # Dormand-Prince 8(5,3), dense output of order 7: fewer evaluations at tight tolerances
 
 
 class Plant(IntEnum):
@@ -102,15 +103,15 @@ class RunArrays:
         integrator: (N,) :class:`Integrator`.
         h: (N,) RK4 step, s; also the Baumgarte time scale of the full plant (α = β = c/h, the same ODE for both
             integrators) and the adaptive integrator's first step.
-        rtol, atol: (N,) DOPRI5 tolerances (> 0; unused by RK4).
+        rtol, atol: (N,) DOPRI5 / DOP853 tolerances (> 0; unused by RK4).
         duration: (N,) simulated time, s.
         window: (N,) the error metrics cover t ≥ duration − window (≥ duration: the whole run).
         monitor_dt: (N,) largest spacing of the check points (contact force, divergence, metrics): RK4 checks
-            every step; DOPRI5 checks every accepted step's end and dense-output points in between so that no
+            every step; DOPRI5 / DOP853 check every accepted step's end and dense-output points in between so that no
             two are further apart than this (0: step ends only); < 0: the end only (status UNMONITORED, for
             timing the integration alone).
         traj_dt: (N,) spacing of the recorded trajectory rows (0: none).
-        max_steps: (N,) DOPRI5 step limit (accepted + rejected; <= 0: 10^7), status STEP_FAILED when reached.
+        max_steps: (N,) adaptive step limit (accepted + rejected; <= 0: 10^7), status STEP_FAILED when reached.
         keep_derived: take ``params`` as given, without ``<p>_params_update_derived``.
     """
 
@@ -310,8 +311,11 @@ class BatchSimulator:
 
     @classmethod
     def load(cls, name: str, *, generated: Path = ROOT / "generated", build: Path | None = None,
-             src: Path | None = None, cc: str = "gcc") -> BatchSimulator:
-        """Build (make, double) ``generated/<name>/c`` into ``build`` (default build/<name>/batch) and bind it."""
+             src: Path | None = None, cc: str = "gcc", opt: str = "-O2") -> BatchSimulator:
+        """Build (make, double) ``generated/<name>/c`` into ``build`` (default build/<name>/batch) and bind it.
+
+        ``cc`` and ``opt`` are the generated Makefile's ``CC`` and ``OPT`` (its default -O2 is what ``make`` gives).
+        """
         from codegen.build import BuildConfig, make
 
         folder = generated / name
@@ -322,7 +326,7 @@ class BatchSimulator:
             raise CodegenError(f"{src} has no generated sources; run `make codegen` first")
         bdir = (build or ROOT / "build" / name / "batch").resolve()
         lib = bdir / f"lib{name}.so"
-        make(src, bdir, BuildConfig(cc=cc), str(lib))
+        make(src, bdir, BuildConfig(cc=cc, opt=opt), str(lib))
         return cls(lib, model, design)
 
     # Runs --------------------------------------------------------------------------------------------------
@@ -333,7 +337,8 @@ class BatchSimulator:
 
         ``law`` is a law name of the kind (lq_servo: "44", "46"; lqr: "lqr") or its C number (default: the
         last); ``variant`` a design label or index (default 0, the continuous design); ``plant`` "full"
-        (constrained models; "reduced" otherwise) or "reduced"; ``integrator`` "rk4" or "dopri5". Seeds 0..n−1.
+        (constrained models; "reduced" otherwise) or "reduced"; ``integrator`` "rk4", "dopri5" or "dop853".
+        Seeds 0..n−1.
         """
         if n < 1:
             raise BatchInputError(f"a batch needs at least one run, not {n}")
@@ -391,7 +396,7 @@ class BatchSimulator:
         try:
             return Integrator[name.upper()]
         except KeyError as e:
-            raise BatchInputError(f"unknown integrator {name!r}; use 'rk4' or 'dopri5'") from e
+            raise BatchInputError(f"unknown integrator {name!r}; use 'rk4', 'dopri5' or 'dop853'") from e
 
     def with_params(self, runs: RunArrays, **values: Any) -> RunArrays:
         """A copy of ``runs`` with the named parameter columns replaced (a scalar or one value per run)."""
@@ -448,10 +453,11 @@ class BatchSimulator:
             first_bad(k, np.isfinite(v) & (v >= 0), "finite and >= 0")
         for k in ("h", "duration"):
             first_bad(k, np.asarray(getattr(runs, k)) > 0, "> 0")
-        first_bad("integrator", np.isin(runs.integrator, [int(v) for v in Integrator]), "0 (rk4) or 1 (dopri5)")
+        first_bad("integrator", np.isin(runs.integrator, [int(v) for v in Integrator]),
+                  "0 (rk4), 1 (dopri5) or 2 (dop853)")
         plants = [int(v) for v in Plant] if self.constrained else [int(Plant.REDUCED)]
         first_bad("plant", np.isin(runs.plant, plants), f"one of {plants} (1, full, for constrained models only)")
-        adaptive = runs.integrator == int(Integrator.DOPRI5)
+        adaptive = runs.integrator != int(Integrator.RK4)
         for k in ("rtol", "atol"):
             v = np.asarray(getattr(runs, k))
             first_bad(k, ~adaptive | (np.isfinite(v) & (v > 0)), "finite and > 0 (a tolerance <= 0 cannot be met)")
@@ -466,7 +472,7 @@ class BatchSimulator:
                   "0 for a continuous run (Ts = 0; noise is applied at the controller's samples)")
         ratio = np.round(np.where(Ts > 0, Ts, 1.0) / runs.h)
         multiple = (ratio >= 1) & (np.abs(ratio * runs.h - Ts) <= 1e-4 * Ts)
-        first_bad("Ts", adaptive | (Ts == 0) | multiple, "a multiple of h for an RK4 run (or use dopri5)")
+        first_bad("Ts", adaptive | (Ts == 0) | multiple, "a multiple of h for an RK4 run (or use dopri5 / dop853)")
         if runs.gains is not None:
             first_bad("gains", np.isfinite(runs.gains), "finite")
 

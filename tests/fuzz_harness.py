@@ -710,10 +710,11 @@ def _positional_cases(comment: str, tmp: Path) -> list[SimCase]:
     for v in ("nope", "", f"{scenarios[0]}x"):
         cases.append(SimCase(f"unknown scenario {v!r}", (*base, "1000", zero, "0", "1", v)))
     if re.search(r"^\s*INTEGRATOR\s", comment, re.M):  # the adaptive integrator's argument, when the driver has it
-        for v in ("dopri5", "dopri5:1e-6", "dopri5:1e-6:1e-9"):
+        for v in ("dopri5", "dopri5:1e-6", "dopri5:1e-6:1e-9", "dop853", "dop853:1e-6", "dop853:1e-6:1e-9"):
             cases.append(SimCase(f"INTEGRATOR {v!r}", (*base, "1000", zero, "0", "1", scenarios[0], v)))
         for v in ("euler", "", "dopri5:0", "dopri5:-1", "dopri5:nan", "dopri5:inf", "dopri5:1e-6:0", "dopri5:1e-6:x",
-                  "dopri5:", "dopri5:1e-6:1e-9:1", "dopri51", "rk4x"):
+                  "dopri5:", "dopri5:1e-6:1e-9:1", "dopri51", "rk4x", "dop853:0", "dop853:nan", "dop853:1e-6:-1",
+                  "dop853:", "dop8531", "dop85"):
             cases.append(SimCase(f"INTEGRATOR {v!r}", (*base, "1000", zero, "0", "1", scenarios[0], v)))
     return cases
 

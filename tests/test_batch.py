@@ -2,7 +2,8 @@
 
 - every state-feedback model, every law and design, full and reduced plant: a batch RK4 run ends in the driver's
   final state bit for bit, with the driver's extremes (normal force, friction ratio, residuals, inputs);
-- the driver's adaptive mode (INTEGRATOR dopri5) and a DOPRI5 batch run are the same computation, bit for bit;
+- the driver's adaptive modes (INTEGRATOR dopri5, dop853) and a DOPRI5 / DOP853 batch run are the same
+  computation, bit for bit;
 - N runs in one call equal N single calls bit for bit (parameters, noise seeds, gains, sample times, integrators
   mixed);
 - the online metrics (RMS and max of the errors over the window) equal the same sums over the recorded
@@ -94,13 +95,15 @@ def test_sample_time_and_disturbance_as_the_driver(built: _Built, tmp_path: Path
     assert np.array_equal(res.x_final[0], _final_x(cols, sim))
 
 
+@pytest.mark.parametrize("integrator", ["dopri5", "dop853"])
 @pytest.mark.parametrize(("variant", "plant"), [("continuous", "full"), ("Ts0.02", "full"), ("continuous", "reduced")])
-def test_driver_adaptive_mode_is_the_batch_dopri5(variant: str, plant: str, built: _Built, tmp_path: Path) -> None:
+def test_driver_adaptive_mode_is_the_batch_run(integrator: str, variant: str, plant: str, built: _Built,
+                                               tmp_path: Path) -> None:
     sim, exe = built["ball_beam"]
-    status, cols = _driver(exe, tmp_path / "a.csv", sim, "46", variant, plant, integrator="dopri5:1e-9:1e-12")
-    runs = sim.defaults(1, law="46", variant=variant, plant=plant, integrator="dopri5", rtol=1e-9, atol=1e-12)
+    status, cols = _driver(exe, tmp_path / "a.csv", sim, "46", variant, plant, integrator=f"{integrator}:1e-9:1e-12")
+    runs = sim.defaults(1, law="46", variant=variant, plant=plant, integrator=integrator, rtol=1e-9, atol=1e-12)
     res = sim.run(runs)
-    assert status["status"] == "ok" and status["integrator"] == "dopri5"
+    assert status["status"] == "ok" and status["integrator"] == integrator
     assert np.array_equal(res.x_final[0], _final_x(cols, sim))
     assert (res.steps[0], res.rejected_steps[0], res.rhs_evals[0]) == \
         (status["steps"], status["rejected_steps"], status["rhs_evals"])
@@ -109,8 +112,9 @@ def test_driver_adaptive_mode_is_the_batch_dopri5(variant: str, plant: str, buil
 
 def test_driver_refuses_a_bad_integrator(built: _Built, tmp_path: Path) -> None:
     sim, exe = built["ball_beam"]
-    for bad in ("dopri5:0", "dopri5:-1e-9", "euler", "dopri5:1e-9:x"):
-        with pytest.raises(RuntimeError, match="INTEGRATOR must be rk4 or dopri5"):
+    for bad in ("dopri5:0", "dopri5:-1e-9", "euler", "dopri5:1e-9:x", "dop853:0", "dop853:1e-9:-1", "dop853:",
+                "dop8533", "dop85"):
+        with pytest.raises(RuntimeError, match=r"INTEGRATOR must be rk4, dopri5\[:RTOL\[:ATOL\]\] or dop853"):
             _driver(exe, tmp_path / "b.csv", sim, "46", "continuous", "full", integrator=bad)
 
 
@@ -119,7 +123,7 @@ def _mixed(sim: BatchSimulator, n: int) -> Any:
     runs = sim.defaults(n, law="46" if sim.servo else None)
     runs = runs.replace(duration=2.0, window=1.0)
     scale = rng.uniform(0.8, 1.2, (n, runs.params.shape[1]))
-    integ = np.where(np.arange(n) % 2 == 0, int(Integrator.RK4), int(Integrator.DOPRI5))
+    integ = np.array([int(Integrator.RK4), int(Integrator.DOPRI5), int(Integrator.DOP853)])[np.arange(n) % 3]
     variant = np.arange(n) % len(sim.variants)
     own_ts = np.array(sim.variant_Ts)[variant]
     noise = np.where((own_ts > 0)[:, None], 1e-4, 0.0) * np.ones((n, sim.nx))
@@ -204,6 +208,10 @@ def test_derived_parameters_follow_their_sources(built: _Built) -> None:
     ({"x0": np.nan}, "run 0 .*x0 = .* must be finite"),
     ({"rtol": 0.0, "integrator": 1}, "rtol = .* must be finite and > 0"),
     ({"atol": -1.0, "integrator": 1}, "atol = .* must be finite and > 0"),
+    ({"rtol": -1e-9, "integrator": 2}, "rtol = .* must be finite and > 0"),
+    ({"atol": np.nan, "integrator": 2}, "atol = .* must be finite and > 0"),
+    ({"rtol": 1e-16, "integrator": 2}, "rtol = .* must be at least 10 eps"),
+    ({"integrator": 3}, r"integrator = 3 must be 0 \(rk4\), 1 \(dopri5\) or 2 \(dop853\)"),
     ({"duration": -1.0}, "duration = .* must be > 0"),
     ({"noise_std": 1e-3}, "noise_std .* 0 for a continuous run"),
     ({"Ts": 0.0015}, "Ts = .* multiple of h for an RK4 run"),
@@ -236,7 +244,7 @@ def test_c_refuses_what_python_would(built: _Built) -> None:
 
     sim, _ = built["ball_beam"]
     runs = sim.defaults(6).replace(duration=0.1)
-    runs = runs.replace(rtol=np.array([1e-9, 0.0, 1e-9, 1e-9, 1e-9, 1e-9]), integrator=1,
+    runs = runs.replace(rtol=np.array([1e-9, 0.0, 1e-9, 1e-9, 1e-9, 1e-9]), integrator=np.array([1, 2, 1, 2, 1, 2]),
                         x0=np.where(np.arange(6)[:, None] == 2, np.nan, runs.x0),
                         noise_std=np.where(np.arange(6)[:, None] == 3, 1e-3, 0.0),
                         params=sim.with_params(runs, m_O=np.array([1, 1, 1, 1, -1, 1.0])).params)
@@ -250,7 +258,7 @@ def test_c_refuses_what_python_would(built: _Built) -> None:
 
 
 
-@pytest.mark.parametrize("integrator", ["rk4", "dopri5"])
+@pytest.mark.parametrize("integrator", ["rk4", "dopri5", "dop853"])
 def test_unmonitored_runs_integrate_the_same(integrator: str, built: _Built) -> None:
     """monitor_dt < 0 checks the end only (status UNMONITORED): the same final state, fewer evaluations."""
     sim, _ = built["ball_beam"]

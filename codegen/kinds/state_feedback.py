@@ -59,7 +59,7 @@ def _flat_copy(blocks: Sequence[tuple[str, int, int]], *, into_config: bool) -> 
 
 
 def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
-    """``<p>_batch.h`` and ``<p>_batch.c``: single and batched closed loops, RK4 or adaptive DOPRI5.
+    """``<p>_batch.h`` and ``<p>_batch.c``: single and batched closed loops, RK4 or adaptive DOPRI5 / DOP853.
 
     The tracked errors are the servo's r(t) − y(x) (``<p>_ctrl_integrand``) with integrators, the regulation
     error x − x_eq of the design states without; the flat gains are the config's gain matrices in order.
@@ -119,7 +119,7 @@ def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
             NPARAMS=len(m.parameters), error_doc=error_doc, gain_doc=gain_doc, traj_doc=", ".join(cols),
             result_fields="\n".join(fields),
             default_doc=f"scenario '{sc.name}' (x0, duration {sc.duration:g} s, h {sc.step:g} s), "
-                        f"{'full' if constrained else 'reduced'} plant, RK4; DOPRI5 tolerances rtol 1e-9, atol "
+                        f"{'full' if constrained else 'reduced'} plant, RK4; adaptive tolerances rtol 1e-9, atol "
                         "1e-12; the metrics over the whole run; check points every h; no noise, no disturbance, "
                         "no trajectory"),
         f"{p}_batch.c": template("state_feedback_batch.c.in").substitute(

@@ -65,8 +65,8 @@ def execute(exe: Path, run: Run, csv: Path | None, *, log_every: int = 1, distur
             sample_time: float = 0.0, monitor_every: int = 1, integrator: str = "rk4") -> dict[str, Any]:
     """Run the driver once; its JSON status line (exit 0 ok, 3 contact lost or diverged; anything else fails).
 
-    ``integrator`` is the driver's INTEGRATOR argument: "rk4" (the scenario's fixed step) or
-    "dopri5[:RTOL[:ATOL]]" (adaptive, ``<p>_sim_run_stream``).
+    ``integrator`` is the driver's INTEGRATOR argument: "rk4" (the scenario's fixed step),
+    "dopri5[:RTOL[:ATOL]]" or "dop853[:RTOL[:ATOL]]" (adaptive, ``<p>_sim_run_stream``).
     """
     args = [str(exe), run.plant, run.law, run.variant, str(csv) if csv else "-", str(log_every),
             ",".join(repr(float(d)) for d in disturbance) or "0", repr(float(sample_time)), str(int(monitor_every)),
