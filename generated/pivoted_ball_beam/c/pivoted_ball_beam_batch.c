@@ -7,9 +7,11 @@
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed loops of plant + state-feedback controller (see pivoted_ball_beam_batch.h): fixed-step RK4, the same arithmetic
- * as the simulation driver's loop, and an adaptive Dormand-Prince 5(4) (J. R. Dormand, P. J. Prince 1980; step
+ * as the simulation driver's loop, an adaptive Dormand-Prince 5(4) (J. R. Dormand, P. J. Prince 1980; step
  * control and error norm as in E. Hairer, S. P. Norsett, G. Wanner, Solving ODEs I, II.4 and DOPRI5: PI control
- * with beta = 0.04, safety 0.9, factors in [0.2, 10]; dense output of order 4 by Shampine's coefficients). */
+ * with beta = 0.04, safety 0.9, factors in [0.2, 10]; dense output of order 4 by Shampine's coefficients), and
+ * an adaptive Dormand-Prince 8(5,3) (DOP853, ibid. II.5 and Hairer's dop853: 12 stages, the 5th/3rd-order
+ * error estimator, step factors in [0.333, 6], dense output of order 7 from 3 more stages when asked for). */
 #include <math.h>
 
 #include "pivoted_ball_beam_batch.h"
@@ -433,8 +435,11 @@ static int reject_code(const pivoted_ball_beam_params_t *p, const pivoted_ball_b
       || !(FINITE(s->traj_dt) && s->traj_dt >= 0)) {
     return PIVOTED_BALL_BEAM_SIM_BAD_SETTING;
   }
-  if (s->integrator != PIVOTED_BALL_BEAM_SIM_RK4 && s->integrator != PIVOTED_BALL_BEAM_SIM_DOPRI5) return PIVOTED_BALL_BEAM_SIM_BAD_INTEGRATOR;
-  if (s->integrator == PIVOTED_BALL_BEAM_SIM_DOPRI5) {
+  if (s->integrator != PIVOTED_BALL_BEAM_SIM_RK4 && s->integrator != PIVOTED_BALL_BEAM_SIM_DOPRI5
+      && s->integrator != PIVOTED_BALL_BEAM_SIM_DOP853) {
+    return PIVOTED_BALL_BEAM_SIM_BAD_INTEGRATOR;
+  }
+  if (s->integrator != PIVOTED_BALL_BEAM_SIM_RK4) {
     if (!(FINITE(s->rtol) && s->rtol >= R(10.0) * PIVOTED_BALL_BEAM_EPS)) return PIVOTED_BALL_BEAM_SIM_BAD_RTOL;
     if (!(FINITE(s->atol) && s->atol > 0)) return PIVOTED_BALL_BEAM_SIM_BAD_ATOL;
   }
@@ -509,8 +514,23 @@ static void run_rk4(loop_t *L, real *y)
 }
 
 /* ---------------------------------------------------------------------------------------------------------- */
-/* Dormand-Prince 5(4). */
+/* Adaptive Runge-Kutta pairs: Dormand-Prince 5(4), and Dormand-Prince 8(5,3) (DOP853: P. J. Prince, J. R. Dormand
+ * 1981; error estimator, step control and dense output of order 7 as in Hairer's dop853 and SciPy's DOP853). */
 
+/* An accepted step: from (t, y) by h to ynew, its stages k, and DOP853's dense-output coefficients once asked
+ * for (three more stages). h = 0: no step yet (the start of a run). */
+typedef struct {
+  int dop853;
+  double t, h;
+  const real *y, *ynew;
+  real (*k)[NMAX];
+  int ready;
+  double F[7][NMAX];
+} step_t;
+
+#define KMAX 16         /* stages held: DOP853's 12, f(t + h, ynew) and the 3 dense-output ones */
+
+/* DOPRI5. */
 static const double dp_c[7] = {0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0};
 static const double dp_a[7][6] = {
   {0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
@@ -533,10 +553,65 @@ static const double dp_p[7][4] = {
   {0.0, -282668133.0 / 205662961.0, 2019193451.0 / 616988883.0, -1453857185.0 / 822651844.0},
   {0.0, 40617522.0 / 29380423.0, -110615467.0 / 29380423.0, 69997945.0 / 29380423.0}};
 
+/* DOP853 (the coefficients of Hairer's dop853, as SciPy's dop853_coefficients holds them). */
+static const double d8_c[16] = {0.0, 0.05260015195876773, 0.0789002279381516, 0.1183503419072274,
+  0.2816496580927726, 0.3333333333333333, 0.25, 0.3076923076923077, 0.6512820512820513, 0.6, 0.8571428571428571,
+  1.0, 1.0, 0.1, 0.2, 0.7777777777777778};
+/* Stages 1..11, the solution's weights (row 12) and the dense output's three extra stages (rows 13..15). */
+static const double d8_a[16][15] = {
+  {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+  {0.05260015195876773, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+  {0.0197250569845379, 0.0591751709536137, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+  {0.02958758547680685, 0.0, 0.08876275643042054, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+  {0.2413651341592667, 0.0, -0.8845494793282861, 0.924834003261792, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+   0.0, 0.0},
+  {0.037037037037037035, 0.0, 0.0, 0.17082860872947386, 0.12546768756682242, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+   0.0, 0.0},
+  {0.037109375, 0.0, 0.0, 0.17025221101954405, 0.06021653898045596, -0.017578125, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+   0.0, 0.0},
+  {0.03709200011850479, 0.0, 0.0, 0.17038392571223998, 0.10726203044637328, -0.015319437748624402,
+   0.008273789163814023, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+  {0.6241109587160757, 0.0, 0.0, -3.3608926294469414, -0.868219346841726, 27.59209969944671, 20.154067550477894,
+   -43.48988418106996, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+  {0.47766253643826434, 0.0, 0.0, -2.4881146199716677, -0.590290826836843, 21.230051448181193, 15.279233632882423,
+   -33.28821096898486, -0.020331201708508627, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+  {-0.9371424300859873, 0.0, 0.0, 5.186372428844064, 1.0914373489967295, -8.149787010746927, -18.52006565999696,
+   22.739487099350505, 2.4936055526796523, -3.0467644718982196, 0.0, 0.0, 0.0, 0.0, 0.0},
+  {2.273310147516538, 0.0, 0.0, -10.53449546673725, -2.0008720582248625, -17.9589318631188, 27.94888452941996,
+   -2.8589982771350235, -8.87285693353063, 12.360567175794303, 0.6433927460157636, 0.0, 0.0, 0.0, 0.0},
+  {0.054293734116568765, 0.0, 0.0, 0.0, 0.0, 4.450312892752409, 1.8915178993145003, -5.801203960010585,
+   0.3111643669578199, -0.1521609496625161, 0.20136540080403034, 0.04471061572777259, 0.0, 0.0, 0.0},
+  {0.056167502283047954, 0.0, 0.0, 0.0, 0.0, 0.0, 0.25350021021662483, -0.2462390374708025, -0.12419142326381637,
+   0.15329179827876568, 0.00820105229563469, 0.007567897660545699, -0.008298, 0.0, 0.0},
+  {0.03183464816350214, 0.0, 0.0, 0.0, 0.0, 0.028300909672366776, 0.053541988307438566, -0.05492374857139099, 0.0,
+   0.0, -0.00010834732869724932, 0.0003825710908356584, -0.00034046500868740456, 0.1413124436746325, 0.0},
+  {-0.42889630158379194, 0.0, 0.0, 0.0, 0.0, -4.697621415361164, 7.683421196062599, 4.06898981839711,
+   0.3567271874552811, 0.0, 0.0, 0.0, -0.0013990241651590145, 2.9475147891527724, -9.15095847217987}};
+/* The error estimators' weights over k[0..12] (k[12] = f(t + h, ynew)): the 5th-order and 3rd-order ones. */
+static const double d8_e5[13] = {0.01312004499419488, 0.0, 0.0, 0.0, 0.0, -1.2251564463762044, -0.4957589496572502,
+  1.6643771824549864, -0.35032884874997366, 0.3341791187130175, 0.08192320648511571, -0.022355307863886294, 0.0};
+static const double d8_e3[13] = {-0.18980075407240762, 0.0, 0.0, 0.0, 0.0, 4.450312892752409, 1.8915178993145003,
+  -5.801203960010585, -0.4226823213237919, -0.1521609496625161, 0.20136540080403034, 0.02265179219836082, 0.0};
+/* Dense output: its coefficient vectors 3..6 are h sum_j d8_d[r][j] k[j] over the 16 stages. */
+static const double d8_d[4][16] = {
+  {-8.428938276109013, 0.0, 0.0, 0.0, 0.0, 0.5667149535193777, -3.0689499459498917, 2.38466765651207,
+   2.117034582445028, -0.871391583777973, 2.2404374302607883, 0.6315787787694688, -0.08899033645133331,
+   18.148505520854727, -9.194632392478356, -4.436036387594894},
+  {10.427508642579134, 0.0, 0.0, 0.0, 0.0, 242.28349177525817, 165.20045171727028, -374.5467547226902,
+   -22.113666853125306, 7.733432668472264, -30.674084731089398, -9.332130526430229, 15.697238121770845,
+   -31.139403219565178, -9.35292435884448, 35.81684148639408},
+  {19.985053242002433, 0.0, 0.0, 0.0, 0.0, -387.0373087493518, -189.17813819516758, 527.8081592054236,
+   -11.57390253995963, 6.8812326946963, -1.0006050966910838, 0.7777137798053443, -2.778205752353508,
+   -60.19669523126412, 84.32040550667716, 11.99229113618279},
+  {-25.69393346270375, 0.0, 0.0, 0.0, 0.0, -154.18974869023643, -231.5293791760455, 357.6391179106141,
+   93.40532418362432, -37.45832313645163, 104.0996495089623, 29.8402934266605, -43.53345659001114,
+   96.32455395918828, -39.17726167561544, -149.72683625798564}};
+
 /* The stages k[1..6] of a step of size h from (t, y) with k[0] = f(t, y); ynew = the fifth-order solution (k[6]
  * = f(t + h, ynew), the next step's k[0]) and u_end the input at t + h. Returns the error norm (Hairer's: RMS of
  * err_i / (atol + rtol max(|y_i|, |ynew_i|))), NaN or infinite when a stage is not finite. */
-static double dopri_step(loop_t *L, double t, double h, const real *y, real k[7][NMAX], real *ynew, real u_end[NU])
+static double dopri_step(loop_t *L, double t, double h, const real *y, real k[KMAX][NMAX], real *ynew,
+    real u_end[NU])
 {
   real tmp[NMAX];
   double acc = 0.0;
@@ -560,42 +635,133 @@ static double dopri_step(loop_t *L, double t, double h, const real *y, real k[7]
   return sqrt(acc / (double)n);
 }
 
-/* The dense-output state at t + theta h of the step (y, k, h). */
-static void dense(const loop_t *L, double theta, double h, const real *y, real k[7][NMAX], real *out)
+/* y + h sum_{j < st} a[j] k[j] into out (the zero weights skipped). */
+static void d8_combine(int n, double h, const double *a, int st, const real *y, real k[KMAX][NMAX], real *out)
 {
-  double b[7], th2 = theta * theta;
+  double d[NMAX];
   int i, j;
-  for (j = 0; j < 7; ++j) {
-    b[j] = theta * (dp_p[j][0] + theta * dp_p[j][1] + th2 * dp_p[j][2] + th2 * theta * dp_p[j][3]);
+  for (i = 0; i < n; ++i) d[i] = 0.0;
+  for (j = 0; j < st; ++j) {
+    const double w = a[j];
+    if (w == 0.0) continue;
+    for (i = 0; i < n; ++i) d[i] += w * (double)k[j][i];
   }
-  for (i = 0; i < L->n; ++i) {
-    double d = 0.0;
-    for (j = 0; j < 7; ++j) d += b[j] * (double)k[j][i];
-    out[i] = (real)((double)y[i] + h * d);
+  for (i = 0; i < n; ++i) out[i] = (real)((double)y[i] + h * d[i]);
+}
+
+/* DOP853's stages k[1..11] of a step of size h from (t, y) with k[0] = f(t, y); ynew = the eighth-order solution,
+ * k[12] = f(t + h, ynew) (the next step's k[0]), u_end the input at t + h. Returns Hairer's error norm: with the
+ * scaled fifth- and third-order estimates e5, e3 (sk_i = atol + rtol max(|y_i|, |ynew_i|)),
+ * |h| |e5|^2 / sqrt(n (|e5|^2 + 0.01 |e3|^2)); NaN or infinite when a stage is not finite. */
+static double dop853_step(loop_t *L, double t, double h, const real *y, real k[KMAX][NMAX], real *ynew,
+    real u_end[NU])
+{
+  real tmp[NMAX];
+  double e5 = 0.0, e3 = 0.0, deno;
+  int i, j, st, n = L->n;
+  for (st = 1; st < 12; ++st) {
+    d8_combine(n, h, d8_a[st], st, y, k, tmp);
+    closed_loop_rhs(L, (real)(t + d8_c[st] * h), tmp, k[st], u_end);
+  }
+  d8_combine(n, h, d8_a[12], 12, y, k, ynew);
+  closed_loop_rhs(L, (real)(t + h), ynew, k[12], u_end);
+  for (i = 0; i < n; ++i) {
+    double a5 = 0.0, a3 = 0.0, sk;
+    for (j = 0; j < 13; ++j) {
+      a5 += d8_e5[j] * (double)k[j][i];
+      a3 += d8_e3[j] * (double)k[j][i];
+    }
+    sk = (double)L->s->atol + (double)L->s->rtol * dmax(fabs((double)y[i]), fabs((double)ynew[i]));
+    e5 += (a5 / sk) * (a5 / sk);
+    e3 += (a3 / sk) * (a3 / sk);
+  }
+  deno = e5 + 0.01 * e3;
+  if (deno <= 0.0) deno = 1.0;
+  return fabs(h) * e5 * sqrt(1.0 / ((double)n * deno));
+}
+
+/* DOP853's dense-output coefficients of an accepted step: the stages k[13..15] (on a copy of the controller
+ * state, as the check points' law, so that asking for dense output does not change the run), then
+ * F0 = dy, F1 = h k0 - dy, F2 = 2 dy - h (k12 + k0), F3..F6 = h sum_j d8_d[r][j] k[j] (dy = ynew - y). */
+static void d8_dense_prepare(loop_t *L, step_t *S)
+{
+  real u[NU];
+  pivoted_ball_beam_ctrl_state_t saved = L->cst;
+  int i, j, r, st, n = L->n;
+  double h = S->h;
+  for (st = 13; st < 16; ++st) {
+    real tmp[NMAX];
+    d8_combine(n, h, d8_a[st], st, S->y, S->k, tmp);
+    closed_loop_rhs(L, (real)(S->t + d8_c[st] * h), tmp, S->k[st], u);
+  }
+  L->cst = saved;
+  for (i = 0; i < n; ++i) {
+    double dy = (double)S->ynew[i] - (double)S->y[i], k0 = (double)S->k[0][i];
+    S->F[0][i] = dy;
+    S->F[1][i] = h * k0 - dy;
+    S->F[2][i] = 2.0 * dy - h * ((double)S->k[12][i] + k0);
+  }
+  for (r = 0; r < 4; ++r) {
+    for (i = 0; i < n; ++i) {
+      double d = 0.0;
+      for (j = 0; j < 16; ++j) d += d8_d[r][j] * (double)S->k[j][i];
+      S->F[3 + r][i] = h * d;
+    }
+  }
+  S->ready = 1;
+}
+
+/* The dense-output state at t + theta h of the step S: DOPRI5's order-4 (Shampine) or DOP853's order-7 one. */
+static void dense(loop_t *L, step_t *S, double theta, real *out)
+{
+  int i, j;
+  if (S->dop853) {
+    const double s1 = 1.0 - theta;
+    if (!S->ready) d8_dense_prepare(L, S);
+    for (i = 0; i < L->n; ++i) {
+      double v = S->F[6][i] * theta;
+      v = (v + S->F[5][i]) * s1;
+      v = (v + S->F[4][i]) * theta;
+      v = (v + S->F[3][i]) * s1;
+      v = (v + S->F[2][i]) * theta;
+      v = (v + S->F[1][i]) * s1;
+      v = (v + S->F[0][i]) * theta;
+      out[i] = (real)((double)S->y[i] + v);
+    }
+    return;
+  }
+  {
+    double b[7], th2 = theta * theta, h = S->h;
+    for (j = 0; j < 7; ++j) {
+      b[j] = theta * (dp_p[j][0] + theta * dp_p[j][1] + th2 * dp_p[j][2] + th2 * theta * dp_p[j][3]);
+    }
+    for (i = 0; i < L->n; ++i) {
+      double d = 0.0;
+      for (j = 0; j < 7; ++j) d += b[j] * (double)S->k[j][i];
+      out[i] = (real)((double)S->y[i] + h * d);
+    }
   }
 }
 
 /* The normal force at theta of an accepted step (the dense state and the input there). */
-static double force_at(loop_t *L, double t, double theta, double h, const real *y, real k[7][NMAX], real *yt,
-    real u[NU], real f[2])
+static double force_at(loop_t *L, step_t *S, double theta, real *yt, real u[NU], real f[2])
 {
-  dense(L, theta, h, y, k, yt);
-  loop_input(L, (real)(t + theta * h), yt, u);
+  dense(L, S, theta, yt);
+  loop_input(L, (real)(S->t + theta * S->h), yt, u);
   return normal_force(L, yt, u, f);
 }
 
 /* Where in (a, b] of the step the normal force reaches 0, given fa > 0 >= fb: regula falsi with the Illinois
  * modification on the dense output, to |b - a| h <= 4 eps max(t, 1) or 60 iterations; returns the bracket's right
  * end (the first point found with a force <= 0). */
-static double locate_contact(loop_t *L, double t, double h, const real *y, real k[7][NMAX], double a, double fa,
-    double b, double fb)
+static double locate_contact(loop_t *L, step_t *S, double a, double fa, double b, double fb)
 {
   real yt[NMAX], u[NU], f[2];
   int it, side = 0;
-  for (it = 0; it < 60 && (b - a) * h > 4.0 * DBL_EPSILON * dmax(t, 1.0); ++it) {
+  for (it = 0; it < 60 && (b - a) * S->h > 4.0 * DBL_EPSILON * dmax(S->t, 1.0); ++it) {
     double c = b - fb * (b - a) / (fb - fa), fc;
     if (!(c > a && c < b)) c = 0.5 * (a + b);
-    fc = force_at(L, t, c, h, y, k, yt, u, f);
+    fc = force_at(L, S, c, yt, u, f);
     if (fc > 0) {
       a = c;
       fa = fc;
@@ -611,11 +777,11 @@ static double locate_contact(loop_t *L, double t, double h, const real *y, real 
   return b;
 }
 
-/* Rows of the trajectory due in [t, t + h] of an accepted step (up to and including theta_end of it). */
-static void dense_rows(loop_t *L, double t, double h, double theta_end, const real *y, real k[7][NMAX])
+/* Rows of the trajectory due in [t, t + h] of the step S (up to and including theta_end of it; h = 0: at t). */
+static void dense_rows(loop_t *L, step_t *S, double theta_end)
 {
   real yt[NMAX], u[NU];
-  double dt = (double)L->s->traj_dt;
+  double dt = (double)L->s->traj_dt, t = S->t, h = S->h;
   if (L->row == NULL) return;
   for (;;) {
     double tr = (double)L->traj_next * dt, theta = 0.0;
@@ -627,10 +793,10 @@ static void dense_rows(loop_t *L, double t, double h, double theta_end, const re
       return;
     }
     if (h > 0) {
-      dense(L, theta, h, y, k, yt);
+      dense(L, S, theta, yt);
     } else {
       int i;
-      for (i = 0; i < L->n; ++i) yt[i] = y[i]; /* the start of a run: no step, k[1..6] not yet computed */
+      for (i = 0; i < L->n; ++i) yt[i] = S->y[i]; /* the start of a run: no step, no stages yet */
     }
     loop_input(L, (real)tr, yt, u);
     emit_row(L, (real)tr, yt, u);
@@ -652,12 +818,11 @@ static int check_here(loop_t *L, double t, const real *y, const real u[NU])
   return PIVOTED_BALL_BEAM_SIM_OK;
 }
 
-/* The check points of an accepted step from (t, y) to t + h (ynew, u_end at its end): dense points no further
- * apart than monitor_dt, then the end. 0, or a status with the stop time in *t_stop and the state in ystop. */
-static int check_step(loop_t *L, double t, double h, const real *y, real k[7][NMAX], const real *ynew,
-    const real u_end[NU], double *t_stop, real *ystop, real u_stop[NU])
+/* The check points of the accepted step S (u_end the input at its end): dense points no further apart than
+ * monitor_dt, then the end. 0, or a status with the stop time in *t_stop and the state in ystop. */
+static int check_step(loop_t *L, step_t *S, const real u_end[NU], double *t_stop, real *ystop, real u_stop[NU])
 {
-  double th_prev = 0.0, dt = (double)L->s->monitor_dt;
+  double th_prev = 0.0, dt = (double)L->s->monitor_dt, t = S->t, h = S->h;
   long j, m = 0;
   int i;
   if (dt > 0) {
@@ -668,10 +833,10 @@ static int check_step(loop_t *L, double t, double h, const real *y, real k[7][NM
     real yt[NMAX], u[NU], x[NX], f[2];
     double theta = j == m + 1 ? 1.0 : (double)j / (double)(m + 1), fn;
     if (j == m + 1) {
-      for (i = 0; i < L->n; ++i) yt[i] = ynew[i];
+      for (i = 0; i < L->n; ++i) yt[i] = S->ynew[i];
       for (i = 0; i < NU; ++i) u[i] = u_end[i];
     } else {
-      dense(L, theta, h, y, k, yt);
+      dense(L, S, theta, yt);
       loop_input(L, (real)(t + theta * h), yt, u);
     }
     to_reduced(L, yt, x);
@@ -683,9 +848,9 @@ static int check_step(loop_t *L, double t, double h, const real *y, real k[7][NM
     }
     fn = normal_force(L, yt, u, f);
     if (!(fn > 0)) {
-      double th = fn == fn ? locate_contact(L, t, h, y, k, th_prev, L->fn_prev, theta, fn) : theta;
+      double th = fn == fn ? locate_contact(L, S, th_prev, L->fn_prev, theta, fn) : theta;
       *t_stop = t + th * h;
-      (void)force_at(L, t, th, h, y, k, ystop, u_stop, f);
+      (void)force_at(L, S, th, ystop, u_stop, f);
       return PIVOTED_BALL_BEAM_SIM_CONTACT_LOST;
     }
     record(L, (real)(t + theta * h), yt, u, f);
@@ -695,16 +860,26 @@ static int check_step(loop_t *L, double t, double h, const real *y, real k[7][NM
   return PIVOTED_BALL_BEAM_SIM_OK;
 }
 
-static void run_dopri(loop_t *L, real *y)
+/* An adaptive run (DOPRI5 or DOP853), segment by segment between the sample instants. Step-size control as in
+ * Hairer's codes: h_new = h / fac, fac = clamp(err^expo / facold^beta / safe, 1/fac_max, 1/fac_min) with
+ * DOPRI5's expo 0.2 - 0.75 beta, beta 0.04, factors [0.2, 10], and DOP853's expo 1/8, beta 0, factors
+ * [0.333, 6]; safety 0.9; no growth right after a rejection. */
+static void run_adaptive(loop_t *L, real *y, int dop853)
 {
   const pivoted_ball_beam_sim_settings_t *s = L->s;
   pivoted_ball_beam_sim_result_t *r = L->res;
-  real k[7][NMAX], ynew[NMAX], u[NU], u_end[NU];
+  real k[KMAX][NMAX], ynew[NMAX], u[NU], u_end[NU];
   const double T = (double)s->duration, Ts = L->continuous ? 0.0 : (double)L->cfg->Ts;
-  const double expo = 0.2 - 0.04 * 0.75, beta = 0.04, safe = 0.9;
+  const double expo = dop853 ? 0.125 : 0.2 - 0.04 * 0.75, beta = dop853 ? 0.0 : 0.04, safe = 0.9;
+  const double facc1 = dop853 ? 1.0 / 0.333 : 5.0, facc2 = dop853 ? 1.0 / 6.0 : 0.1;
+  const int fsal = dop853 ? 12 : 6;
   double h = dmin((double)s->h, T), t = 0.0, facold = 1e-4;
   long j = 0, n_samples = 0, max_steps = s->max_steps > 0 ? s->max_steps : MAX_STEPS_DEFAULT;
   int i, reject_prev = 0, status = PIVOTED_BALL_BEAM_SIM_OK;
+  step_t S;
+  S.dop853 = dop853;
+  S.k = k;
+  S.ynew = ynew;
   if (Ts > 0) {
     double ns = ceil(T / Ts - 1e-9);
     n_samples = ns < 2e9 ? (long)ns : 2000000000L;
@@ -717,7 +892,12 @@ static void run_dopri(loop_t *L, real *y)
     }
     closed_loop_rhs(L, (real)t, y, k[0], u);
     status = L->lean ? PIVOTED_BALL_BEAM_SIM_OK : check_here(L, t, y, u);
-    if (status == PIVOTED_BALL_BEAM_SIM_OK && j == 0) dense_rows(L, t, 0.0, 0.0, y, k);
+    if (status == PIVOTED_BALL_BEAM_SIM_OK && j == 0) {
+      S.t = t;
+      S.h = 0.0;
+      S.y = y;
+      dense_rows(L, &S, 0.0);
+    }
     if (status != PIVOTED_BALL_BEAM_SIM_OK) {
       r->t_end = (real)t;
       emit_row(L, (real)t, y, u);
@@ -735,34 +915,38 @@ static void run_dopri(loop_t *L, real *y)
         status = PIVOTED_BALL_BEAM_SIM_STEP_FAILED;
         break;
       }
-      err = dopri_step(L, t, hh, y, k, ynew, u_end);
+      err = dop853 ? dop853_step(L, t, hh, y, k, ynew, u_end) : dopri_step(L, t, hh, y, k, ynew, u_end);
       if (err <= 1.0) {
-        double fac11 = pow(err, expo), fac = fac11 / pow(facold, beta), hnew;
-        fac = dmax(0.1, dmin(5.0, fac / safe));
+        double fac11 = pow(err, expo), fac = dop853 ? fac11 : fac11 / pow(facold, beta), hnew;
+        fac = dmax(facc2, dmin(facc1, fac / safe));
         hnew = hh / fac;
         facold = dmax(err, 1e-4);
         if (reject_prev) hnew = dmin(hnew, hh);
         reject_prev = 0;
         ++r->steps;
-        status = L->lean ? PIVOTED_BALL_BEAM_SIM_OK : check_step(L, t, hh, y, k, ynew, u_end, &t_stop, ystop, u_stop);
+        S.t = t;
+        S.h = hh;
+        S.y = y;
+        S.ready = 0;
+        status = L->lean ? PIVOTED_BALL_BEAM_SIM_OK : check_step(L, &S, u_end, &t_stop, ystop, u_stop);
         if (status != PIVOTED_BALL_BEAM_SIM_OK) {
-          dense_rows(L, t, hh, (t_stop - t) / hh - 1e-9, y, k);
+          dense_rows(L, &S, (t_stop - t) / hh - 1e-9);
           for (i = 0; i < L->n; ++i) y[i] = ystop[i];
           r->t_end = (real)t_stop;
           emit_row(L, (real)t_stop, y, u_stop);
           break;
         }
-        dense_rows(L, t, hh, 1.0, y, k);
+        dense_rows(L, &S, 1.0);
         for (i = 0; i < L->n; ++i) {
           y[i] = ynew[i];
-          k[0][i] = k[6][i];
+          k[0][i] = k[fsal][i];
         }
         for (i = 0; i < NU; ++i) u[i] = u_end[i];
         t = last ? t_seg : t + hh;
         if (!(last && hh < h)) h = dmin(hnew, T);
       } else {
-        double fac11 = err == err ? pow(err, expo) : 5.0 * safe;
-        h = hh / dmin(5.0, fac11 / safe);
+        double fac11 = err == err ? pow(err, expo) : facc1 * safe;
+        h = hh / dmin(facc1, fac11 / safe);
         reject_prev = 1;
         ++r->rejected_steps;
       }
@@ -876,7 +1060,7 @@ int pivoted_ball_beam_sim_run_stream(const pivoted_ball_beam_params_t *p, const 
   if (s->integrator == PIVOTED_BALL_BEAM_SIM_RK4) {
     run_rk4(&L, y);
   } else {
-    run_dopri(&L, y);
+    run_adaptive(&L, y, s->integrator == PIVOTED_BALL_BEAM_SIM_DOP853);
   }
   if (L.lean && res->status == PIVOTED_BALL_BEAM_SIM_OK) res->status = PIVOTED_BALL_BEAM_SIM_UNMONITORED;
   to_reduced(&L, y, x);

@@ -19,7 +19,7 @@ extern "C" {
 #endif
 
 /* Closed loops of plant + state-feedback controller, one or many per call, with a fixed-step RK4 or an adaptive
- * Dormand-Prince 5(4) integrator (error control by rtol/atol, PI step-size control, dense output). No heap, no
+ * Dormand-Prince 5(4) or 8(5,3) integrator (error control by rtol/atol, step-size control, dense output). No heap, no
  * globals: every array is the caller's, the integrator's work arrays are on the stack (sizes fixed at compile
  * time). C99; the double build is also C90-clean. A sampled controller (cfg.Ts > 0) runs pivoted_ball_beam_ctrl_step at t = k Ts and holds u in between; the
  * adaptive steps end exactly at every sample instant. A continuous one (cfg.Ts = 0) is integrated with the plant
@@ -28,7 +28,9 @@ extern "C" {
 #define PIVOTED_BALL_BEAM_SIM_REDUCED 0       /* plant: the reduced model (eq. 30) */
 #define PIVOTED_BALL_BEAM_SIM_FULL 1          /* plant: the full constrained model (constrained models only) */
 #define PIVOTED_BALL_BEAM_SIM_RK4 0           /* integrator: classical RK4 at the fixed step h */
-#define PIVOTED_BALL_BEAM_SIM_DOPRI5 1        /* integrator: Dormand-Prince 5(4), adaptive, dense output */
+#define PIVOTED_BALL_BEAM_SIM_DOPRI5 1        /* integrator: Dormand-Prince 5(4), adaptive, dense output of order 4 */
+#define PIVOTED_BALL_BEAM_SIM_DOP853 2        /* integrator: Dormand-Prince 8(5,3), adaptive, dense output of order 7 (the
+                                     * cheaper one at tight tolerances: rtol <= 1e-8 or so) */
 
 /* Status of a run (pivoted_ball_beam_sim_result_t.status). */
 #define PIVOTED_BALL_BEAM_SIM_OK 0            /* reached the duration */
@@ -43,9 +45,9 @@ extern "C" {
 #define PIVOTED_BALL_BEAM_SIM_BAD_X0 1000         /* an entry of x0 is not finite */
 #define PIVOTED_BALL_BEAM_SIM_BAD_DURATION 1001   /* duration not finite and > 0 */
 #define PIVOTED_BALL_BEAM_SIM_BAD_STEP 1002       /* h not finite and > 0 */
-#define PIVOTED_BALL_BEAM_SIM_BAD_RTOL 1003       /* DOPRI5: rtol not finite and >= 10 PIVOTED_BALL_BEAM_EPS (the real type's) */
-#define PIVOTED_BALL_BEAM_SIM_BAD_ATOL 1004       /* DOPRI5: atol not finite and > 0 */
-#define PIVOTED_BALL_BEAM_SIM_BAD_INTEGRATOR 1005 /* integrator neither RK4 nor DOPRI5 */
+#define PIVOTED_BALL_BEAM_SIM_BAD_RTOL 1003       /* adaptive: rtol not finite and >= 10 PIVOTED_BALL_BEAM_EPS (the real type's) */
+#define PIVOTED_BALL_BEAM_SIM_BAD_ATOL 1004       /* adaptive: atol not finite and > 0 */
+#define PIVOTED_BALL_BEAM_SIM_BAD_INTEGRATOR 1005 /* integrator neither RK4, DOPRI5 nor DOP853 */
 #define PIVOTED_BALL_BEAM_SIM_BAD_PLANT 1006      /* plant neither REDUCED nor FULL (FULL: constrained models only) */
 #define PIVOTED_BALL_BEAM_SIM_NOISE_CONTINUOUS 1007 /* noise_std > 0 with cfg.Ts = 0 (noise is applied at samples) */
 #define PIVOTED_BALL_BEAM_SIM_BAD_SETTING 1008    /* noise_std, dist, window, traj_dt not finite and >= 0; monitor_dt not finite */
@@ -63,20 +65,20 @@ typedef struct {
   pivoted_ball_beam_real_t dist[1];        /* constant disturbance added to the controller's command */
   pivoted_ball_beam_real_t noise_std[4];   /* std of the Gaussian noise added to each entry of x at every sample */
   pivoted_ball_beam_real_t h;                  /* RK4 step; the full plant's Baumgarte scale (pivoted_ball_beam_baumgarte_for_step);
-                                      * DOPRI5's first step */
-  pivoted_ball_beam_real_t rtol, atol;         /* DOPRI5 tolerances on every entry of [plant state; w] */
+                                      * the adaptive integrators' first step */
+  pivoted_ball_beam_real_t rtol, atol;         /* adaptive tolerances on every entry of [plant state; w] */
   pivoted_ball_beam_real_t duration;           /* s */
   pivoted_ball_beam_real_t window;             /* the error metrics cover t >= duration - window */
-  pivoted_ball_beam_real_t monitor_dt;         /* DOPRI5: check points at least this dense inside steps (0: step ends);
+  pivoted_ball_beam_real_t monitor_dt;         /* adaptive: check points at least this dense inside steps (0: step ends);
                                       * < 0: only at the end (status UNMONITORED; for timing the integration) */
   pivoted_ball_beam_real_t traj_dt;            /* trajectory row spacing (0: none; RK4: rounded to a multiple of h) */
   unsigned long seed;               /* the noise generator's seed (xoshiro128**) */
-  long max_steps;                   /* DOPRI5: accepted + rejected steps before STEP_FAILED (<= 0: 10^7) */
+  long max_steps;                   /* adaptive: accepted + rejected steps before STEP_FAILED (<= 0: 10^7) */
   int plant;                        /* PIVOTED_BALL_BEAM_SIM_REDUCED or PIVOTED_BALL_BEAM_SIM_FULL */
-  int integrator;                   /* PIVOTED_BALL_BEAM_SIM_RK4 or PIVOTED_BALL_BEAM_SIM_DOPRI5 */
+  int integrator;                   /* PIVOTED_BALL_BEAM_SIM_RK4, PIVOTED_BALL_BEAM_SIM_DOPRI5 or PIVOTED_BALL_BEAM_SIM_DOP853 */
 } pivoted_ball_beam_sim_settings_t;
 
-/* One run's outcome. The check points are every RK4 step, every DOPRI5 step end and the dense points monitor_dt
+/* One run's outcome. The check points are every RK4 step, every adaptive step end and the dense points monitor_dt
  * asks for, and every sample instant: divergence, contact force and constraint residuals are tested there, the
  * error metrics and extremes accumulated there (RMS by the trapezoidal rule in time). */
 typedef struct {
@@ -92,7 +94,7 @@ typedef struct {
   pivoted_ball_beam_real_t u_max[1];
   pivoted_ball_beam_real_t t_end;              /* the duration, or where the run stopped */
   long steps;                       /* accepted steps */
-  long rejected_steps;              /* DOPRI5 steps rejected by the error test */
+  long rejected_steps;              /* adaptive steps rejected by the error test */
   long rhs_evals;                   /* plant right-hand side evaluations (the check points' force included) */
   long traj_rows;                   /* trajectory rows written */
   int status;                       /* PIVOTED_BALL_BEAM_SIM_OK, ... (above) */
@@ -102,7 +104,7 @@ typedef struct {
 /* Receives each trajectory row (PIVOTED_BALL_BEAM_SIM_TRAJ_COLS entries) of pivoted_ball_beam_sim_run_stream, in time order. */
 typedef void (*pivoted_ball_beam_sim_row_fn)(void *ctx, const pivoted_ball_beam_real_t row[15]);
 
-/* The default scenario's settings: scenario 'track' (x0, duration 20 s, h 0.001 s), full plant, RK4; DOPRI5 tolerances rtol 1e-9, atol 1e-12; the metrics over the whole run; check points every h; no noise, no disturbance, no trajectory. */
+/* The default scenario's settings: scenario 'track' (x0, duration 20 s, h 0.001 s), full plant, RK4; adaptive tolerances rtol 1e-9, atol 1e-12; the metrics over the whole run; check points every h; no noise, no disturbance, no trajectory. */
 void pivoted_ball_beam_sim_settings_default(pivoted_ball_beam_sim_settings_t *s);
 
 /* One closed loop; returns res->status. traj: room for traj_cap rows of PIVOTED_BALL_BEAM_SIM_TRAJ_COLS (rows at

@@ -22,8 +22,9 @@
  *              steps (default 1), and at the last; 0: at the last step and the logged rows only (for timing
  *              the integration alone)
  *     SCENARIO regulation (default: the first)
- *     INTEGRATOR  rk4 (default: fixed step, the scenario's h) or dopri5[:RTOL[:ATOL]] (adaptive Dormand-Prince
- *              5(4) of wheeled_pendulum_sim_run, wheeled_pendulum_batch.h; default tolerances 1e-9 and 1e-12): rows every
+ *     INTEGRATOR  rk4 (default: fixed step, the scenario's h), dopri5[:RTOL[:ATOL]] or dop853[:RTOL[:ATOL]]
+ *              (adaptive Dormand-Prince 5(4) or 8(5,3) of wheeled_pendulum_sim_run, wheeled_pendulum_batch.h; default
+ *              tolerances 1e-9 and 1e-12): rows every
  *              LOG_EVERY h by dense output; the contact force checked at every step end and every MONITOR_EVERY h
  *              in between (0: at the end only, status "unmonitored"), a contact loss located inside its step;
  *              the JSON adds
@@ -313,16 +314,24 @@ static void csv_row(void *ctx, const real row[WHEELED_PENDULUM_SIM_TRAJ_COLS])
   write_row(k->out, k->s, row[0], state, w, after + NY, &m);
 }
 
-/* INTEGRATOR dopri5[:RTOL[:ATOL]]: the tolerances, or -1 for another text. */
+/* INTEGRATOR rk4 (0), dopri5[:RTOL[:ATOL]] (WHEELED_PENDULUM_SIM_DOPRI5) or dop853[:RTOL[:ATOL]] (WHEELED_PENDULUM_SIM_DOP853)
+ * with the tolerances, or -1 for another text. */
 static int parse_integrator(const char *text, double *rtol, double *atol)
 {
   char *end;
+  int kind;
   *rtol = 1e-9;
   *atol = 1e-12;
   if (strcmp(text, "rk4") == 0) return 0;
-  if (strncmp(text, "dopri5", 6) != 0) return -1;
+  if (strncmp(text, "dopri5", 6) == 0) {
+    kind = WHEELED_PENDULUM_SIM_DOPRI5;
+  } else if (strncmp(text, "dop853", 6) == 0) {
+    kind = WHEELED_PENDULUM_SIM_DOP853;
+  } else {
+    return -1;
+  }
   text += 6;
-  if (*text == '\0') return 1;
+  if (*text == '\0') return kind;
   if (*text != ':') return -1;
   *rtol = strtod(text + 1, &end);
   if (end == text + 1) return -1;
@@ -331,12 +340,12 @@ static int parse_integrator(const char *text, double *rtol, double *atol)
     *atol = strtod(text, &end);
     if (end == text) return -1;
   }
-  return *end == '\0' ? 1 : -1;
+  return *end == '\0' ? kind : -1;
 }
 
 /* The run by wheeled_pendulum_sim_run_stream (adaptive integrator): CSV rows, the JSON line, the exit status. */
-static int run_adaptive(sim_t *s, const real *x0, real duration, real h, double rtol, double atol, long log_every,
-    long monitor_every, FILE *out)
+static int run_adaptive(sim_t *s, const real *x0, real duration, real h, int integrator, double rtol, double atol,
+    long log_every, long monitor_every, FILE *out)
 {
   static const char *const names[] = {"ok", "contact_lost", "diverged", "rejected", "step_failed", "unmonitored"};
   wheeled_pendulum_sim_settings_t set;
@@ -356,7 +365,7 @@ static int run_adaptive(sim_t *s, const real *x0, real duration, real h, double 
   set.monitor_dt = monitor_every > 0 ? (real)((double)monitor_every * (double)h) : -WHEELED_PENDULUM_R(1.0);
   set.traj_dt = out != NULL ? (real)((double)log_every * (double)h) : WHEELED_PENDULUM_R(0.0);
   set.plant = s->full ? WHEELED_PENDULUM_SIM_FULL : WHEELED_PENDULUM_SIM_REDUCED;
-  set.integrator = WHEELED_PENDULUM_SIM_DOPRI5;
+  set.integrator = integrator;
   sink.out = out;
   sink.s = s;
   c0 = clock();
@@ -386,9 +395,9 @@ static int run_adaptive(sim_t *s, const real *x0, real duration, real h, double 
   json_number("mu_required", mu);
   json_number("residual_max", rmax);
   json_number("velocity_residual_max", vmax);
-  printf(", \"loop_cpu_s\": %.9g, \"integrator\": \"dopri5\", \"rtol\": %.17g, \"atol\": %.17g, "
-         "\"rhs_evals\": %ld, \"rejected_steps\": %ld, \"u_min\": [", (double)c0 / (double)CLOCKS_PER_SEC, rtol,
-         atol, res.rhs_evals, res.rejected_steps);
+  printf(", \"loop_cpu_s\": %.9g, \"integrator\": \"%s\", \"rtol\": %.17g, \"atol\": %.17g, "
+         "\"rhs_evals\": %ld, \"rejected_steps\": %ld, \"u_min\": [", (double)c0 / (double)CLOCKS_PER_SEC,
+         integrator == WHEELED_PENDULUM_SIM_DOP853 ? "dop853" : "dopri5", rtol, atol, res.rhs_evals, res.rejected_steps);
   for (i = 0; i < NU; ++i) json_item(i, (double)res.u_min[i]);
   printf("], \"u_max\": [");
   for (i = 0; i < NU; ++i) json_item(i, (double)res.u_max[i]);
@@ -472,7 +481,8 @@ int main(int argc, char **argv)
   if (argc > 10) {
     adaptive = parse_integrator(argv[10], &rtol, &atol);
     if (adaptive < 0 || !(rtol > 0.0 && rtol < HUGE_VAL) || !(atol > 0.0 && atol < HUGE_VAL)) {
-      fprintf(stderr, "INTEGRATOR must be rk4 or dopri5[:RTOL[:ATOL]] with tolerances > 0, got '%s'\n", argv[10]);
+      fprintf(stderr, "INTEGRATOR must be rk4, dopri5[:RTOL[:ATOL]] or dop853[:RTOL[:ATOL]] with tolerances > 0, "
+              "got '%s'\n", argv[10]);
       return 2;
     }
   }
@@ -525,7 +535,7 @@ int main(int argc, char **argv)
     write_header(out);
   }
   if (adaptive) {
-    return run_adaptive(&s, scenario_x0, scenario_duration, h, rtol, atol, log_every, monitor_every, out);
+    return run_adaptive(&s, scenario_x0, scenario_duration, h, adaptive, rtol, atol, log_every, monitor_every, out);
   }
   n = n_plant(&s);
 #if SIM_CONSTRAINED
