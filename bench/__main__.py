@@ -129,7 +129,7 @@ def closed_loop_section(model: ModelArtefact, design: DesignArtefact, src: Path,
 
 
 def equal_accuracy_section(model: ModelArtefact, design: DesignArtefact, src: Path, work: Path, *,
-                           cfg: Config) -> dict[str, Any] | None:
+                           cfg: Config, cc: str, opt: str) -> dict[str, Any] | None:
     """Issue 13's closed loop at equal accuracy (:mod:`bench.equal_accuracy`); None for a kind without a law."""
     mod = kinds.module(design.kind)
     if mod is None or not hasattr(mod, "symbolic_law") or design.continuous is None:
@@ -140,7 +140,7 @@ def equal_accuracy_section(model: ModelArtefact, design: DesignArtefact, src: Pa
                             step=prototype((src / f"{c.prefix}_ctrl.h").read_text(encoding="utf-8"),
                                            f"{c.prefix}_ctrl_step"))
     return equal_accuracy.run(model, spec, mod.continuous_law(ctx), mod.symbolic_law(ctx), mod.LAW[1], src,
-                              work.resolve(), duration=cfg.cl_duration, repeats=1 if cfg.tiny else 5)
+                              work.resolve(), duration=cfg.cl_duration, repeats=1 if cfg.tiny else 5, cc=cc, opt=opt)
 
 
 def derivation_section(name: str, *, cc: str, opt: str, lagranges_timeout: float) -> dict[str, Any]:
@@ -234,7 +234,7 @@ def bench(names: list[str], *, generated: Path, cc: str, opt: str, tiny: bool, l
         if cl is not None:
             m["closed_loop"] = cl
         eq = None if design is None else equal_accuracy_section(model, design, src, out / "work" / name / "equal",
-                                                                cfg=cfg)
+                                                                cfg=cfg, cc=cc, opt=opt)
         if eq is not None:
             m["equal_accuracy"] = eq
         elif design is not None:

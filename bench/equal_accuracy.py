@@ -9,13 +9,15 @@ method walks a ladder of settings from cheap to expensive; the first whose final
 the reference is timed (best of ``repeats``; SciPy's RK45, seconds per run, best of two), and its error and
 right-hand-side evaluations are recorded. A method whose ladder never gets there is reported with its best error.
 
-- ``underact_rk4`` / ``underact_dopri5``: the generated ``<p>_sim_batch`` (one run, :mod:`sim.batch`), reduced
-  plant, timed as the C call alone; RK4 over steps h, DOPRI5 over rtol (atol = rtol · 1e-3), both unmonitored
-  (``monitor_dt`` < 0: the state checked at the end only, the same computation as the peers'); and
-  ``underact_dopri5_monitored``, the chosen DOPRI5 setting with check points at every step end (contact force,
-  divergence, residuals and error metrics there, counted in ``rhs_evals``): what ``<p>_sim_batch`` costs in a
-  sweep. ``underact_rk4_at_step_monitored``: RK4 at the scenario's own step, every step checked (what the driver
-  and the firmware-rate runs do), whether or not it meets the target.
+- ``underact_rk4`` / ``underact_dopri5`` / ``underact_dop853``: the generated ``<p>_sim_batch`` (one run,
+  :mod:`sim.batch`), reduced plant, timed as the C call alone; RK4 over steps h, DOPRI5 and DOP853 over rtol
+  (atol = rtol · 1e-3), all unmonitored (``monitor_dt`` < 0: the state checked at the end only, the same
+  computation as the peers'); and ``underact_dopri5_monitored`` / ``underact_dop853_monitored``, the chosen
+  setting with check points at every step end (contact force, divergence, residuals and error metrics there,
+  counted in ``rhs_evals``): what ``<p>_sim_batch`` costs in a sweep. ``underact_rk4_at_step_monitored``: RK4 at
+  the scenario's own step, every step checked (what the driver and the firmware-rate runs do), whether or not it
+  meets the target. The library is built by the generated Makefile with the bench's compiler and ``OPT`` (default
+  gcc -O2, what a user's ``make`` gives), recorded in the section as ``underact_build``.
   The same two for the full constrained plant (``underact_full_*``, constrained models): the full plant agrees
   with the reduced reference to ~1e-13 (Baumgarte-stabilised constraints), so the same target applies.
 - ``casadi_cvodes`` / ``casadi_rk``: ``casadi.integrator`` over the same explicit expressions as one SX graph
@@ -23,8 +25,11 @@ right-hand-side evaluations are recorded. A method whose ladder never gets there
   ``symbolic_law``; CVODES over reltol (abstol = reltol · 1e-2), ``rk`` over its number of finite elements.
 - ``scipy_rk45`` / ``scipy_dop853``: ``solve_ivp`` over rtol (atol = rtol · 1e-3), lambdification excluded.
 
-The ratios are speed-ups at equal error: ``closed_loop_vs_casadi_cvodes`` = CVODES's time over the faster
-underact row's (reduced plant), ``closed_loop_vs_scipy`` = RK45's over the same. Timings are machine-dependent.
+The ratios are speed-ups at equal error: ``closed_loop_vs_casadi_cvodes`` = CVODES's time over the fastest
+underact row that meets the target (RK4, DOPRI5 or DOP853, reduced plant, unmonitored),
+``closed_loop_vs_scipy`` = RK45's over the same. CasADi runs as the installed library (its own build flags) with
+the SX graph evaluated by its virtual machine, as a user calling ``casadi.integrator`` gets it. Timings are
+machine-dependent.
 """
 
 from __future__ import annotations
@@ -48,6 +53,8 @@ from codegen.spec import CodegenSpec
 from sim.batch import BatchSimulator, Integrator, Plant, RunStatus
 
 TARGET = 1e-10
+#: The generated Makefile's warning flags (codegen/templates), part of every underact row's build.
+MAKE_WARN = "-std=c99 -Wall -Wextra -Wpedantic -Werror"
 
 
 @dataclass(frozen=True)
@@ -98,10 +105,10 @@ def _ladder(method: str, settings: Sequence[tuple[str, Callable[[], tuple[np.nda
 
 def _underact(sim: BatchSimulator, problem: Problem, plant: Plant, law: int, *, step: float, target: float,
               repeats: int) -> list[Row]:
-    """RK4 and DOPRI5 ladders, unmonitored (the integration alone, as the peers), then DOPRI5 monitored.
+    """RK4, DOPRI5 and DOP853 ladders, unmonitored (the integration alone, as the peers); adaptive ones monitored.
 
-    The monitored row repeats the chosen DOPRI5 setting with check points at every step end (contact force,
-    divergence, metrics): what a sweep runs.
+    A monitored row repeats the chosen setting with check points at every step end (contact force, divergence,
+    metrics): what a sweep runs.
     """
     base = sim.defaults(1, plant="full" if plant == Plant.FULL else "reduced", law=law)
     base = base.replace(duration=problem.duration, window=problem.duration, monitor_dt=-1.0)
@@ -122,15 +129,17 @@ def _underact(sim: BatchSimulator, problem: Problem, plant: Plant, law: int, *, 
     steps = [h for h in (step / k for k in (1, 2, 4, 8)) if abs(problem.duration / h - round(problem.duration / h))
              < 1e-6]
     rk4 = [(f"h={h:g}", runner(base.replace(h=h))) for h in steps]
-    tols = (1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 1e-9, 1e-10)
-    dopri = [(f"rtol={r:g}", runner(base.replace(integrator=int(Integrator.DOPRI5), rtol=r, atol=r * 1e-3)))
-             for r in tols]
-    rows = [_ladder(f"{tag}_rk4", rk4, problem.reference, target, repeats),
-            _ladder(f"{tag}_dopri5", dopri, problem.reference, target, repeats)]
-    r = float(rows[1].setting.split("=")[1])
-    monitored = [(rows[1].setting, runner(base.replace(integrator=int(Integrator.DOPRI5), rtol=r, atol=r * 1e-3,
-                                                      monitor_dt=0.0)))]
-    rows.append(_ladder(f"{tag}_dopri5_monitored", monitored, problem.reference, target, repeats))
+    ladders = {Integrator.DOPRI5: (1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 1e-9, 1e-10),
+               Integrator.DOP853: (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 1e-8, 1e-9, 1e-10)}
+    rows = [_ladder(f"{tag}_rk4", rk4, problem.reference, target, repeats)]
+    for integ, tols in ladders.items():
+        name = f"{tag}_{integ.name.lower()}"
+        ladder = [(f"rtol={r:g}", runner(base.replace(integrator=int(integ), rtol=r, atol=r * 1e-3))) for r in tols]
+        chosen = _ladder(name, ladder, problem.reference, target, repeats)
+        r = float(chosen.setting.split("=")[1])
+        monitored = [(chosen.setting, runner(base.replace(integrator=int(integ), rtol=r, atol=r * 1e-3,
+                                                         monitor_dt=0.0)))]
+        rows += [chosen, _ladder(f"{name}_monitored", monitored, problem.reference, target, repeats)]
     # The fixed-step run at the scenario's own step with every step checked (the driver's and firmware's rate).
     at_step = [(f"h={step:g}", runner(base.replace(h=step, monitor_dt=0.0)))]
     rows.append(_ladder(f"{tag}_rk4_at_step_monitored", at_step, problem.reference, target, repeats))
@@ -204,9 +213,12 @@ def _scipy(rhs: Callable[[float, np.ndarray], np.ndarray], problem: Problem, *, 
 
 
 def run(model: ModelArtefact, spec: CodegenSpec, law: ContinuousLaw, symbolic: SymbolicLaw, law_number: int,
-        src: Path, work: Path, *, duration: float | None = None, repeats: int = 5,
-        target: float = TARGET) -> dict[str, Any]:
-    """Every method on the first scenario; the section of bench.json (rows, reference, ratios)."""
+        src: Path, work: Path, *, duration: float | None = None, repeats: int = 5, target: float = TARGET,
+        cc: str = "gcc", opt: str = "-O2") -> dict[str, Any]:
+    """Every method on the first scenario; the section of bench.json (rows, reference, ratios).
+
+    ``cc`` and ``opt`` build the generated library (the generated Makefile's ``CC`` and ``OPT``).
+    """
     sc = spec.scenarios[0]
     T = sc.duration if duration is None else duration
     rhs = _scipy_rhs(model, law)
@@ -214,17 +226,18 @@ def run(model: ModelArtefact, spec: CodegenSpec, law: ContinuousLaw, symbolic: S
     t0 = time.perf_counter()
     ref = solve_ivp(rhs, (0.0, T), x0, method="DOP853", rtol=1e-13, atol=1e-15)
     problem = Problem(x0, T, np.asarray(ref.y[:, -1]), time.perf_counter() - t0)
-    sim = BatchSimulator.load(model.name, build=work / "lib", src=src)
+    sim = BatchSimulator.load(model.name, build=work / "lib", src=src, cc=cc, opt=opt)
     rows = _underact(sim, problem, Plant.REDUCED, law_number, step=sc.step, target=target, repeats=repeats)
     if spec.constrained:
         rows += _underact(sim, problem, Plant.FULL, law_number, step=sc.step, target=target, repeats=repeats)
     rows += _casadi(model, symbolic, problem, target=target, repeats=repeats)
     rows += _scipy(rhs, problem, target=target, repeats=repeats)
     by = {r.method: r for r in rows}
-    fastest = min((by["underact_rk4"], by["underact_dopri5"]), key=lambda r: (not r.met, r.seconds))
+    fastest = min((by[f"underact_{k}"] for k in ("rk4", "dopri5", "dop853")), key=lambda r: (not r.met, r.seconds))
     ratios = {"closed_loop_vs_casadi_cvodes": by["casadi_cvodes"].seconds / fastest.seconds,
               "closed_loop_vs_scipy": by["scipy_rk45"].seconds / fastest.seconds}
     met_all = fastest.met and by["casadi_cvodes"].met and by["scipy_rk45"].met
     return {"scenario": sc.name, "duration_s": T, "target_error": target, "reference": "DOP853 rtol 1e-13",
             "reference_s": problem.reference_s, "rows": [asdict(r) for r in rows], "underact_fastest": fastest.method,
-            "ratios": ratios, "ratios_at_equal_error": met_all}
+            "ratios": ratios, "ratios_at_equal_error": met_all,
+            "underact_build": {"cc": cc, "flags": f"{MAKE_WARN} {opt} -fPIC (the generated Makefile's CFLAGS)"}}

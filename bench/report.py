@@ -79,7 +79,11 @@ def _equal_accuracy(doc: dict[str, Any]) -> list[str]:
                          f"{r['rhs_evals'] if r['rhs_evals'] is not None else '–'} | {'yes' if r['met'] else 'no'} |")
     lines += ["", "Each method's first setting (cheapest first) within the target, timed best of the repeats; "
               "underact rows are the C call of `<p>_sim_batch` alone (unmonitored unless the name says "
-              "monitored). Ratios: CVODES's and RK45's time over the faster underact row (reduced plant).", ""]
+              "monitored). Ratios: CVODES's and RK45's time over the fastest underact row that meets the target "
+              "(reduced plant)."]
+    lines += [f"underact's build ({n}): {eq['underact_build']['cc']} {eq['underact_build']['flags']}; fastest: "
+              f"{eq['underact_fastest']}." for n, eq in rows if "underact_build" in eq]
+    lines += [""]
     return lines
 
 

@@ -76,6 +76,10 @@ class StateFeedbackJob:
         log_every: a column row every this many plant steps (and the last).
         x_eq: the operating point (the reference of a controller without one).
         columns: whether the outcomes must carry the columns (a model's ``sweep_metrics`` plug-in reads them).
+        integrator: the batch backend's integrator, ``"rk4"`` (at ``step``, the driver's loop), ``"dopri5"`` or
+            ``"dop853"`` (adaptive at ``rtol``/``atol``, stopping at every sample instant, the check points every
+            ``step`` by dense output); the interim backend always runs RK4.
+        rtol, atol: the adaptive integrator's tolerances.
     """
 
     library: str
@@ -90,6 +94,9 @@ class StateFeedbackJob:
     log_every: int
     x_eq: tuple[float, ...] = ()
     columns: bool = False
+    integrator: str = "rk4"
+    rtol: float = 1e-9
+    atol: float = 1e-12
 
 
 @dataclass(frozen=True)
@@ -267,7 +274,8 @@ def _run_batch(job: StateFeedbackJob, cases: Sequence[dict[str, float]]) -> list
     sim = _simulator(job.library, job.model_json)
     model = sim.model
     n = len(cases)
-    runs = sim.defaults(n, plant=job.plant, law=job.law, variant=job.variant)
+    runs = sim.defaults(n, plant=job.plant, law=job.law, variant=job.variant, integrator=job.integrator,
+                        rtol=job.rtol, atol=job.atol)
     names = sim.state_names
     gains = []
     for c in cases:

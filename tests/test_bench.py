@@ -113,13 +113,21 @@ def test_tiny_run_covers_every_kind(tiny: tuple[Path, dict]) -> None:
         assert cl["c_status"] in ("ok", "unmonitored") and cl["steps_c"] > 0 and np.all(np.isfinite(cl["final_c"]))
         eq = m["equal_accuracy"]
         methods = {r["method"] for r in eq["rows"]}
-        want_m = {"underact_rk4", "underact_dopri5", "underact_dopri5_monitored", "underact_rk4_at_step_monitored",
-                  "casadi_cvodes", "casadi_rk", "scipy_rk45", "scipy_dop853"}
+        ours = ("rk4", "dopri5", "dopri5_monitored", "dop853", "dop853_monitored", "rk4_at_step_monitored")
+        want_m = {f"underact_{k}" for k in ours} | {"casadi_cvodes", "casadi_rk", "scipy_rk45", "scipy_dop853"}
         if m["constrained"]:
-            want_m |= {f"underact_full_{k}" for k in ("rk4", "dopri5", "dopri5_monitored", "rk4_at_step_monitored")}
+            want_m |= {f"underact_full_{k}" for k in ours}
         assert methods == want_m, name
         assert all(np.isfinite(r["error"]) and r["seconds"] > 0 for r in eq["rows"]), name
-        assert all(r["met"] for r in eq["rows"] if r["method"] in ("underact_dopri5", "casadi_cvodes")), name
+        assert all(r["met"] for r in eq["rows"]
+                   if r["method"] in ("underact_dopri5", "underact_dop853", "casadi_cvodes")), name
+        by = {r["method"]: r for r in eq["rows"]}
+        fastest = by[eq["underact_fastest"]]  # the ratio's underact row: the fastest of those that meet the target
+        assert eq["underact_fastest"] in ("underact_rk4", "underact_dopri5", "underact_dop853") and fastest["met"]
+        assert all(fastest["seconds"] <= by[f"underact_{k}"]["seconds"] for k in ("rk4", "dopri5", "dop853")
+                   if by[f"underact_{k}"]["met"]), name
+        assert eq["ratios"]["closed_loop_vs_casadi_cvodes"] == by["casadi_cvodes"]["seconds"] / fastest["seconds"]
+        assert eq["underact_build"]["flags"].endswith("(the generated Makefile's CFLAGS)")
     assert doc["machine"]["nproc"] >= 1 and doc["compiler"]["version"]
     assert (out / "bench.md").read_text(encoding="utf-8").startswith("# underact benchmark")
 
