@@ -47,6 +47,22 @@ def reference(env: dict[str, Any]) -> np.ndarray:
     return np.asarray(sol.y[:, -1])
 
 
+def test_dop853_tableau_is_hairers() -> None:
+    """codegen/dop853.py holds SciPy's dop853 coefficients exactly, and they are a consistent tableau."""
+    from scipy.integrate._ivp import dop853_coefficients as ref
+
+    from codegen import dop853
+
+    assert np.array_equal(np.array(dop853.C), ref.C)
+    for s, row in enumerate(dop853.A):
+        assert np.array_equal(np.array(row, dtype=float), ref.A[s, :s]), s
+        if s:
+            assert abs(sum(row) - dop853.C[s]) < 1e-14, s  # row sums are the stage times
+    assert np.array_equal(np.array(dop853.E5), ref.E5) and np.array_equal(np.array(dop853.E3), ref.E3)
+    assert np.array_equal(np.array(dop853.D), ref.D)
+    assert abs(sum(dop853.A[12]) - 1.0) < 1e-14 and abs(sum(dop853.E5)) < 1e-14 and abs(sum(dop853.E3)) < 1e-14
+
+
 @pytest.mark.parametrize("integrator", ADAPTIVE)
 @pytest.mark.parametrize("plant", ["reduced", "full"])
 @pytest.mark.parametrize("rtol", [1e-6, 1e-8, 1e-10])
