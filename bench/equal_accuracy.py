@@ -180,7 +180,7 @@ def _casadi(model: ModelArtefact, law: SymbolicLaw, problem: Problem, *, target:
         return go
 
     cv = [(f"reltol={r:g}", runner("cvodes", {"reltol": r, "abstol": r * 1e-2, "max_num_steps": 10**7}))
-          for r in (1e-8, 1e-9, 1e-10, 1e-11, 1e-12)]
+          for r in (1e-8, 3e-9, 1e-9, 3e-10, 1e-10, 3e-11, 1e-11, 3e-12, 1e-12)]
     n0 = max(int(round(problem.duration / 1e-3)), 1)
     rk = [(f"N={k * n0}", runner("rk", {"number_of_finite_elements": k * n0})) for k in (1, 2, 4)]
     return [_ladder("casadi_cvodes", cv, problem.reference, target, repeats),

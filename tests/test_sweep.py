@@ -158,6 +158,14 @@ def test_adapter_is_the_generated_driver_bit_for_bit(tmp_path: Path) -> None:
     assert tr.status["status"] == "ok"
     for s in (*m.x, *m.xd):
         assert tr.columns[f"x.{s.name}"][-1] == ref[f"x.{s.name}"][k], s.name
+    # The same job on an adaptive integrator (sweep.backend's integrator field): the same status and output
+    # errors to well within 1e-6 (the check points every step, by dense output).
+    for integrator in ("dopri5", "dop853"):
+        ad = backend.run(dataclasses.replace(job, integrator=integrator, rtol=1e-8, atol=1e-11), [case])[0]
+        assert ad.status["status"] == "ok", integrator
+        for o, errs in tr.outputs.items():
+            for key, v in errs.items():
+                assert v is not None and abs(ad.outputs[o][key] - v) < 1e-6, (integrator, o, key)  # type: ignore[operator]
 
 
 def test_fifty_run_sweep_through_a_local_cluster(tmp_path: Path) -> None:
