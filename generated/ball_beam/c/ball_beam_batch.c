@@ -1013,7 +1013,8 @@ static void run_adaptive(loop_t *L, real *y, int dop853)
       }
       err = dop853 ? dop853_step(L, t, hh, y, k, ynew, u_end) : dopri_step(L, t, hh, y, k, ynew, u_end);
       if (err <= 1.0) {
-        double fac11 = pow(err, expo), fac = dop853 ? fac11 : fac11 / pow(facold, beta), hnew;
+        double fac11 = dop853 ? sqrt(sqrt(sqrt(err))) : pow(err, expo), hnew; /* DOP853: err^(1/8) */
+        double fac = dop853 ? fac11 : fac11 / pow(facold, beta);
         fac = dmax(facc2, dmin(facc1, fac / safe));
         hnew = hh / fac;
         facold = dmax(err, 1e-4);
@@ -1041,7 +1042,7 @@ static void run_adaptive(loop_t *L, real *y, int dop853)
         t = last ? t_seg : t + hh;
         if (!(last && hh < h)) h = dmin(hnew, T);
       } else {
-        double fac11 = err == err ? pow(err, expo) : facc1 * safe;
+        double fac11 = err == err ? (dop853 ? sqrt(sqrt(sqrt(err))) : pow(err, expo)) : facc1 * safe;
         h = hh / dmin(facc1, fac11 / safe);
         reject_prev = 1;
         ++r->rejected_steps;
