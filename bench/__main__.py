@@ -111,6 +111,14 @@ def kernel_section(ks: kernels.Kernels, work: Path, *, cc: str, opt: str, cfg: C
             "kernel_check_max_rel_dev": worst, "skipped": dict(ks.skipped)}
 
 
+def _kind_context(model: ModelArtefact, design: DesignArtefact, spec: Any, src: Path) -> kinds.KindContext:
+    """What a kind's bench plug-in reads: the artefacts, the spec, the C names, layout and step prototype."""
+    c = CNames(model.name)
+    return kinds.KindContext(model=model, design=design, spec=spec, c=c, layout=read_layout(src, c.prefix),
+                             step=prototype((src / f"{c.prefix}_ctrl.h").read_text(encoding="utf-8"),
+                                            f"{c.prefix}_ctrl_step"))
+
+
 def closed_loop_section(model: ModelArtefact, design: DesignArtefact, src: Path, work: Path, *, cfg: Config,
                         rhs_ns: float | None) -> dict[str, Any] | None:
     """The closed loop of a state-feedback model (a kind with a continuous law); None for the others."""
@@ -118,10 +126,7 @@ def closed_loop_section(model: ModelArtefact, design: DesignArtefact, src: Path,
     if mod is None or not hasattr(mod, "continuous_law") or design.continuous is None:
         return None
     spec = spec_of(model)
-    c = CNames(model.name)
-    ctx = kinds.KindContext(model=model, design=design, spec=spec, c=c, layout=read_layout(src, c.prefix),
-                            step=prototype((src / f"{c.prefix}_ctrl.h").read_text(encoding="utf-8"),
-                                           f"{c.prefix}_ctrl_step"))
+    ctx = _kind_context(model, design, spec, src)
     cl = closed_loop.run(model, spec, mod.continuous_law(ctx), mod.LAW[0], src, work, duration=cfg.cl_duration,
                          repeats=cfg.cl_repeats)
     doc = asdict(cl) | {"speedup": cl.speedup, "speedup_monitored": cl.speedup_monitored,
@@ -140,10 +145,7 @@ def equal_accuracy_section(model: ModelArtefact, design: DesignArtefact, src: Pa
     if mod is None or not hasattr(mod, "symbolic_law") or design.continuous is None:
         return None
     spec = spec_of(model)
-    c = CNames(model.name)
-    ctx = kinds.KindContext(model=model, design=design, spec=spec, c=c, layout=read_layout(src, c.prefix),
-                            step=prototype((src / f"{c.prefix}_ctrl.h").read_text(encoding="utf-8"),
-                                           f"{c.prefix}_ctrl_step"))
+    ctx = _kind_context(model, design, spec, src)
     return equal_accuracy.run(model, spec, mod.continuous_law(ctx), mod.symbolic_law(ctx), mod.LAW[1], src,
                               work.resolve(), duration=cfg.cl_duration, repeats=1 if cfg.tiny else 5, cc=cc, opt=opt)
 
