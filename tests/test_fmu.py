@@ -18,18 +18,17 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+import fmpy  # a pinned dependency: its absence is a failure, not a skip
 import numpy as np
 import pytest
+from fmpy.validation import validate_fmu
 
-fmpy = pytest.importorskip("fmpy")
-from fmpy.validation import validate_fmu  # noqa: E402
-
-from codegen.artefacts import load_design_for, load_model  # noqa: E402
-from codegen.binding import Library  # noqa: E402
-from codegen.build import BuildConfig, make  # noqa: E402
-from codegen.spec import spec_of  # noqa: E402
-from fmu.__main__ import main  # noqa: E402
-from fmu.spec import CLOSED_LOOP_KINDS  # noqa: E402
+from codegen.artefacts import load_design_for, load_model
+from codegen.binding import Library
+from codegen.build import BuildConfig, make
+from codegen.spec import spec_of
+from fmu.__main__ import main
+from fmu.spec import CLOSED_LOOP_KINDS
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "generated"
