@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import string
+from collections.abc import Sequence
 from importlib import resources
 from importlib.metadata import version
 
@@ -19,8 +20,22 @@ C_MATH = {"SIN": "sin", "COS": "cos", "TAN": "tan", "ASIN": "asin", "ACOS": "aco
           "ATAN2": "atan2", "EXP": "exp", "LOG": "log", "SQRT": "sqrt", "FABS": "fabs", "POW": "pow",
           "SINH": "sinh", "COSH": "cosh", "TANH": "tanh"}
 
-#: |x − x0| beyond this (m or rad, m/s or rad/s) counts as divergence in the simulation drivers.
+#: |x − x0| beyond this counts as divergence in the simulation drivers: for a coordinate (m or rad) ...
 DIVERGE_LIMIT = 10.0
+#: ... and for a rate (m/s or rad/s: a reaction wheel or a drive spins well past 10 rad/s without diverging).
+DIVERGE_RATE_LIMIT = 1000.0
+
+
+def diverge_limits(n_coordinates: int, n_rates: int, kept: Sequence[int] | None) -> list[float | None]:
+    """Per entry of x = [x_c; ẋ_c (or ν)]: its divergence limit; None for a coordinate left out as cyclic.
+
+    ``kept``: the design-state indices. A cyclic coordinate's position may grow without bound: only its finiteness
+    is checked.
+    """
+    n = n_coordinates + n_rates
+    keep = set(range(n) if kept is None else kept)
+    return [None if (i < n_coordinates and i not in keep) else
+            (DIVERGE_LIMIT if i < n_coordinates else DIVERGE_RATE_LIMIT) for i in range(n)]
 
 
 def template(name: str) -> string.Template:

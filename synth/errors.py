@@ -83,7 +83,8 @@ class ServoRankError(SynthError):
             f"vector): {_direction(input_direction, input_names)}, with state part "
             f"{_direction(state_direction, state_names)}. Fix: choose outputs the inputs can hold independently "
             "at steady state (no output that is a velocity or a fixed combination of others), fewer outputs than "
-            "inputs, or an input that acts in that direction"
+            "inputs, or an input that acts in that direction; or, to regulate the operating point without servo "
+            "integrators, declare controller=Controller(kind=\"lqr\") (cyclic coordinates in its excluded=)"
         )
         self.sigma_min = sigma_min
         self.output_direction = tuple(output_direction)

@@ -10,13 +10,19 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from codegen import dop853
-from codegen.emit_common import DIVERGE_LIMIT, csv_columns, template
+from codegen.emit_common import DIVERGE_LIMIT, DIVERGE_RATE_LIMIT, csv_columns, diverge_limits, template
 from codegen.kinds import KindContext
 from codegen.printer import real_literal
 
 
 def _lit(macro: str, v: float) -> str:
     return ("-" if v < 0 else "") + f"{macro}R({real_literal(abs(float(v)))})"
+
+
+def _diverge_table(ctx: KindContext) -> str:
+    """The initializer of ``diverge_limit[NX]``: each entry's bound on |x - x0| (1e300, finite only, if cyclic)."""
+    limits = diverge_limits(len(ctx.model.x), len(ctx.model.xd), ctx.design.kept)
+    return ", ".join("1e300" if v is None else repr(v) for v in limits)
 
 
 def sim_driver(ctx: KindContext, *, laws: Sequence[tuple[str, int]], integrators: bool, reference: bool) -> str:
@@ -44,7 +50,8 @@ def sim_driver(ctx: KindContext, *, laws: Sequence[tuple[str, int]], integrators
         scenario_names=", ".join(f'"{sc.name}"' for sc in scs), scenario_x0=x0,
         durations=", ".join(_lit(c.macro, sc.duration) for sc in scs),
         steps=", ".join(_lit(c.macro, sc.step) for sc in scs),
-        diverge_limit=real_literal(DIVERGE_LIMIT), csv_header=",".join(cols),
+        diverge_limit=real_literal(DIVERGE_LIMIT), diverge_rate_limit=real_literal(DIVERGE_RATE_LIMIT),
+        diverge_table=_diverge_table(ctx), csv_header=",".join(cols),
         normal=normal, tangential=1 - normal,
     )
 
@@ -113,7 +120,8 @@ def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
     features = {"SIM_CONSTRAINED": constrained, "SIM_CONTACT": contact, "SIM_HAS_W": integrators}
     normal = spec.normal_index if spec.normal_index is not None else 0
     common = dict(prefix=p, PREFIX=P, NX=nx, NU=nu, NE=ne, NG=ng, TRAJ_COLS=traj_cols,
-                  diverge_limit=real_literal(DIVERGE_LIMIT))
+                  diverge_limit=real_literal(DIVERGE_LIMIT), diverge_rate_limit=real_literal(DIVERGE_RATE_LIMIT),
+                  diverge_table=_diverge_table(ctx))
     return {
         f"{p}_batch.h": template("state_feedback_batch.h.in").substitute(
             common, provenance=ctx.prov("codegen.kinds.state_feedback", "state_feedback_batch.h.in"),

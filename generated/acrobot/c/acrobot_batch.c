@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
  * Input generated/acrobot/model.json sha256 59ab404dde20f2349af04416a033e901ecfeba90fe290d9787c4873b2bb17d1b
- * Input generated/acrobot/design.json sha256 9dadeae329e75c786995900a9b1591b52d4e3d7ffbd53016b11802b51e11b089
+ * Input generated/acrobot/design.json sha256 3c9176f90d42eab9d8ca0d135ba13db073568c1e6a34184641c1877d626f333b
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed loops of plant + state-feedback controller (see acrobot_batch.h): fixed-step RK4, the same arithmetic
@@ -49,7 +49,8 @@ typedef acrobot_ctrl_real_t creal;
 #define R(v) ACROBOT_R(v)
 #define FINITE(v) ((v) == (v) && (v) - (v) == R(0.0))
 #define CFINITE(v) ((v) == (v) && (v) - (v) == ACROBOT_CTRL_R(0.0))
-#define DIVERGE_LIMIT 10.0
+/* The bound on |x - x0| of each entry (the driver's: coordinates, rates; 1e300 for a cyclic coordinate). */
+static const double diverge_limit[NX] = {10.0, 10.0, 1000.0, 1000.0};
 #define MAX_STEPS_DEFAULT 10000000L
 
 /* Index in x of each design state (design.json). */
@@ -356,7 +357,7 @@ static int diverged(const loop_t *L, const real x[NX])
 {
   int i;
   for (i = 0; i < NX; ++i) {
-    if (!(fabs((double)x[i] - (double)L->s->x0[i]) < DIVERGE_LIMIT)) return 1;
+    if (!(fabs((double)x[i] - (double)L->s->x0[i]) < diverge_limit[i])) return 1;
   }
   return 0;
 }

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
  * Input generated/acrobot/model.json sha256 59ab404dde20f2349af04416a033e901ecfeba90fe290d9787c4873b2bb17d1b
- * Input generated/acrobot/design.json sha256 9dadeae329e75c786995900a9b1591b52d4e3d7ffbd53016b11802b51e11b089
+ * Input generated/acrobot/design.json sha256 3c9176f90d42eab9d8ca0d135ba13db073568c1e6a34184641c1877d626f333b
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef ACROBOT_BATCH_H
@@ -35,7 +35,9 @@ extern "C" {
 /* Status of a run (acrobot_sim_result_t.status). */
 #define ACROBOT_SIM_OK 0            /* reached the duration */
 #define ACROBOT_SIM_CONTACT_LOST 1  /* the normal force reached 0 at t_end (located inside the step) */
-#define ACROBOT_SIM_DIVERGED 2      /* |x - x0| >= 10.0 in some entry, or not finite, at t_end */
+#define ACROBOT_SIM_DIVERGED 2      /* |x - x0| >= 10.0 in a coordinate or
+                                          1000.0 in a rate (a cyclic coordinate left out of the
+                                          design: only finite), or not finite, at t_end */
 #define ACROBOT_SIM_REJECTED 3      /* refused before integrating: reject_code says why (below) */
 #define ACROBOT_SIM_STEP_FAILED 4   /* adaptive step below 16 eps max(t, 1 ms), or max_steps reached, at t_end */
 #define ACROBOT_SIM_UNMONITORED 5   /* reached the duration with monitor_dt < 0: checked at the end only (a

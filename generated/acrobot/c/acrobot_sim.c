@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
  * Input generated/acrobot/model.json sha256 59ab404dde20f2349af04416a033e901ecfeba90fe290d9787c4873b2bb17d1b
- * Input generated/acrobot/design.json sha256 9dadeae329e75c786995900a9b1591b52d4e3d7ffbd53016b11802b51e11b089
+ * Input generated/acrobot/design.json sha256 3c9176f90d42eab9d8ca0d135ba13db073568c1e6a34184641c1877d626f333b
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed-loop simulation driver: plant (full or reduced) + state-feedback controller (continuous or sampled).
@@ -35,7 +35,8 @@
  * The continuous design is integrated with the plant (the law, and the integrators' w' where the controller has
  * them, evaluated at every Runge-Kutta stage); a sampled design runs acrobot_ctrl_step every Ts and holds u in
  * between. The run stops when a contact's normal force is <= 0 (status contact_lost) or the state leaves
- * |x - x0| < 10.0 (status diverged). One JSON line on stdout reports the status, the extremes seen
+ * |x - x0| < 10.0 in a coordinate or 1000.0 in a rate (a coordinate the design leaves out
+ * as cyclic only has to stay finite; status diverged). One JSON line on stdout reports the status, the extremes seen
  * at every monitored step (null where the model has no such quantity) and the processor time of the stepping
  * loop (loop_cpu_s, by clock(); file output included when there is any). A constrained model's run with
  * MONITOR_EVERY = 0 that finishes reports "unmonitored", not "ok" (a contact lost between checks is not seen).
@@ -81,6 +82,7 @@ static const char *const law_names[1] = {"lqr"};
 static const int law_numbers[1] = {0};
 #define NSC 1
 static const char *const scenario_names[NSC] = {"perturbed_balance"};
+static const double diverge_limit[NX] = {10.0, 10.0, 1000.0, 1000.0};
 static const real scenario_x0s[NSC][NX] = {
   {ACROBOT_R(0.050000000000000003), ACROBOT_R(0.0), ACROBOT_R(0.0), ACROBOT_R(0.0)}
 };
@@ -575,7 +577,7 @@ int main(int argc, char **argv)
       closed_loop_rhs(&s, &cst, t, y, k1, u); /* u for the record; k1 for the step */
     }
     for (i = 0; i < NX; ++i) {
-      if (!(fabs((double)x[i] - (double)scenario_x0[i]) < 10.0)) bad = 1;
+      if (!(fabs((double)x[i] - (double)scenario_x0[i]) < diverge_limit[i])) bad = 1;
     }
     logged = out != NULL && (k % log_every == 0 || k == n_steps || bad);
     monitored = logged || k == n_steps || (monitor_every > 0 && k % monitor_every == 0);

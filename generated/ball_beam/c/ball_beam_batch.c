@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
  * Input generated/ball_beam/model.json sha256 650665ee05e64eb1e1f9a6364c29a9a038aec7d63005f2baa095b0cf4ac21053
- * Input generated/ball_beam/design.json sha256 e01153cc8aadae64abb454a98ae8e13f3d217fce8bb13d5460dc58beae156674
+ * Input generated/ball_beam/design.json sha256 ce2b5c889015ebfcbc1df5b5ba9b7225f18baf48b388f143eedb681b70d956f0
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed loops of plant + state-feedback controller (see ball_beam_batch.h): fixed-step RK4, the same arithmetic
@@ -49,7 +49,8 @@ typedef ball_beam_ctrl_real_t creal;
 #define R(v) BALL_BEAM_R(v)
 #define FINITE(v) ((v) == (v) && (v) - (v) == R(0.0))
 #define CFINITE(v) ((v) == (v) && (v) - (v) == BALL_BEAM_CTRL_R(0.0))
-#define DIVERGE_LIMIT 10.0
+/* The bound on |x - x0| of each entry (the driver's: coordinates, rates; 1e300 for a cyclic coordinate). */
+static const double diverge_limit[NX] = {10.0, 10.0, 10.0, 10.0, 1000.0, 1000.0, 1000.0, 1000.0};
 #define MAX_STEPS_DEFAULT 10000000L
 
 
@@ -356,7 +357,7 @@ static int diverged(const loop_t *L, const real x[NX])
 {
   int i;
   for (i = 0; i < NX; ++i) {
-    if (!(fabs((double)x[i] - (double)L->s->x0[i]) < DIVERGE_LIMIT)) return 1;
+    if (!(fabs((double)x[i] - (double)L->s->x0[i]) < diverge_limit[i])) return 1;
   }
   return 0;
 }

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
  * Input generated/ball_beam/model.json sha256 650665ee05e64eb1e1f9a6364c29a9a038aec7d63005f2baa095b0cf4ac21053
- * Input generated/ball_beam/design.json sha256 e01153cc8aadae64abb454a98ae8e13f3d217fce8bb13d5460dc58beae156674
+ * Input generated/ball_beam/design.json sha256 ce2b5c889015ebfcbc1df5b5ba9b7225f18baf48b388f143eedb681b70d956f0
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef BALL_BEAM_BATCH_H
@@ -35,7 +35,9 @@ extern "C" {
 /* Status of a run (ball_beam_sim_result_t.status). */
 #define BALL_BEAM_SIM_OK 0            /* reached the duration */
 #define BALL_BEAM_SIM_CONTACT_LOST 1  /* the normal force reached 0 at t_end (located inside the step) */
-#define BALL_BEAM_SIM_DIVERGED 2      /* |x - x0| >= 10.0 in some entry, or not finite, at t_end */
+#define BALL_BEAM_SIM_DIVERGED 2      /* |x - x0| >= 10.0 in a coordinate or
+                                          1000.0 in a rate (a cyclic coordinate left out of the
+                                          design: only finite), or not finite, at t_end */
 #define BALL_BEAM_SIM_REJECTED 3      /* refused before integrating: reject_code says why (below) */
 #define BALL_BEAM_SIM_STEP_FAILED 4   /* adaptive step below 16 eps max(t, 1 ms), or max_steps reached, at t_end */
 #define BALL_BEAM_SIM_UNMONITORED 5   /* reached the duration with monitor_dt < 0: checked at the end only (a

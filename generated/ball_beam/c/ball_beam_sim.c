@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
  * Input generated/ball_beam/model.json sha256 650665ee05e64eb1e1f9a6364c29a9a038aec7d63005f2baa095b0cf4ac21053
- * Input generated/ball_beam/design.json sha256 e01153cc8aadae64abb454a98ae8e13f3d217fce8bb13d5460dc58beae156674
+ * Input generated/ball_beam/design.json sha256 ce2b5c889015ebfcbc1df5b5ba9b7225f18baf48b388f143eedb681b70d956f0
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed-loop simulation driver: plant (full or reduced) + state-feedback controller (continuous or sampled).
@@ -35,7 +35,8 @@
  * The continuous design is integrated with the plant (the law, and the integrators' w' where the controller has
  * them, evaluated at every Runge-Kutta stage); a sampled design runs ball_beam_ctrl_step every Ts and holds u in
  * between. The run stops when a contact's normal force is <= 0 (status contact_lost) or the state leaves
- * |x - x0| < 10.0 (status diverged). One JSON line on stdout reports the status, the extremes seen
+ * |x - x0| < 10.0 in a coordinate or 1000.0 in a rate (a coordinate the design leaves out
+ * as cyclic only has to stay finite; status diverged). One JSON line on stdout reports the status, the extremes seen
  * at every monitored step (null where the model has no such quantity) and the processor time of the stepping
  * loop (loop_cpu_s, by clock(); file output included when there is any). A constrained model's run with
  * MONITOR_EVERY = 0 that finishes reports "unmonitored", not "ok" (a contact lost between checks is not seen).
@@ -81,6 +82,7 @@ static const char *const law_names[5] = {"44", "46", "46+FF", "46+FF:tk", "46+FF
 static const int law_numbers[5] = {44, 46, 460, 461, 462};
 #define NSC 1
 static const char *const scenario_names[NSC] = {"paper41"};
+static const double diverge_limit[NX] = {10.0, 10.0, 10.0, 10.0, 1000.0, 1000.0, 1000.0, 1000.0};
 static const real scenario_x0s[NSC][NX] = {
   {BALL_BEAM_R(0.10397725694655748), BALL_BEAM_R(0.041094160629821463), BALL_BEAM_R(0.10000000000000001), -BALL_BEAM_R(0.087266462599716474), BALL_BEAM_R(0.0), BALL_BEAM_R(0.0), BALL_BEAM_R(0.0), BALL_BEAM_R(0.0)}
 };
@@ -575,7 +577,7 @@ int main(int argc, char **argv)
       closed_loop_rhs(&s, &cst, t, y, k1, u); /* u for the record; k1 for the step */
     }
     for (i = 0; i < NX; ++i) {
-      if (!(fabs((double)x[i] - (double)scenario_x0[i]) < 10.0)) bad = 1;
+      if (!(fabs((double)x[i] - (double)scenario_x0[i]) < diverge_limit[i])) bad = 1;
     }
     logged = out != NULL && (k % log_every == 0 || k == n_steps || bad);
     monitored = logged || k == n_steps || (monitor_every > 0 && k % monitor_every == 0);

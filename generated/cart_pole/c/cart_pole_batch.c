@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Cart–pole balanced upright (cart_pole); Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg.
  * Input generated/cart_pole/model.json sha256 49a29ffcc7bca6d314bd0babecaa647791a8350952aab31b15f65e404a769736
- * Input generated/cart_pole/design.json sha256 e7551834f443a93b633d05eab7538f2931097bb07ebb655d5d1fd8e771490b65
+ * Input generated/cart_pole/design.json sha256 06ac0777b57cd585dbbd960dc18b8b0c50bad570b8b6ecbdf1799ef491db7700
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed loops of plant + state-feedback controller (see cart_pole_batch.h): fixed-step RK4, the same arithmetic
@@ -49,7 +49,8 @@ typedef cart_pole_ctrl_real_t creal;
 #define R(v) CART_POLE_R(v)
 #define FINITE(v) ((v) == (v) && (v) - (v) == R(0.0))
 #define CFINITE(v) ((v) == (v) && (v) - (v) == CART_POLE_CTRL_R(0.0))
-#define DIVERGE_LIMIT 10.0
+/* The bound on |x - x0| of each entry (the driver's: coordinates, rates; 1e300 for a cyclic coordinate). */
+static const double diverge_limit[NX] = {10.0, 10.0, 1000.0, 1000.0};
 #define MAX_STEPS_DEFAULT 10000000L
 
 /* Index in x of each design state (design.json). */
@@ -356,7 +357,7 @@ static int diverged(const loop_t *L, const real x[NX])
 {
   int i;
   for (i = 0; i < NX; ++i) {
-    if (!(fabs((double)x[i] - (double)L->s->x0[i]) < DIVERGE_LIMIT)) return 1;
+    if (!(fabs((double)x[i] - (double)L->s->x0[i]) < diverge_limit[i])) return 1;
   }
   return 0;
 }

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Cart–pole balanced upright (cart_pole); Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg.
  * Input generated/cart_pole/model.json sha256 49a29ffcc7bca6d314bd0babecaa647791a8350952aab31b15f65e404a769736
- * Input generated/cart_pole/design.json sha256 e7551834f443a93b633d05eab7538f2931097bb07ebb655d5d1fd8e771490b65
+ * Input generated/cart_pole/design.json sha256 06ac0777b57cd585dbbd960dc18b8b0c50bad570b8b6ecbdf1799ef491db7700
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef CART_POLE_BATCH_H
@@ -35,7 +35,9 @@ extern "C" {
 /* Status of a run (cart_pole_sim_result_t.status). */
 #define CART_POLE_SIM_OK 0            /* reached the duration */
 #define CART_POLE_SIM_CONTACT_LOST 1  /* the normal force reached 0 at t_end (located inside the step) */
-#define CART_POLE_SIM_DIVERGED 2      /* |x - x0| >= 10.0 in some entry, or not finite, at t_end */
+#define CART_POLE_SIM_DIVERGED 2      /* |x - x0| >= 10.0 in a coordinate or
+                                          1000.0 in a rate (a cyclic coordinate left out of the
+                                          design: only finite), or not finite, at t_end */
 #define CART_POLE_SIM_REJECTED 3      /* refused before integrating: reject_code says why (below) */
 #define CART_POLE_SIM_STEP_FAILED 4   /* adaptive step below 16 eps max(t, 1 ms), or max_steps reached, at t_end */
 #define CART_POLE_SIM_UNMONITORED 5   /* reached the duration with monitor_dt < 0: checked at the end only (a

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Cart–pole balanced upright (cart_pole); Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg.
  * Input generated/cart_pole/model.json sha256 49a29ffcc7bca6d314bd0babecaa647791a8350952aab31b15f65e404a769736
- * Input generated/cart_pole/design.json sha256 e7551834f443a93b633d05eab7538f2931097bb07ebb655d5d1fd8e771490b65
+ * Input generated/cart_pole/design.json sha256 06ac0777b57cd585dbbd960dc18b8b0c50bad570b8b6ecbdf1799ef491db7700
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #include "cart_pole_plant.h"

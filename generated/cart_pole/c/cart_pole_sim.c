@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Cart–pole balanced upright (cart_pole); Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg.
  * Input generated/cart_pole/model.json sha256 49a29ffcc7bca6d314bd0babecaa647791a8350952aab31b15f65e404a769736
- * Input generated/cart_pole/design.json sha256 e7551834f443a93b633d05eab7538f2931097bb07ebb655d5d1fd8e771490b65
+ * Input generated/cart_pole/design.json sha256 06ac0777b57cd585dbbd960dc18b8b0c50bad570b8b6ecbdf1799ef491db7700
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed-loop simulation driver: plant (full or reduced) + state-feedback controller (continuous or sampled).
@@ -35,7 +35,8 @@
  * The continuous design is integrated with the plant (the law, and the integrators' w' where the controller has
  * them, evaluated at every Runge-Kutta stage); a sampled design runs cart_pole_ctrl_step every Ts and holds u in
  * between. The run stops when a contact's normal force is <= 0 (status contact_lost) or the state leaves
- * |x - x0| < 10.0 (status diverged). One JSON line on stdout reports the status, the extremes seen
+ * |x - x0| < 10.0 in a coordinate or 1000.0 in a rate (a coordinate the design leaves out
+ * as cyclic only has to stay finite; status diverged). One JSON line on stdout reports the status, the extremes seen
  * at every monitored step (null where the model has no such quantity) and the processor time of the stepping
  * loop (loop_cpu_s, by clock(); file output included when there is any). A constrained model's run with
  * MONITOR_EVERY = 0 that finishes reports "unmonitored", not "ok" (a contact lost between checks is not seen).
@@ -81,6 +82,7 @@ static const char *const law_names[1] = {"lqr"};
 static const int law_numbers[1] = {0};
 #define NSC 1
 static const char *const scenario_names[NSC] = {"upright_recovery"};
+static const double diverge_limit[NX] = {10.0, 10.0, 1000.0, 1000.0};
 static const real scenario_x0s[NSC][NX] = {
   {CART_POLE_R(0.0), CART_POLE_R(0.10000000000000001), CART_POLE_R(0.0), CART_POLE_R(0.0)}
 };
@@ -575,7 +577,7 @@ int main(int argc, char **argv)
       closed_loop_rhs(&s, &cst, t, y, k1, u); /* u for the record; k1 for the step */
     }
     for (i = 0; i < NX; ++i) {
-      if (!(fabs((double)x[i] - (double)scenario_x0[i]) < 10.0)) bad = 1;
+      if (!(fabs((double)x[i] - (double)scenario_x0[i]) < diverge_limit[i])) bad = 1;
     }
     logged = out != NULL && (k % log_every == 0 || k == n_steps || bad);
     monitored = logged || k == n_steps || (monitor_every > 0 && k % monitor_every == 0);

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
  * Input generated/pivoted_ball_beam/model.json sha256 4b61d18ffd8149195475e4669e42e81ffb9fcac54d39cc35c721969035ba1bd7
- * Input generated/pivoted_ball_beam/design.json sha256 8743582ff585caeb41a5020874bd216c1efcd8e7df0e529b922860d4f060c68a
+ * Input generated/pivoted_ball_beam/design.json sha256 bd96880a6a1f1e1843a1dfd816031b5543050da14044fc5b47209db2aa21d2c0
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed loops of plant + state-feedback controller (see pivoted_ball_beam_batch.h): fixed-step RK4, the same arithmetic
@@ -49,7 +49,8 @@ typedef pivoted_ball_beam_ctrl_real_t creal;
 #define R(v) PIVOTED_BALL_BEAM_R(v)
 #define FINITE(v) ((v) == (v) && (v) - (v) == R(0.0))
 #define CFINITE(v) ((v) == (v) && (v) - (v) == PIVOTED_BALL_BEAM_CTRL_R(0.0))
-#define DIVERGE_LIMIT 10.0
+/* The bound on |x - x0| of each entry (the driver's: coordinates, rates; 1e300 for a cyclic coordinate). */
+static const double diverge_limit[NX] = {10.0, 10.0, 1000.0, 1000.0};
 #define MAX_STEPS_DEFAULT 10000000L
 
 
@@ -356,7 +357,7 @@ static int diverged(const loop_t *L, const real x[NX])
 {
   int i;
   for (i = 0; i < NX; ++i) {
-    if (!(fabs((double)x[i] - (double)L->s->x0[i]) < DIVERGE_LIMIT)) return 1;
+    if (!(fabs((double)x[i] - (double)L->s->x0[i]) < diverge_limit[i])) return 1;
   }
   return 0;
 }

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
  * Input generated/pivoted_ball_beam/model.json sha256 4b61d18ffd8149195475e4669e42e81ffb9fcac54d39cc35c721969035ba1bd7
- * Input generated/pivoted_ball_beam/design.json sha256 8743582ff585caeb41a5020874bd216c1efcd8e7df0e529b922860d4f060c68a
+ * Input generated/pivoted_ball_beam/design.json sha256 bd96880a6a1f1e1843a1dfd816031b5543050da14044fc5b47209db2aa21d2c0
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef PIVOTED_BALL_BEAM_BATCH_H
@@ -35,7 +35,9 @@ extern "C" {
 /* Status of a run (pivoted_ball_beam_sim_result_t.status). */
 #define PIVOTED_BALL_BEAM_SIM_OK 0            /* reached the duration */
 #define PIVOTED_BALL_BEAM_SIM_CONTACT_LOST 1  /* the normal force reached 0 at t_end (located inside the step) */
-#define PIVOTED_BALL_BEAM_SIM_DIVERGED 2      /* |x - x0| >= 10.0 in some entry, or not finite, at t_end */
+#define PIVOTED_BALL_BEAM_SIM_DIVERGED 2      /* |x - x0| >= 10.0 in a coordinate or
+                                          1000.0 in a rate (a cyclic coordinate left out of the
+                                          design: only finite), or not finite, at t_end */
 #define PIVOTED_BALL_BEAM_SIM_REJECTED 3      /* refused before integrating: reject_code says why (below) */
 #define PIVOTED_BALL_BEAM_SIM_STEP_FAILED 4   /* adaptive step below 16 eps max(t, 1 ms), or max_steps reached, at t_end */
 #define PIVOTED_BALL_BEAM_SIM_UNMONITORED 5   /* reached the duration with monitor_dt < 0: checked at the end only (a

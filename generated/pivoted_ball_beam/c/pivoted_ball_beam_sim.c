@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
  * Input generated/pivoted_ball_beam/model.json sha256 4b61d18ffd8149195475e4669e42e81ffb9fcac54d39cc35c721969035ba1bd7
- * Input generated/pivoted_ball_beam/design.json sha256 8743582ff585caeb41a5020874bd216c1efcd8e7df0e529b922860d4f060c68a
+ * Input generated/pivoted_ball_beam/design.json sha256 bd96880a6a1f1e1843a1dfd816031b5543050da14044fc5b47209db2aa21d2c0
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed-loop simulation driver: plant (full or reduced) + state-feedback controller (continuous or sampled).
@@ -35,7 +35,8 @@
  * The continuous design is integrated with the plant (the law, and the integrators' w' where the controller has
  * them, evaluated at every Runge-Kutta stage); a sampled design runs pivoted_ball_beam_ctrl_step every Ts and holds u in
  * between. The run stops when a contact's normal force is <= 0 (status contact_lost) or the state leaves
- * |x - x0| < 10.0 (status diverged). One JSON line on stdout reports the status, the extremes seen
+ * |x - x0| < 10.0 in a coordinate or 1000.0 in a rate (a coordinate the design leaves out
+ * as cyclic only has to stay finite; status diverged). One JSON line on stdout reports the status, the extremes seen
  * at every monitored step (null where the model has no such quantity) and the processor time of the stepping
  * loop (loop_cpu_s, by clock(); file output included when there is any). A constrained model's run with
  * MONITOR_EVERY = 0 that finishes reports "unmonitored", not "ok" (a contact lost between checks is not seen).
@@ -81,6 +82,7 @@ static const char *const law_names[5] = {"44", "46", "46+FF", "46+FF:tk", "46+FF
 static const int law_numbers[5] = {44, 46, 460, 461, 462};
 #define NSC 1
 static const char *const scenario_names[NSC] = {"track"};
+static const double diverge_limit[NX] = {10.0, 10.0, 1000.0, 1000.0};
 static const real scenario_x0s[NSC][NX] = {
   {PIVOTED_BALL_BEAM_R(0.050000000000000003), PIVOTED_BALL_BEAM_R(0.0), PIVOTED_BALL_BEAM_R(0.0), PIVOTED_BALL_BEAM_R(0.0)}
 };
@@ -575,7 +577,7 @@ int main(int argc, char **argv)
       closed_loop_rhs(&s, &cst, t, y, k1, u); /* u for the record; k1 for the step */
     }
     for (i = 0; i < NX; ++i) {
-      if (!(fabs((double)x[i] - (double)scenario_x0[i]) < 10.0)) bad = 1;
+      if (!(fabs((double)x[i] - (double)scenario_x0[i]) < diverge_limit[i])) bad = 1;
     }
     logged = out != NULL && (k % log_every == 0 || k == n_steps || bad);
     monitored = logged || k == n_steps || (monitor_every > 0 && k % monitor_every == 0);

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Two-wheeled inverted pendulum (wheeled_pendulum); Y. Kim, S. H. Kim, Y. K. Kwak, 'Dynamic Analysis of a Nonholonomic Two-Wheeled Inverted Pendulum Robot', J. Intelligent and Robotic Systems 44:25–46 (2005): the 3-DOF model (forward, yaw, pitch) with rolling constraints; the parameters here are a small hobby robot's, not the paper's.
  * Input generated/wheeled_pendulum/model.json sha256 7e34cd044b05bab378be137107be122a3d77075b3a1f2119911b8403f8357905
- * Input generated/wheeled_pendulum/design.json sha256 270ab5c97e086a066b704d50fab36339485c9eedc65d9d8a8ab803b6944ea76c
+ * Input generated/wheeled_pendulum/design.json sha256 bc732c0827caa5f80094b3eafe0084010b8ac748560be8b03555ab5ea6c06f57
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed loops of plant + state-feedback controller (see wheeled_pendulum_batch.h): fixed-step RK4, the same arithmetic
@@ -49,7 +49,8 @@ typedef wheeled_pendulum_ctrl_real_t creal;
 #define R(v) WHEELED_PENDULUM_R(v)
 #define FINITE(v) ((v) == (v) && (v) - (v) == R(0.0))
 #define CFINITE(v) ((v) == (v) && (v) - (v) == WHEELED_PENDULUM_CTRL_R(0.0))
-#define DIVERGE_LIMIT 10.0
+/* The bound on |x - x0| of each entry (the driver's: coordinates, rates; 1e300 for a cyclic coordinate). */
+static const double diverge_limit[NX] = {1e300, 1e300, 1e300, 10.0, 1e300, 1e300, 1000.0, 1000.0, 1000.0};
 #define MAX_STEPS_DEFAULT 10000000L
 
 /* Index in x of each design state (design.json). */
@@ -356,7 +357,7 @@ static int diverged(const loop_t *L, const real x[NX])
 {
   int i;
   for (i = 0; i < NX; ++i) {
-    if (!(fabs((double)x[i] - (double)L->s->x0[i]) < DIVERGE_LIMIT)) return 1;
+    if (!(fabs((double)x[i] - (double)L->s->x0[i]) < diverge_limit[i])) return 1;
   }
   return 0;
 }

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Two-wheeled inverted pendulum (wheeled_pendulum); Y. Kim, S. H. Kim, Y. K. Kwak, 'Dynamic Analysis of a Nonholonomic Two-Wheeled Inverted Pendulum Robot', J. Intelligent and Robotic Systems 44:25–46 (2005): the 3-DOF model (forward, yaw, pitch) with rolling constraints; the parameters here are a small hobby robot's, not the paper's.
  * Input generated/wheeled_pendulum/model.json sha256 7e34cd044b05bab378be137107be122a3d77075b3a1f2119911b8403f8357905
- * Input generated/wheeled_pendulum/design.json sha256 270ab5c97e086a066b704d50fab36339485c9eedc65d9d8a8ab803b6944ea76c
+ * Input generated/wheeled_pendulum/design.json sha256 bc732c0827caa5f80094b3eafe0084010b8ac748560be8b03555ab5ea6c06f57
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed-loop simulation driver: plant (full or reduced) + state-feedback controller (continuous or sampled).
@@ -35,7 +35,8 @@
  * The continuous design is integrated with the plant (the law, and the integrators' w' where the controller has
  * them, evaluated at every Runge-Kutta stage); a sampled design runs wheeled_pendulum_ctrl_step every Ts and holds u in
  * between. The run stops when a contact's normal force is <= 0 (status contact_lost) or the state leaves
- * |x - x0| < 10.0 (status diverged). One JSON line on stdout reports the status, the extremes seen
+ * |x - x0| < 10.0 in a coordinate or 1000.0 in a rate (a coordinate the design leaves out
+ * as cyclic only has to stay finite; status diverged). One JSON line on stdout reports the status, the extremes seen
  * at every monitored step (null where the model has no such quantity) and the processor time of the stepping
  * loop (loop_cpu_s, by clock(); file output included when there is any). A constrained model's run with
  * MONITOR_EVERY = 0 that finishes reports "unmonitored", not "ok" (a contact lost between checks is not seen).
@@ -81,6 +82,7 @@ static const char *const law_names[1] = {"lqr"};
 static const int law_numbers[1] = {0};
 #define NSC 1
 static const char *const scenario_names[NSC] = {"regulation"};
+static const double diverge_limit[NX] = {1e300, 1e300, 1e300, 10.0, 1e300, 1e300, 1000.0, 1000.0, 1000.0};
 static const real scenario_x0s[NSC][NX] = {
   {WHEELED_PENDULUM_R(0.050000000000000003), WHEELED_PENDULUM_R(0.050000000000000003), WHEELED_PENDULUM_R(0.050000000000000003), WHEELED_PENDULUM_R(0.050000000000000003), WHEELED_PENDULUM_R(0.050000000000000003), WHEELED_PENDULUM_R(0.050000000000000003), WHEELED_PENDULUM_R(0.0), WHEELED_PENDULUM_R(0.0), WHEELED_PENDULUM_R(0.0)}
 };
@@ -575,7 +577,7 @@ int main(int argc, char **argv)
       closed_loop_rhs(&s, &cst, t, y, k1, u); /* u for the record; k1 for the step */
     }
     for (i = 0; i < NX; ++i) {
-      if (!(fabs((double)x[i] - (double)scenario_x0[i]) < 10.0)) bad = 1;
+      if (!(fabs((double)x[i] - (double)scenario_x0[i]) < diverge_limit[i])) bad = 1;
     }
     logged = out != NULL && (k % log_every == 0 || k == n_steps || bad);
     monitored = logged || k == n_steps || (monitor_every > 0 && k % monitor_every == 0);
