@@ -133,8 +133,9 @@ def closed_loop_section(model: ModelArtefact, design: DesignArtefact, src: Path,
                         "speedup_process": cl.speedup_process, "differences": cl.differences()}
     if rhs_ns is not None:
         # four reduced-RHS evaluations per RK4 step at the kernel section's median: no driver goes below it
-        doc["floor_s"] = 4 * cl.steps_c * rhs_ns * 1e-9
-        doc["speedup_bound"] = cl.scipy_s / doc["floor_s"]
+        floor_s = 4 * cl.steps_c * rhs_ns * 1e-9
+        doc["floor_s"] = floor_s
+        doc["speedup_bound"] = cl.scipy_s / floor_s
     return doc
 
 

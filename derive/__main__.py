@@ -52,12 +52,12 @@ def write_model(name: str, out: Path) -> float:
     md = report.render(derived, rows, input_sha256=doc["input_sha256"]["model_file"])
     folder = out / name
     folder.mkdir(parents=True, exist_ok=True)
-    golden.write_all_atomic({folder / "model.json": serialise.dumps(doc), folder / "equations.md": md})
+    golden.write_all_changed({folder / "model.json": serialise.dumps(doc), folder / "equations.md": md})
     return time.perf_counter() - t0
 
 
 def check(names: list[str], committed: Path) -> int:
-    """Regenerate into a temporary folder and diff against ``committed``; 0 when byte-identical."""
+    """Regenerate into a temporary folder and compare with ``committed`` under the contract; 0 when it holds."""
     from derive import golden
 
     with tempfile.TemporaryDirectory() as tmp:

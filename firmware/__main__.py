@@ -37,7 +37,8 @@ def run_model(fw: targets.ModelFirmware, out: Path, *, laws: str = "all",
     work = out / "work" / fw.name
     chosen = [t for t in fw.targets if laws == "all" or t.law_name == rc.primary_law]
     images: dict[str, Any] = {}
-    entry = targets.describe(fw) | {"scenario": spec_of(fw.model).scenarios[0].name, "per_law": {}}
+    per_law: dict[str, Any] = {}
+    entry = targets.describe(fw) | {"scenario": spec_of(fw.model).scenarios[0].name, "per_law": per_law}
     driver = recording.host_driver(fw, work)
     for t in fmt.progress(chosen, desc=f"firmware {fw.name}", unit="law"):
         rec = recording.record(fw, t, work / t.name, driver=driver)
@@ -45,7 +46,7 @@ def run_model(fw: targets.ModelFirmware, out: Path, *, laws: str = "all",
         rp = harness.replay(t, elfs, rec, work / t.name)
         for r in rp.results:
             images[r.image] = report.image_entry(elfs[r.image], r, rp)
-        entry["per_law"][t.law_name] = {"records": rp.records, "host_status": rec.status,
+        per_law[t.law_name] = {"records": rp.records, "host_status": rec.status,
                                         "truncated_at_s": rp.truncated_at_s, "bound": rp.bound.as_dict(),
                                         "images": sorted(r.image for r in rp.results)}
     if with_closed_loop and rc.closed_loop:

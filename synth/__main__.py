@@ -42,18 +42,22 @@ def read_model(path: Path, name: str) -> PlantModel:
 
 
 def write_design(name: str, source: Path, out: Path) -> float:
-    """Design ``name`` from ``source/<name>/model.json`` into ``out/<name>/``; return the seconds it took."""
+    """Design ``name`` from ``source/<name>/model.json`` into ``out/<name>/``; return the seconds it took.
+
+    A file that already holds the same artefact under the regeneration contract (:mod:`derive.golden`: numbers
+    within a relative 1e-9, the rest exact) is left as it is, so its hash, and the C generated from it, stay.
+    """
     t0 = time.perf_counter()
     plant = read_model(source / name / "model.json", name)
     doc, md = kinds.document(plant)
     folder = out / name
     folder.mkdir(parents=True, exist_ok=True)
-    golden.write_all_atomic({folder / "design.json": serialise.dumps(doc), folder / "design.md": md})
+    golden.write_all_changed({folder / "design.json": serialise.dumps(doc), folder / "design.md": md})
     return time.perf_counter() - t0
 
 
 def check(names: list[str], committed: Path) -> int:
-    """Regenerate into a temporary folder and diff against ``committed``; 0 when byte-identical."""
+    """Regenerate into a temporary folder and compare with ``committed`` under the contract; 0 when it holds."""
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
             write_design(name, committed, Path(tmp))

@@ -40,13 +40,13 @@ def _kind(model: str) -> str:
     try:
         return str(load_design_for(ROOT / "generated" / model / "design.json",
                                    load_model(ROOT / "generated" / model / "model.json")).kind)
-    except Exception:  # noqa: BLE001 - collection must not fail; test_regenerates_byte_identically reports it
+    except Exception:  # noqa: BLE001 - collection must not fail; test_regenerates_within_the_contract reports it
         return ""
 
 
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("stage", ["derive", "synth", "codegen"])
-def test_regenerates_byte_identically(stage: str, model: str) -> None:
+def test_regenerates_within_the_contract(stage: str, model: str) -> None:
     args = {"derive": ["--check", "generated", model], "synth": ["--check", "generated", model],
             "codegen": ["--check", model]}[stage]
     r = subprocess.run([sys.executable, "-m", stage, *args], cwd=ROOT, capture_output=True, text=True, check=False)

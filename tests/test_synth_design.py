@@ -182,7 +182,7 @@ def test_design_md_parameter_table_has_the_declared_units(name: str) -> None:
         assert row.rstrip(" |").endswith(unit), (row, unit)
 
 
-def test_committed_design_regenerates_byte_identically() -> None:
+def test_committed_design_regenerates_within_the_contract() -> None:
     run = subprocess.run([sys.executable, "-m", "synth", "--check", "generated", "ball_beam"], cwd=ROOT,
                          capture_output=True, text=True, check=False)
     assert run.returncode == 0, ("generated/ball_beam/design.json or design.md is stale; regenerate it with "
