@@ -28,6 +28,7 @@ from codegen.functions import CFunction, render
 from codegen.plant import CNames
 from codegen.program import OpCount, count_ops
 from codegen.spec import spec_of
+from derive import golden
 from underact import project
 
 #: The backend ``underact codegen`` prints with, chosen by this benchmark (gcc 12.2 -O2, shared noisy machine, two
@@ -221,8 +222,8 @@ def main(argv: list[str] | None = None) -> int:
     results = run(model, args.src or generated / args.model / "c", out / "printer_bench", cc=args.cc,
                   opt=args.opt)
     doc, md = report(results, cc=args.cc, opt=args.opt)
-    (out / "printer_comparison.json").write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-    (out / "printer_comparison.md").write_text(md, encoding="utf-8")
+    golden.write_all_atomic({out / "printer_comparison.json": json.dumps(doc, indent=2, sort_keys=True) + "\n",
+                             out / "printer_comparison.md": md})
     sys.stdout.write(md)
     best = {}
     for fn in {r.function for r in results}:

@@ -13,6 +13,7 @@ the file as it is, so the hashes recorded from it, and every generated C file, s
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import json
 import math
@@ -247,3 +248,31 @@ def write_all_atomic(files: Mapping[Path, str]) -> None:
         raise
     for folder in sorted({path.parent for path in files}):
         _fsync_dir(folder)
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """A temporary path beside ``path``, for a writer that wants a name (a figure, an animation); renamed on success.
+
+    The temporary file has ``path``'s suffix (writers choose the format by it); on success it is fsynced and
+    renamed over ``path``, on any failure removed: a reader never sees half a figure. The folder must exist.
+    """
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
+    staged = Path(tmp)
+    try:
+        yield staged
+        with open(staged, "rb") as f:
+            os.fsync(f.fileno())
+        os.chmod(staged, _mode())
+        os.replace(staged, path)
+    except BaseException:
+        staged.unlink(missing_ok=True)
+        raise
+    _fsync_dir(path.parent)
+
+
+def save_figure(fig: object, path: Path, **kwargs: object) -> None:
+    """``fig.savefig(path, **kwargs)`` through :func:`atomic_path`."""
+    with atomic_path(Path(path)) as tmp:
+        fig.savefig(tmp, **kwargs)  # type: ignore[attr-defined]

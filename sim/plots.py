@@ -20,6 +20,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from derive import golden
+
 Cols = Mapping[str, np.ndarray]
 
 #: Colours of the laws, line styles and markers of the design variants (in order of first appearance).
@@ -84,7 +86,7 @@ def _grid(cols: Cols, names: Sequence[str], prefix: str, title: str, path: Path,
     if desired:
         handles, labels = axes[0, 0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="upper right", fontsize=7, ncol=2, frameon=False)
-    fig.savefig(path, dpi=110)
+    golden.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -116,7 +118,7 @@ def run_figures(cols: Cols, *, run: str, q_names: Sequence[str] | None, x_names:
         fig.suptitle(f"{run}: constraint force in frame '{frame}'", fontsize=10)
         fig.tight_layout()
         path = out / f"{run}_contact_forces.png"
-        fig.savefig(path, dpi=110)
+        golden.save_figure(fig, path, dpi=110)
         plt.close(fig)
         paths.append(path)
     return paths
@@ -140,6 +142,6 @@ def outputs_figure(runs: Mapping[str, Mapping[str, np.ndarray]], refs: Mapping[s
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="center left", bbox_to_anchor=(0.765, 0.5), fontsize=7, frameon=False)
     path = out / "outputs.png"
-    fig.savefig(path, dpi=110)
+    golden.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path

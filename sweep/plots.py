@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
+from derive import golden
 from sweep.report import Swept  # noqa: E402
 
 
@@ -48,7 +49,7 @@ def outcomes(name: str, doc: Mapping[str, Any], swept: Sequence[Swept], out: Pat
     fig.legend(handles, labels, loc="upper center", ncol=3, fontsize=8, frameon=False,
                bbox_to_anchor=(0.5, 1 - 0.22 / fig.get_figheight()))
     path = out / f"{name}_outcomes.png"
-    fig.savefig(path, dpi=110)
+    golden.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -82,6 +83,6 @@ def errors(name: str, rows: Sequence[Mapping[str, Any]], outputs: Sequence[str],
     fig.suptitle(f"{name}: output errors", fontsize=9)
     fig.tight_layout()
     path = out / f"{name}_errors.png"
-    fig.savefig(path, dpi=110)
+    golden.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path

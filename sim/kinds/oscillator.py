@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from derive import registry
+from derive import golden, registry
 from sim import oscillation
 from sim.kinds import SimContext
 from sim.metrics import load_csv
@@ -143,8 +143,7 @@ def run_document(ctx: SimContext) -> dict[str, Any]:
             end = {"status": "ok", "t_end": _rnd(float(cols["t"][-1]) + dt, 12), "samples": len(cols["t"])}
             runs[name] = run_metrics(cols, end, design) | {"scenario": "model study"}
         for fname, d in res.get("documents", {}).items():
-            (ctx.out / fname).write_text(json.dumps(d, indent=1, sort_keys=True, allow_nan=False) + "\n",
-                                         encoding="utf-8")
+            golden.write_atomic(ctx.out / fname, json.dumps(d, indent=1, sort_keys=True, allow_nan=False) + "\n")
         doc |= res.get("metrics", {})
     return {"runs": runs} | doc
 

@@ -22,6 +22,7 @@ from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 from matplotlib.artist import Artist  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 
+from derive import golden
 from sim.metrics import sinusoid_fit, wrap_deg  # noqa: E402  (a plug-in of the sim stage: sim calls it)
 from sim.plots import run_styles  # noqa: E402
 from underact import fmt  # noqa: E402
@@ -122,7 +123,7 @@ def tracking_comparison(runs: Mapping[str, Cols], *, x_name: str, out: Path) -> 
     h2, l2 = a2.get_legend_handles_labels()
     fig.legend(h1 + h2, l1 + l2, loc="center left", bbox_to_anchor=(0.805, 0.55), fontsize=8, frameon=False)
     path = out / "tracking_comparison.png"
-    fig.savefig(path, dpi=110)
+    golden.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -160,7 +161,7 @@ def snapshot_strip(c: Cols, *, times: Sequence[float], l_F: float, r_O: float, p
         ax.set_ylabel("y [m]", fontsize=7)
     fig.suptitle(title + "; + marks the origin", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    golden.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -195,7 +196,8 @@ def animation(c: Cols, *, l_F: float, r_O: float, path: Path, fps: int = 10, tit
         return [beam, ball, spoke, label]
 
     anim = FuncAnimation(fig, draw, frames=[int(k) for k in frames], blit=False)
-    with fmt.bar(desc=f"GIF {path.name}", total=len(frames), unit="frame") as advance:
-        anim.save(str(path), writer=PillowWriter(fps=fps), dpi=70, progress_callback=lambda i, n: advance(1))
+    with fmt.bar(desc=f"GIF {path.name}", total=len(frames), unit="frame") as advance, \
+            golden.atomic_path(path) as tmp:
+        anim.save(str(tmp), writer=PillowWriter(fps=fps), dpi=70, progress_callback=lambda i, n: advance(1))
     plt.close(fig)
     return path

@@ -17,6 +17,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from derive import golden
+
 Cols = Mapping[str, np.ndarray]
 
 #: The laws compared, by run-name stem, with their labels.
@@ -52,6 +54,6 @@ def figure(runs: Mapping[str, Cols], out: Path) -> Path | None:
     fig.suptitle("laws 44, 46, 46+FF on the full plant (dotted: the 0.05 mm target)", fontsize=9)
     fig.tight_layout()
     path = out / "three_laws.png"
-    fig.savefig(path, dpi=110)
+    golden.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path

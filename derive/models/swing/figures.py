@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from derive import golden
 from derive.models.swing import entrainment
 from synth.oscillator import harmonic
 from synth.oscillator.harmonic import Oscillator
@@ -37,7 +38,7 @@ def scenario_figures(runs: dict[str, dict[str, np.ndarray]], extra: dict[str, An
         ax.set_title(title, fontsize=9)
         ax.grid(alpha=0.3)
         fig.tight_layout()
-        fig.savefig(out / name, dpi=110)
+        golden.save_figure(fig, out / name, dpi=110)
         plt.close(fig)
 
     theta_plot(runs["a_open"], "fig3a.png", "(a) open-loop pumping at twice the small-amplitude frequency (Fig. 3a)")
@@ -56,7 +57,7 @@ def scenario_figures(runs: dict[str, dict[str, np.ndarray]], extra: dict[str, An
     ax.set_title("(c) oscillator output against gyro: phase π/2 (Fig. 3c)", fontsize=9)
     fig.tight_layout(rect=(0, 0, 0.74, 1))
     ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
-    fig.savefig(out / "fig3c.png", dpi=110)
+    golden.save_figure(fig, out / "fig3c.png", dpi=110)
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(8, 3))
     th_max = float(np.degrees(np.abs(b["theta"][w])).max())
@@ -70,7 +71,7 @@ def scenario_figures(runs: dict[str, dict[str, np.ndarray]], extra: dict[str, An
     ax.set_title("(d) weight position against swing: 1 : 2 (Fig. 3d)", fontsize=9)
     fig.tight_layout(rect=(0, 0, 0.74, 1))
     ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
-    fig.savefig(out / "fig3d.png", dpi=110)
+    golden.save_figure(fig, out / "fig3d.png", dpi=110)
     plt.close(fig)
     theta_plot(runs["d_damp"], "fig4a.png", "(d) damping, s = −1, from 120° (Fig. 4a)")
     imp = extra["impulse"]
@@ -97,7 +98,7 @@ def scenario_figures(runs: dict[str, dict[str, np.ndarray]], extra: dict[str, An
     ax.set_title("(f) robustness: Ω mistuned, gyro noise and bias, slower servo (from θ(0) = 0.01 rad)", fontsize=9)
     fig.tight_layout(rect=(0, 0, 0.78, 1))
     ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
-    fig.savefig(out / "robustness.png", dpi=110)
+    golden.save_figure(fig, out / "robustness.png", dpi=110)
     plt.close(fig)
 
 
@@ -139,5 +140,5 @@ def tongue_figure(design: dict[str, Any], path: Path) -> None:
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    golden.save_figure(fig, path, dpi=120)
     plt.close(fig)

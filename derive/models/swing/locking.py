@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from derive import golden
+
 #: The window of the locking test: the last half of the run.
 WINDOW_FRACTION = 0.5
 
@@ -96,6 +98,6 @@ def sweep_figures(sweep: str, table: Any, out: Path, design: dict[str, Any]) -> 
     ax.grid(alpha=0.3)
     fig.tight_layout()
     path = out / f"{sweep}_locking.png"
-    fig.savefig(path, dpi=120)
+    golden.save_figure(fig, path, dpi=120)
     plt.close(fig)
     return [path]
