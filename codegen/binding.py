@@ -37,7 +37,8 @@ class CtrlStatus(IntEnum):
     """
 
     OK = 0
-    REJECTED_MEASUREMENT = 1  # a NaN or infinite entry of x (or a command or integrator that would not be finite)
+    REJECTED_MEASUREMENT = 1  # a NaN or infinite entry of x, one beyond its outlier bound (or a command or
+    #                           integrator that would not be finite)
     REJECTED_TIME = 2         # a NaN or infinite t, or t earlier than the last accepted one by more than Ts / 2
     SATURATED = 3             # accepted; a command was clipped (kinds with command limits)
     NO_PERIOD = -1            # the config's Ts is not positive
@@ -123,7 +124,7 @@ class Library:
         ny, nu, nxx = self.ny, self.nu, self.n_state
         self._ref_names = self._reference_fields()
         cfg_fields: list[tuple[str, Any]] = [("K_F", real * nxx * nu), ("K_I", real * ny * nu), ("u_g", real * nu),
-                                             ("Ts", real)]
+                                             ("Ts", real), ("x_eq", real * nxx), ("x_bound", real * nxx)]
         cfg_fields += [(n, real) for n in self._ref_names]
         #: law 46+FF (codegen.kinds.feedforward): its coefficients come before the law in the config.
         self.feedforward_harmonics = self._feedforward_harmonics(cfg_fields)

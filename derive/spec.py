@@ -27,6 +27,10 @@ DEFAULT_PERTURBATION = 0.05
 #: Duration [s] and plant step [s] of the default regulation scenario.
 DEFAULT_DURATION = 10.0
 DEFAULT_STEP = 1e-3
+#: How synth sets the outlier bound of a state the model gives none for (``Controller.outlier_bounds``).
+OUTLIER_RULE = ("|x_i - x_eq,i| <= max(10 s_i, D_i) + e_i: s_i = 1/sqrt(Q_ii), the excursion the design's weight "
+                "allows (Bryson's rule); D_i = 10 for a coordinate, 1000 for a rate (the simulation's divergence "
+                "limit); e_i = the largest |x0_i - x_eq,i| of the model's scenarios")
 
 
 @dataclass(frozen=True)
@@ -80,6 +84,11 @@ class Controller:
             synth/inversion.py), with ``feedforward_max_harmonics`` (default 24) and ``feedforward_tolerance``
             (default 1e-9, on the residual of the reduced dynamics).
         source: where the weights come from (a paper's section, or why they were chosen).
+        outlier_bounds: state symbol → the largest |x_i − x_eq,i| a real sample of that state can have (in its
+            unit), for the state-feedback kinds (``lq_servo``, ``lqr``): a sample with any state beyond its bound
+            is rejected like a NaN one. Optional: a state not listed gets the default of
+            :data:`OUTLIER_RULE` (synth.outliers); the ``oscillator`` kind bounds its observed combination with
+            ``options["measurement_bound"]`` instead.
     """
 
     kind: str | None = None
@@ -90,6 +99,7 @@ class Controller:
     excluded: Mapping[sp.Symbol, str] = field(default_factory=dict)
     options: Mapping[str, float] = field(default_factory=dict)
     source: str = ""
+    outlier_bounds: Mapping[sp.Symbol, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import keyword
 import math
 import re
+from collections.abc import Mapping
 
 import sympy as sp
 
@@ -45,6 +46,29 @@ def _weight_shape(what: str, w: object, n: int) -> None:
         raise DimensionError(what, expected=(n,), actual=(len(rows),), fix="give one diagonal value per entry")
 
 
+def _check_outlier_bounds(c: Controller, state: list[sp.Symbol]) -> None:
+    """``controller.outlier_bounds``: states of the reduced state the controller reads, finite positive bounds."""
+    if not isinstance(c.outlier_bounds, Mapping):
+        raise ModelError(f"controller.outlier_bounds is a {type(c.outlier_bounds).__name__}; give a dict state "
+                         "symbol -> bound, e.g. {theta: 1.0}")
+    if not c.outlier_bounds:
+        return
+    if c.kind == "oscillator":
+        raise ModelError("controller.outlier_bounds is for the state-feedback kinds (lq_servo, lqr); the oscillator "
+                         "kind bounds its observed combination: give options={'measurement_bound': ...} instead")
+    names = ", ".join(x.name for x in state)
+    for s, v in c.outlier_bounds.items():
+        if s not in set(state):
+            raise ModelError(f"controller.outlier_bounds names {s}, which is not a state of the reduced state "
+                             f"({names}); key it by one of those symbols")
+        if s in c.excluded:
+            raise ModelError(f"controller.outlier_bounds bounds {s}, which controller.excluded leaves out of the "
+                             "design (the controller never reads it); remove one of the two")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(float(v)) and float(v) > 0):
+            raise ModelError(f"controller.outlier_bounds[{s}] is {v!r}; it must be a finite positive number (the "
+                             f"largest |{s} - operating value| a real sample can have), e.g. 10.0")
+
+
 def check(d: DerivedModel) -> None:
     """Every declaration of ``d.model`` is consistent with the derivation."""
     m = d.model
@@ -66,6 +90,7 @@ def check(d: DerivedModel) -> None:
                 raise ModelError(f"controller.excluded names {s}, which is not a position coordinate of the reduced "
                                  f"state ({', '.join(x.name for x in pos)})")
         kept = len(pos) + len(vel) - len(c.excluded)
+        _check_outlier_bounds(c, pos + vel)
         ny = len(m.outputs)
         kind = c.kind or ("lq_servo" if ny == len(m.inputs) else "lqr")
         if kind != "oscillator":

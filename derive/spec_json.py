@@ -63,10 +63,14 @@ def _reference(r: Reference) -> dict[str, Any]:
 
 
 def _controller(c: Controller) -> dict[str, Any]:
-    return {"kind": c.kind, "Q": _weight(c.Q), "R": _weight(c.R), "sample_times": [float(t) for t in c.sample_times],
-            "reference": None if c.reference is None else _reference(c.reference),
-            "excluded": {s.name: why for s, why in c.excluded.items()},
-            "options": {k: float(v) for k, v in sorted(c.options.items())}, "source": c.source}
+    out: dict[str, Any] = {
+        "kind": c.kind, "Q": _weight(c.Q), "R": _weight(c.R), "sample_times": [float(t) for t in c.sample_times],
+        "reference": None if c.reference is None else _reference(c.reference),
+        "excluded": {s.name: why for s, why in c.excluded.items()},
+        "options": {k: float(v) for k, v in sorted(c.options.items())}, "source": c.source}
+    if c.outlier_bounds:  # optional: absent from model.json unless declared
+        out["outlier_bounds"] = {s.name: float(v) for s, v in sorted(c.outlier_bounds.items(), key=lambda i: i[0].name)}
+    return out
 
 
 def _scenario(s: Scenario) -> dict[str, Any]:
@@ -205,7 +209,8 @@ def read_controller(doc: dict[str, Any], state: dict[str, sp.Symbol]) -> Control
     return Controller(kind=c.get("kind"), Q=_weight_back(c.get("Q")), R=_weight_back(c.get("R")),
                       sample_times=tuple(float(t) for t in c.get("sample_times", ())), reference=ref,
                       excluded={state[k]: v for k, v in c.get("excluded", {}).items()},
-                      options=dict(c.get("options", {})), source=c.get("source", ""))
+                      options=dict(c.get("options", {})), source=c.get("source", ""),
+                      outlier_bounds={state[k]: float(v) for k, v in c.get("outlier_bounds", {}).items()})
 
 
 def _parameter_symbols(doc: dict[str, Any]) -> dict[str, sp.Symbol]:

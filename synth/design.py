@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from derive.units import Units
-from synth import discrete, inversion, laws, lqr, paper, state_feedback
+from synth import discrete, inversion, laws, lqr, outliers, paper, state_feedback
 from synth.checks import (
     ControllabilityCheck,
     RankCheck,
@@ -36,6 +36,7 @@ from synth.laws import LawAnalysis
 from synth.linearise import LinearModel, linearise
 from synth.load import PlantModel
 from synth.lqr import ContinuousServo
+from synth.outliers import OutlierBounds
 from synth.paper import PrintedModelDesign
 from synth.params import DesignParameters, declared
 from synth.state_feedback import StateFeedback
@@ -93,6 +94,8 @@ class Design:
     units: Units | None = None
     #: The periodic stable inversion (law 46+FF), when the model's lq_servo controller asks for it.
     feedforward: Inversion | None = None
+    #: The outlier bound of each design state (:mod:`synth.outliers`).
+    outliers: OutlierBounds | None = None
 
 
 def synthesise(lin: LinearModel, names: Names, params: DesignParameters) -> Synthesis:
@@ -182,9 +185,13 @@ def design(plant: PlantModel, overrides: DesignParameters | None = None) -> Desi
     else:
         syn = state_feedback.synthesise(lin.A, lin.B, lin.residual, state_names=state, params=params)
         Q, R = syn.Q, syn.R
+    bnd = outliers.bounds(controller=plant.controller, state_names=plant.state_names, kept=red.kept,
+                          n_positions=len(plant.positions), x_eq=plant.x_eq,
+                          q_diag=np.diag(np.asarray(Q, dtype=float))[:len(red.kept)].tolist(),
+                          initials=plant.scenario_initials)
     audit = paper.compare(plant.printed, plant.values, lin.A, lin.B, lin.C, Q, R, servo=servo,
                           state_names=names.state, input_names=names.inputs, output_names=names.outputs)
     return Design(model=plant.name, model_sha256=plant.model_sha256, kind=kind, defaults=defaults,
                   parameters=params, plant_parameters=dict(plant.parameters), names=names, reduction=red,
                   x_eq=plant.x_eq, u_eq=plant.u_eq, linear=lin, synthesis=syn, paper=audit, units=plant.units,
-                  feedforward=ff)
+                  feedforward=ff, outliers=bnd)

@@ -56,6 +56,8 @@ class PlantModel:
     units: Units | None = None
     #: The outputs y(x_c, ẋ_c) as expressions (model.json outputs), in ``output_names`` order.
     output_exprs: tuple[sp.Expr, ...] = ()
+    #: The initial states of the model's scenarios (state name → value; a state not named starts at x_eq).
+    scenario_initials: tuple[dict[str, float], ...] = ()
 
     @property
     def state(self) -> tuple[sp.Symbol, ...]:
@@ -142,6 +144,8 @@ def load(path: Path, name: str) -> PlantModel:
         energy=load_expr(doc["energy_c"]) if "energy_c" in doc else None, units=infer(doc),
         output_exprs=tuple(load_expr(doc["outputs"][k], where=f"model.json['outputs'][{k!r}]")
                            for k in outputs if k in doc.get("outputs", {})),
+        scenario_initials=tuple({k.name: float(v) for k, v in sc.initial.items()}
+                                for sc in spec_json.read_scenarios(doc, by_name)),
     )
     x_eq = plant.numeric(_matrix(lin["x_eq"], "linearisation x_eq", (n, 1))).ravel()
     u_eq = plant.numeric(_matrix(lin["u_eq"], "linearisation u_eq", (m, 1))).ravel()

@@ -123,6 +123,10 @@ def to_json(d: Design) -> dict[str, Any]:
         doc.update(_servo(d, d.synthesis, w))
     if d.paper:
         doc["paper_linearisation"] = _paper(d, w)
+    if d.outliers is not None:
+        o = d.outliers
+        doc["outlier_bounds"] = {"rule": o.rule, "declared": list(o.declared),
+                                 "bound": {n: w.num(b) for n, b in zip(o.names, o.bounds, strict=True)}}
     return doc
 
 

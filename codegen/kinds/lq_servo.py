@@ -7,9 +7,10 @@ driver shared with ``lqr`` (:mod:`codegen.kinds.state_feedback`).
 
 from __future__ import annotations
 
-from codegen import controller, indices
+from codegen import controller, indices, outliers
 from codegen.artefacts import DesignArtefact
 from codegen.emit_common import template
+from codegen.errors import ArtefactError
 from codegen.functions import CFunction, prototype, render
 from codegen.kinds import KindContext, feedforward, identity, index_blocks
 from codegen.kinds.state_feedback import batch_files, sim_driver
@@ -62,18 +63,27 @@ def emit(ctx: KindContext) -> dict[str, str]:
     cc = dict(prefix=p, PREFIX=P, NX=nx, NU=nu, NY=ny, NV=len(variants), NANGLES=trig.size,
               NK=max(trig.size, 1), NSC=max(2 * trig.size, 1),
               **{f"c{k}": real_literal(1.0 / k) for k in (6, 24, 120, 720, 5040, 40320, 362880)})
+    names = [s.name for s in (*m.x, *m.xd)]
+    if list(d.kept) != list(range(nx)):
+        raise ArtefactError(f"design.json's design states are {list(d.kept)}; the lq_servo controller reads the whole "
+                            f"state 0..{nx - 1}: regenerate it with `underact synth`")
+    bound = outliers.bounds(d, names)
+    tables = (controller.gain_tables(d, c) + "\n\n/* The operating state and the largest |x - x_eq| of a real sample "
+              "(design.json outlier_bounds). */\n" + outliers.table(c, "x_eq", [float(v) for v in d.x_op]) + "\n"
+              + outliers.table(c, "x_bound", bound))
     ids = identity(ctx, extra=(("ny", f"{P}_CTRL_NY", "the number of servo outputs y and integrators w"),))
     files = {
         f"{p}_ctrl.h": template("lq_servo_ctrl.h.in").substitute(
             cc, provenance=ctx.prov("codegen.kinds.lq_servo", "lq_servo_ctrl.h.in"), variant_defines=variant_defines,
             ref_fields=ref_fields, integrator_doc="w_{k+1} = w_k + Ts (r(t_k) - y(x_k)) (eq. 39, forward Euler)",
             prototypes="\n".join(prototype(f) for f in cfns), **ids, **ffs,
+            bound_doc=outliers.doc(names, d.kept, bound, field="x_bound"),
             index_defines=index_blocks(ctx, extra=(
                 ("Y", indices.outputs(m), f"Index of each servo output in y ({P}_CTRL_NY)."),
                 ("W", indices.integrators(m), f"Index of each integrator in st->w ({P}_CTRL_NY; eq. 39).")))),
         f"{p}_ctrl.c": template("lq_servo_ctrl.c.in").substitute(
             cc, provenance=ctx.prov("codegen.kinds.lq_servo", "lq_servo_ctrl.c.in"),
-            tables=controller.gain_tables(d, c), ref_defaults=ref_defaults, **ids,
+            tables=tables, ref_defaults=ref_defaults, **ids,
             functions="\n".join(render(f, macro_prefix=c.ctrl_macro, real_t=c.ctrl_real)
                                 for f in cfns + controller.servo_laws(m, spec, c)), **ffs),
     }

@@ -7,7 +7,7 @@ state-feedback driver shared with ``lq_servo``.
 
 from __future__ import annotations
 
-from codegen import indices
+from codegen import indices, outliers
 from codegen.artefacts import DesignArtefact
 from codegen.controller import lit, variant_symbol
 from codegen.emit_common import template
@@ -43,10 +43,14 @@ def _tables(ctx: KindContext) -> str:
     ueq = ", ".join(lit(c, v) for v in d.u_g)
     xeq = ", ".join(lit(c, d.x_op[i]) for i in d.kept)
     kept = ", ".join(str(i) for i in d.kept)
+    names = [s.name for s in (*ctx.model.x, *ctx.model.xd)]
+    bound = outliers.table(c, "x_bound", outliers.bounds(d, names))
     return (f"static const {rt} {p}_ctrl_K[{len(vs)}][{nu}][{nk}] = {{\n{k}\n}};\n\n"
             f"static const {rt} {p}_ctrl_Ts[{len(vs)}] = {{{ts}}};\n\n"
             f"static const {rt} {p}_ctrl_u_eq[{nu}] = {{{ueq}}};\n\n"
             f"static const {rt} {p}_ctrl_x_eq[{nk}] = {{{xeq}}};\n\n"
+            "/* The largest |x - x_eq| of a real sample, per design state (design.json outlier_bounds). */\n"
+            f"{bound}\n\n"
             f"/* Index in x of each design state. */\nstatic const int {p}_ctrl_kept[{nk}] = {{{kept}}};")
 
 
@@ -59,8 +63,10 @@ def emit(ctx: KindContext) -> dict[str, str]:
     variant_defines = "\n".join(f"#define {P}_CTRL_{variant_symbol(g.label)} {i}"
                                 f"{'  /* Ts = ' + real_literal(g.Ts) + ' s */' if g.Ts else ''}"
                                 for i, g in enumerate(variants))
+    names = [s.name for s in states]
     cc = dict(prefix=p, PREFIX=P, NX=len(states), NU=len(m.u), NK=len(d.kept), NV=len(variants),
-              state_doc=", ".join(s.name for s in states), input_doc=", ".join(s.name for s in m.u))
+              state_doc=", ".join(s.name for s in states), input_doc=", ".join(s.name for s in m.u),
+              bound_doc=outliers.doc(names, d.kept, outliers.bounds(d, names), field="x_bound"))
     xs = indices.reduced_state(m)
     kept = [indices.Entry(xs[i].name, k, xs[i].unit, xs[i].meaning) for k, i in enumerate(d.kept)]
     ids = identity(ctx, extra=(("nk", f"{P}_CTRL_NK", "the number of design states (columns of K)"),))

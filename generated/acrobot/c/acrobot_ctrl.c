@@ -3,9 +3,11 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
  * Input generated/acrobot/model.json sha256 59ab404dde20f2349af04416a033e901ecfeba90fe290d9787c4873b2bb17d1b
- * Input generated/acrobot/design.json sha256 3c9176f90d42eab9d8ca0d135ba13db073568c1e6a34184641c1877d626f333b
+ * Input generated/acrobot/design.json sha256 55c9f6f626aa2c8a567c5b6b786dc6df0087e2c3a787f9d2a0ffe364cb696aff
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
+#include <limits.h>
+
 #include "acrobot_ctrl.h"
 
 /* acrobot_ctrl_step refuses NaN and infinite samples, and the clip catches a NaN command, by IEEE arithmetic,
@@ -21,7 +23,7 @@ static const acrobot_ctrl_real_t acrobot_ctrl_K[2][1][4] = {
   },
   /* Ts0.01 */
   {
-    {-ACROBOT_CTRL_R(442.561206626), -ACROBOT_CTRL_R(183.255056809), -ACROBOT_CTRL_R(191.99126922100001), -ACROBOT_CTRL_R(91.360852786500004)}
+    {-ACROBOT_CTRL_R(442.561206626), -ACROBOT_CTRL_R(183.255056809), -ACROBOT_CTRL_R(191.99126922100001), -ACROBOT_CTRL_R(91.360852786600006)}
   }
 };
 
@@ -30,6 +32,9 @@ static const acrobot_ctrl_real_t acrobot_ctrl_Ts[2] = {ACROBOT_CTRL_R(0.0), ACRO
 static const acrobot_ctrl_real_t acrobot_ctrl_u_eq[1] = {ACROBOT_CTRL_R(0.0)};
 
 static const acrobot_ctrl_real_t acrobot_ctrl_x_eq[4] = {ACROBOT_CTRL_R(0.0), ACROBOT_CTRL_R(0.0), ACROBOT_CTRL_R(0.0), ACROBOT_CTRL_R(0.0)};
+
+/* The largest |x - x_eq| of a real sample, per design state (design.json outlier_bounds). */
+static const acrobot_ctrl_real_t acrobot_ctrl_x_bound[4] = {ACROBOT_CTRL_R(10.050000000000001), ACROBOT_CTRL_R(10.0), ACROBOT_CTRL_R(1000.0), ACROBOT_CTRL_R(1000.0)};
 
 /* Index in x of each design state. */
 static const int acrobot_ctrl_kept[4] = {0, 1, 2, 3};
@@ -50,6 +55,7 @@ int acrobot_ctrl_config_init(acrobot_ctrl_config_t *cfg, int variant, int law)
   }
   for (j = 0; j < 4; ++j) {
     cfg->x_eq[j] = acrobot_ctrl_x_eq[j];
+    cfg->x_bound[j] = acrobot_ctrl_x_bound[j];
   }
   cfg->Ts = acrobot_ctrl_Ts[variant];
   return 0;
@@ -61,7 +67,7 @@ void acrobot_ctrl_init(const acrobot_ctrl_config_t *cfg, acrobot_ctrl_state_t *s
   for (i = 0; i < 1; ++i) {
     st->u[i] = cfg->u_eq[i];
   }
-  st->t_last = ACROBOT_CTRL_R(0.0);
+  st->t_last = -ACROBOT_CTRL_HUGE; /* no sample yet: no finite t is earlier than this */
   st->samples = 0;
 }
 
@@ -123,7 +129,12 @@ int acrobot_ctrl_step(const acrobot_ctrl_config_t *cfg, acrobot_ctrl_state_t *st
   if (!(acrobot_ctrl_probe(x, 4, t - t) == ACROBOT_CTRL_R(0.0))) {
     status = t - t == ACROBOT_CTRL_R(0.0) ? ACROBOT_CTRL_REJECTED_MEASUREMENT : ACROBOT_CTRL_REJECTED_TIME;
   }
-  if (st->samples > 0 && t < st->t_last - back) {
+  for (i = 0; i < 4 && status == ACROBOT_CTRL_OK; ++i) { /* finite but absurd: the outlier bound */
+    if (!(ACROBOT_CTRL_FABS(x[acrobot_ctrl_kept[i]] - cfg->x_eq[i]) <= cfg->x_bound[i])) {
+      status = ACROBOT_CTRL_REJECTED_MEASUREMENT;
+    }
+  }
+  if (t < st->t_last - back) { /* by t_last alone: the sample counter plays no part */
     status = ACROBOT_CTRL_REJECTED_TIME;
   }
   if (status == ACROBOT_CTRL_OK) {
@@ -143,7 +154,7 @@ int acrobot_ctrl_step(const acrobot_ctrl_config_t *cfg, acrobot_ctrl_state_t *st
     u[i] = un[i];
   }
   st->t_last = t;
-  st->samples += 1;
+  if (st->samples < LONG_MAX) st->samples += 1; /* saturates: no overflow (a 32-bit long at 1 kHz: 24.9 days) */
   return period ? status : ACROBOT_CTRL_NO_PERIOD;
 }
 

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
  * Input generated/acrobot/model.json sha256 59ab404dde20f2349af04416a033e901ecfeba90fe290d9787c4873b2bb17d1b
- * Input generated/acrobot/design.json sha256 3c9176f90d42eab9d8ca0d135ba13db073568c1e6a34184641c1877d626f333b
+ * Input generated/acrobot/design.json sha256 55c9f6f626aa2c8a567c5b6b786dc6df0087e2c3a787f9d2a0ffe364cb696aff
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef ACROBOT_CTRL_H
@@ -51,8 +51,9 @@ extern "C" {
 typedef enum {
   /* accepted: u computed and held */
   ACROBOT_CTRL_OK = 0,
-  /* rejected: an entry of x is NaN or infinite, or the command from it is NaN before the clip or not finite
-   * after it (an overflow, a NaN or infinity in cfg) */
+  /* rejected: an entry of x is NaN or infinite, a design state is beyond its outlier bound
+   * (!(|x_i - x_eq_i| <= x_bound_i): a NaN bound rejects every sample), or the command from it is NaN before the
+   * clip or not finite after it (an overflow, a NaN or infinity in cfg) */
   ACROBOT_CTRL_REJECTED_MEASUREMENT = 1,
   /* rejected: t is NaN or infinite, or earlier than the last accepted sample's t by more than cfg->Ts / 2 (by
    * anything when cfg->Ts <= 0); a repeated t and jitter within half a period are accepted */
@@ -63,11 +64,23 @@ typedef enum {
   ACROBOT_CTRL_NO_PERIOD = -1
 } acrobot_ctrl_status_t;
 
+/* The outlier bounds cfg->x_bound from the config's init (design.json outlier_bounds): a sample
+ * whose entry i has |x_i - x_eq_i| > bound_i is rejected like a NaN one (REJECTED_MEASUREMENT).
+ *   theta1: 10.050000000000001
+ *   theta2: 10.0
+ *   theta1_dot: 1000.0
+ *   theta2_dot: 1000.0
+ * Where the model declares none (controller.outlier_bounds), synth's rule: |x_i - x_eq,i| <= max(10 s_i, D_i) +
+ * e_i: s_i = 1/sqrt(Q_ii), the excursion the design's weight allows (Bryson's rule); D_i = 10 for a coordinate,
+ * 1000 for a rate (the simulation's divergence limit); e_i = the largest |x0_i - x_eq,i| of the model's
+ * scenarios. */
+
 /* Everything the controller reads; fill it with acrobot_ctrl_config_init, then change what you like. */
 typedef struct {
   acrobot_ctrl_real_t K[1][4];
   acrobot_ctrl_real_t u_eq[1];     /* operating input */
   acrobot_ctrl_real_t x_eq[4];     /* operating state (design entries) */
+  acrobot_ctrl_real_t x_bound[4];  /* outlier bound of each design entry (above the struct) */
   acrobot_ctrl_real_t Ts;             /* sample time of acrobot_ctrl_step, s (0 for the continuous design) */
   acrobot_ctrl_real_t u_min[1];    /* each command is clipped to [u_min, u_max] (u_min <= u_max, both */
   acrobot_ctrl_real_t u_max[1];    /* finite; by default -+ the largest finite real) */
@@ -77,8 +90,9 @@ typedef struct {
  * and the number of samples accepted. A sample that acrobot_ctrl_step rejects changes none of it. */
 typedef struct {
   acrobot_ctrl_real_t u[1];
-  acrobot_ctrl_real_t t_last;         /* unused before the first accepted sample */
-  long samples;
+  acrobot_ctrl_real_t t_last;         /* -ACROBOT_CTRL_HUGE before the first accepted sample; alone it
+                                        * decides which t is too early (the counter plays no part) */
+  long samples;                         /* saturates at LONG_MAX (never overflows; a count, nothing else) */
 } acrobot_ctrl_state_t;
 
 /* Gains and sample time of design `variant` (law must be ACROBOT_LAW_LQR). Returns 0, or -1 (and leaves cfg

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
  * Input generated/acrobot/model.json sha256 59ab404dde20f2349af04416a033e901ecfeba90fe290d9787c4873b2bb17d1b
- * Input generated/acrobot/design.json sha256 3c9176f90d42eab9d8ca0d135ba13db073568c1e6a34184641c1877d626f333b
+ * Input generated/acrobot/design.json sha256 55c9f6f626aa2c8a567c5b6b786dc6df0087e2c3a787f9d2a0ffe364cb696aff
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef ACROBOT_REAL_H
@@ -15,7 +15,7 @@
 /* The SHA-256 of the model.json and design.json these sources were generated from (the library returns
  * them from acrobot_model_hash() and acrobot_ctrl_design_hash(), so a binding can check them). */
 #define ACROBOT_MODEL_SHA256 "59ab404dde20f2349af04416a033e901ecfeba90fe290d9787c4873b2bb17d1b"
-#define ACROBOT_DESIGN_SHA256 "3c9176f90d42eab9d8ca0d135ba13db073568c1e6a34184641c1877d626f333b"
+#define ACROBOT_DESIGN_SHA256 "55c9f6f626aa2c8a567c5b6b786dc6df0087e2c3a787f9d2a0ffe364cb696aff"
 
 /* The plant's real type: double, or float when ACROBOT_FLOAT or ACROBOT_PLANT_FLOAT is defined. */
 #if defined(ACROBOT_FLOAT) || defined(ACROBOT_PLANT_FLOAT)

@@ -3,9 +3,11 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
  * Input generated/ball_beam/model.json sha256 650665ee05e64eb1e1f9a6364c29a9a038aec7d63005f2baa095b0cf4ac21053
- * Input generated/ball_beam/design.json sha256 ce2b5c889015ebfcbc1df5b5ba9b7225f18baf48b388f143eedb681b70d956f0
+ * Input generated/ball_beam/design.json sha256 62640b52cb7ea6267f1bc3d13b61472c6ee4a6a456306bdef98fd5262526a241
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
+#include <limits.h>
+
 #include "ball_beam_ctrl.h"
 
 /* ball_beam_ctrl_step refuses NaN and infinite samples by IEEE arithmetic (ball_beam_ctrl_probe), which
@@ -23,9 +25,9 @@ static const ball_beam_ctrl_real_t ball_beam_ctrl_K_F[3][3][8] = {
   },
   /* Ts0.001 */
   {
-    {BALL_BEAM_CTRL_R(8.1012544117599994), BALL_BEAM_CTRL_R(0.0), -BALL_BEAM_CTRL_R(11.2422623459), BALL_BEAM_CTRL_R(1.2962524691199999), BALL_BEAM_CTRL_R(2.90290184849), BALL_BEAM_CTRL_R(0.0), -BALL_BEAM_CTRL_R(3.5941255749100001), BALL_BEAM_CTRL_R(0.18604886457100001)},
+    {BALL_BEAM_CTRL_R(8.1012544117500003), BALL_BEAM_CTRL_R(0.0), -BALL_BEAM_CTRL_R(11.2422623459), BALL_BEAM_CTRL_R(1.2962524691199999), BALL_BEAM_CTRL_R(2.90290184849), BALL_BEAM_CTRL_R(0.0), -BALL_BEAM_CTRL_R(3.5941255749100001), BALL_BEAM_CTRL_R(0.18604886457100001)},
     {BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(13.492076476599999), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(4.1438675727999996), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0)},
-    {-BALL_BEAM_CTRL_R(11.7074338358), BALL_BEAM_CTRL_R(0.0), -BALL_BEAM_CTRL_R(8.8078729834599994), BALL_BEAM_CTRL_R(10.721131696), -BALL_BEAM_CTRL_R(4.8983135632900003), BALL_BEAM_CTRL_R(0.0), -BALL_BEAM_CTRL_R(2.91041423322), BALL_BEAM_CTRL_R(1.2021068850000001)}
+    {-BALL_BEAM_CTRL_R(11.7074338358), BALL_BEAM_CTRL_R(0.0), -BALL_BEAM_CTRL_R(8.8078729834799994), BALL_BEAM_CTRL_R(10.721131696), -BALL_BEAM_CTRL_R(4.8983135632900003), BALL_BEAM_CTRL_R(0.0), -BALL_BEAM_CTRL_R(2.91041423323), BALL_BEAM_CTRL_R(1.2021068850000001)}
   },
   /* Ts0.02 */
   {
@@ -46,7 +48,7 @@ static const ball_beam_ctrl_real_t ball_beam_ctrl_K_I[3][3][3] = {
   {
     {-BALL_BEAM_CTRL_R(5.6826329097399997), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(8.1901143862100003)},
     {BALL_BEAM_CTRL_R(0.0), -BALL_BEAM_CTRL_R(9.9654666168099997), BALL_BEAM_CTRL_R(0.0)},
-    {BALL_BEAM_CTRL_R(7.7996304613199996), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(5.4046707888699999)}
+    {BALL_BEAM_CTRL_R(7.7996304613299996), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(5.4046707888699999)}
   },
   /* Ts0.02 */
   {
@@ -59,6 +61,10 @@ static const ball_beam_ctrl_real_t ball_beam_ctrl_K_I[3][3][3] = {
 static const ball_beam_ctrl_real_t ball_beam_ctrl_Ts[3] = {BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.001), BALL_BEAM_CTRL_R(0.02)};
 
 static const ball_beam_ctrl_real_t ball_beam_ctrl_u_g[3] = {BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(5.8860000000000001), BALL_BEAM_CTRL_R(0.0)};
+
+/* The operating state and the largest |x - x_eq| of a real sample (design.json outlier_bounds). */
+static const ball_beam_ctrl_real_t ball_beam_ctrl_x_eq[8] = {BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0)};
+static const ball_beam_ctrl_real_t ball_beam_ctrl_x_bound[8] = {BALL_BEAM_CTRL_R(10.1039772569), BALL_BEAM_CTRL_R(10.0410941606), BALL_BEAM_CTRL_R(10.1), BALL_BEAM_CTRL_R(10.087266462600001), BALL_BEAM_CTRL_R(1000.0), BALL_BEAM_CTRL_R(1000.0), BALL_BEAM_CTRL_R(1000.0), BALL_BEAM_CTRL_R(1000.0)};
 
 /* Law 46+FF: x_d's coefficients [c0, a1, b1, ..., aN, bN] per state entry (design.json feedforward.x_d), and u_ff's per variant and hold (sampled, midpoint, average). */
 static const ball_beam_ctrl_real_t ball_beam_ctrl_ff_x[8][9] = {
@@ -154,6 +160,10 @@ int ball_beam_ctrl_config_init(ball_beam_ctrl_config_t *cfg, int variant, int la
     cfg->u_g[i] = ball_beam_ctrl_u_g[i];
   }
   cfg->Ts = ball_beam_ctrl_Ts[variant];
+  for (j = 0; j < 8; ++j) {
+    cfg->x_eq[j] = ball_beam_ctrl_x_eq[j];
+    cfg->x_bound[j] = ball_beam_ctrl_x_bound[j];
+  }
   cfg->ref_amplitude = BALL_BEAM_CTRL_R(0.10000000000000001);
   cfg->ref_frequency = BALL_BEAM_CTRL_R(0.20000000000000001);
   {
@@ -182,7 +192,7 @@ void ball_beam_ctrl_init(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_stat
   for (i = 0; i < 3; ++i) {
     st->u[i] = cfg->u_g[i];
   }
-  st->t_last = BALL_BEAM_CTRL_R(0.0);
+  st->t_last = -BALL_BEAM_CTRL_HUGE; /* no sample yet: no finite t is earlier than this */
   st->ref_age = BALL_BEAM_CTRL_REF_RESYNC; /* the first call evaluates directly */
   st->samples = 0;
 }
@@ -465,7 +475,12 @@ int ball_beam_ctrl_step(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state
   if (!(ball_beam_ctrl_probe(x, 8, t - t) == BALL_BEAM_CTRL_R(0.0))) {
     status = t - t == BALL_BEAM_CTRL_R(0.0) ? BALL_BEAM_CTRL_REJECTED_MEASUREMENT : BALL_BEAM_CTRL_REJECTED_TIME;
   }
-  if (st->samples > 0 && t < st->t_last - back) {
+  for (i = 0; i < 8 && status == BALL_BEAM_CTRL_OK; ++i) { /* finite but absurd: the outlier bound */
+    if (!(BALL_BEAM_CTRL_FABS(x[i] - cfg->x_eq[i]) <= cfg->x_bound[i])) {
+      status = BALL_BEAM_CTRL_REJECTED_MEASUREMENT;
+    }
+  }
+  if (t < st->t_last - back) { /* by t_last alone: the sample counter plays no part */
     status = BALL_BEAM_CTRL_REJECTED_TIME;
   }
   if (status == BALL_BEAM_CTRL_OK) {
@@ -494,7 +509,7 @@ int ball_beam_ctrl_step(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_state
     u[i] = un[i];
   }
   st->t_last = t;
-  st->samples += 1;
+  if (st->samples < LONG_MAX) st->samples += 1; /* saturates: no overflow (a 32-bit long at 1 kHz: 24.9 days) */
   return period ? BALL_BEAM_CTRL_OK : BALL_BEAM_CTRL_NO_PERIOD;
 }
 

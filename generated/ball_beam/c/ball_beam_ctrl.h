@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
  * Input generated/ball_beam/model.json sha256 650665ee05e64eb1e1f9a6364c29a9a038aec7d63005f2baa095b0cf4ac21053
- * Input generated/ball_beam/design.json sha256 ce2b5c889015ebfcbc1df5b5ba9b7225f18baf48b388f143eedb681b70d956f0
+ * Input generated/ball_beam/design.json sha256 62640b52cb7ea6267f1bc3d13b61472c6ee4a6a456306bdef98fd5262526a241
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef BALL_BEAM_CTRL_H
@@ -74,8 +74,8 @@ extern "C" {
 typedef enum {
   /* accepted: u computed, the state advanced */
   BALL_BEAM_CTRL_OK = 0,
-  /* rejected: an entry of x is NaN or infinite, or x is so large that u or an advanced integrator would not be
-   * finite */
+  /* rejected: an entry of x is NaN or infinite, or beyond its outlier bound (!(|x_i - x_eq_i| <= x_bound_i): a
+   * NaN bound rejects every sample), or x is so large that u or an advanced integrator would not be finite */
   BALL_BEAM_CTRL_REJECTED_MEASUREMENT = 1,
   /* rejected: t is NaN or infinite, or earlier than the last accepted sample's t by more than cfg->Ts / 2 (by
    * anything when cfg->Ts <= 0); a repeated t and jitter within half a period are accepted */
@@ -87,12 +87,29 @@ typedef enum {
   BALL_BEAM_CTRL_NO_PERIOD = -1
 } ball_beam_ctrl_status_t;
 
+/* The outlier bounds cfg->x_bound from the config's init (design.json outlier_bounds): a sample
+ * whose entry i has |x_i - x_eq_i| > bound_i is rejected like a NaN one (REJECTED_MEASUREMENT).
+ *   p_Ox: 10.1039772569
+ *   p_Oy: 10.0410941606
+ *   alpha_F: 10.1
+ *   phi_F: 10.087266462600001
+ *   p_Ox_dot: 1000.0
+ *   p_Oy_dot: 1000.0
+ *   alpha_F_dot: 1000.0
+ *   phi_F_dot: 1000.0
+ * Where the model declares none (controller.outlier_bounds), synth's rule: |x_i - x_eq,i| <= max(10 s_i, D_i) +
+ * e_i: s_i = 1/sqrt(Q_ii), the excursion the design's weight allows (Bryson's rule); D_i = 10 for a coordinate,
+ * 1000 for a rate (the simulation's divergence limit); e_i = the largest |x0_i - x_eq,i| of the model's
+ * scenarios. */
+
 /* Everything the controller reads; fill it with ball_beam_ctrl_config_init, then change what you like. */
 typedef struct {
   ball_beam_ctrl_real_t K_F[3][8];
   ball_beam_ctrl_real_t K_I[3][3];
   ball_beam_ctrl_real_t u_g[3];      /* gravity compensation, eq. 34 */
   ball_beam_ctrl_real_t Ts;             /* sample time of ball_beam_ctrl_step, s (0 for the continuous design) */
+  ball_beam_ctrl_real_t x_eq[8];     /* operating state: the centre of the outlier bounds */
+  ball_beam_ctrl_real_t x_bound[8];  /* outlier bound of each entry of x (above the struct) */
   ball_beam_ctrl_real_t ref_amplitude; /* m: amplitude of the α_F reference */
   ball_beam_ctrl_real_t ref_frequency; /* Hz: frequency of the α_F reference */
   ball_beam_ctrl_real_t ff_u[3][9];  /* law 46+FF: u_ff = c0 + sum a_k cos(k th) + b_k sin(k th), th = the reference's angle: [c0, a1, b1, ...] */
@@ -113,9 +130,11 @@ typedef struct {
   ball_beam_ctrl_real_t ref_sin[1];
   ball_beam_ctrl_real_t ref_cos[1];
   ball_beam_ctrl_real_t u[3];        /* the last accepted command (u_g before the first) */
-  ball_beam_ctrl_real_t t_last;         /* the last accepted sample's t (unused before the first) */
+  ball_beam_ctrl_real_t t_last;         /* the last accepted sample's t (-BALL_BEAM_CTRL_HUGE before the first);
+                                        * alone it decides which t is too early, the counter plays no part */
   int ref_age;                          /* calls since the last direct evaluation */
-  long samples;                         /* samples ball_beam_ctrl_step accepted since ball_beam_ctrl_init */
+  long samples;                         /* samples ball_beam_ctrl_step accepted since ball_beam_ctrl_init;
+                                        * saturates at LONG_MAX (never overflows; a count, nothing else) */
 } ball_beam_ctrl_state_t;
 
 /* Gains and sample time of design `variant`, feedback law `law`, the model's reference. Returns 0, or -1 (and

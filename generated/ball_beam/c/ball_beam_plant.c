@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
  * Input generated/ball_beam/model.json sha256 650665ee05e64eb1e1f9a6364c29a9a038aec7d63005f2baa095b0cf4ac21053
- * Input generated/ball_beam/design.json sha256 ce2b5c889015ebfcbc1df5b5ba9b7225f18baf48b388f143eedb681b70d956f0
+ * Input generated/ball_beam/design.json sha256 62640b52cb7ea6267f1bc3d13b61472c6ee4a6a456306bdef98fd5262526a241
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #include "ball_beam_plant.h"

@@ -3,9 +3,11 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Cart–pole balanced upright (cart_pole); Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg.
  * Input generated/cart_pole/model.json sha256 49a29ffcc7bca6d314bd0babecaa647791a8350952aab31b15f65e404a769736
- * Input generated/cart_pole/design.json sha256 06ac0777b57cd585dbbd960dc18b8b0c50bad570b8b6ecbdf1799ef491db7700
+ * Input generated/cart_pole/design.json sha256 fc7bf5a35a89dabb2d3cd8c000f2df8479dc0411b0c89fa26011d4af98ef55ba
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
+#include <limits.h>
+
 #include "cart_pole_ctrl.h"
 
 /* cart_pole_ctrl_step refuses NaN and infinite samples, and the clip catches a NaN command, by IEEE arithmetic,
@@ -31,6 +33,9 @@ static const cart_pole_ctrl_real_t cart_pole_ctrl_u_eq[1] = {CART_POLE_CTRL_R(0.
 
 static const cart_pole_ctrl_real_t cart_pole_ctrl_x_eq[4] = {CART_POLE_CTRL_R(0.0), CART_POLE_CTRL_R(0.0), CART_POLE_CTRL_R(0.0), CART_POLE_CTRL_R(0.0)};
 
+/* The largest |x - x_eq| of a real sample, per design state (design.json outlier_bounds). */
+static const cart_pole_ctrl_real_t cart_pole_ctrl_x_bound[4] = {CART_POLE_CTRL_R(10.0), CART_POLE_CTRL_R(10.1), CART_POLE_CTRL_R(1000.0), CART_POLE_CTRL_R(1000.0)};
+
 /* Index in x of each design state. */
 static const int cart_pole_ctrl_kept[4] = {0, 1, 2, 3};
 
@@ -50,6 +55,7 @@ int cart_pole_ctrl_config_init(cart_pole_ctrl_config_t *cfg, int variant, int la
   }
   for (j = 0; j < 4; ++j) {
     cfg->x_eq[j] = cart_pole_ctrl_x_eq[j];
+    cfg->x_bound[j] = cart_pole_ctrl_x_bound[j];
   }
   cfg->Ts = cart_pole_ctrl_Ts[variant];
   return 0;
@@ -61,7 +67,7 @@ void cart_pole_ctrl_init(const cart_pole_ctrl_config_t *cfg, cart_pole_ctrl_stat
   for (i = 0; i < 1; ++i) {
     st->u[i] = cfg->u_eq[i];
   }
-  st->t_last = CART_POLE_CTRL_R(0.0);
+  st->t_last = -CART_POLE_CTRL_HUGE; /* no sample yet: no finite t is earlier than this */
   st->samples = 0;
 }
 
@@ -123,7 +129,12 @@ int cart_pole_ctrl_step(const cart_pole_ctrl_config_t *cfg, cart_pole_ctrl_state
   if (!(cart_pole_ctrl_probe(x, 4, t - t) == CART_POLE_CTRL_R(0.0))) {
     status = t - t == CART_POLE_CTRL_R(0.0) ? CART_POLE_CTRL_REJECTED_MEASUREMENT : CART_POLE_CTRL_REJECTED_TIME;
   }
-  if (st->samples > 0 && t < st->t_last - back) {
+  for (i = 0; i < 4 && status == CART_POLE_CTRL_OK; ++i) { /* finite but absurd: the outlier bound */
+    if (!(CART_POLE_CTRL_FABS(x[cart_pole_ctrl_kept[i]] - cfg->x_eq[i]) <= cfg->x_bound[i])) {
+      status = CART_POLE_CTRL_REJECTED_MEASUREMENT;
+    }
+  }
+  if (t < st->t_last - back) { /* by t_last alone: the sample counter plays no part */
     status = CART_POLE_CTRL_REJECTED_TIME;
   }
   if (status == CART_POLE_CTRL_OK) {
@@ -143,7 +154,7 @@ int cart_pole_ctrl_step(const cart_pole_ctrl_config_t *cfg, cart_pole_ctrl_state
     u[i] = un[i];
   }
   st->t_last = t;
-  st->samples += 1;
+  if (st->samples < LONG_MAX) st->samples += 1; /* saturates: no overflow (a 32-bit long at 1 kHz: 24.9 days) */
   return period ? status : CART_POLE_CTRL_NO_PERIOD;
 }
 

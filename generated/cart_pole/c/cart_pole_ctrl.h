@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Cart–pole balanced upright (cart_pole); Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg.
  * Input generated/cart_pole/model.json sha256 49a29ffcc7bca6d314bd0babecaa647791a8350952aab31b15f65e404a769736
- * Input generated/cart_pole/design.json sha256 06ac0777b57cd585dbbd960dc18b8b0c50bad570b8b6ecbdf1799ef491db7700
+ * Input generated/cart_pole/design.json sha256 fc7bf5a35a89dabb2d3cd8c000f2df8479dc0411b0c89fa26011d4af98ef55ba
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef CART_POLE_CTRL_H
@@ -51,8 +51,9 @@ extern "C" {
 typedef enum {
   /* accepted: u computed and held */
   CART_POLE_CTRL_OK = 0,
-  /* rejected: an entry of x is NaN or infinite, or the command from it is NaN before the clip or not finite
-   * after it (an overflow, a NaN or infinity in cfg) */
+  /* rejected: an entry of x is NaN or infinite, a design state is beyond its outlier bound
+   * (!(|x_i - x_eq_i| <= x_bound_i): a NaN bound rejects every sample), or the command from it is NaN before the
+   * clip or not finite after it (an overflow, a NaN or infinity in cfg) */
   CART_POLE_CTRL_REJECTED_MEASUREMENT = 1,
   /* rejected: t is NaN or infinite, or earlier than the last accepted sample's t by more than cfg->Ts / 2 (by
    * anything when cfg->Ts <= 0); a repeated t and jitter within half a period are accepted */
@@ -63,11 +64,23 @@ typedef enum {
   CART_POLE_CTRL_NO_PERIOD = -1
 } cart_pole_ctrl_status_t;
 
+/* The outlier bounds cfg->x_bound from the config's init (design.json outlier_bounds): a sample
+ * whose entry i has |x_i - x_eq_i| > bound_i is rejected like a NaN one (REJECTED_MEASUREMENT).
+ *   x: 10.0
+ *   theta: 10.1
+ *   x_dot: 1000.0
+ *   theta_dot: 1000.0
+ * Where the model declares none (controller.outlier_bounds), synth's rule: |x_i - x_eq,i| <= max(10 s_i, D_i) +
+ * e_i: s_i = 1/sqrt(Q_ii), the excursion the design's weight allows (Bryson's rule); D_i = 10 for a coordinate,
+ * 1000 for a rate (the simulation's divergence limit); e_i = the largest |x0_i - x_eq,i| of the model's
+ * scenarios. */
+
 /* Everything the controller reads; fill it with cart_pole_ctrl_config_init, then change what you like. */
 typedef struct {
   cart_pole_ctrl_real_t K[1][4];
   cart_pole_ctrl_real_t u_eq[1];     /* operating input */
   cart_pole_ctrl_real_t x_eq[4];     /* operating state (design entries) */
+  cart_pole_ctrl_real_t x_bound[4];  /* outlier bound of each design entry (above the struct) */
   cart_pole_ctrl_real_t Ts;             /* sample time of cart_pole_ctrl_step, s (0 for the continuous design) */
   cart_pole_ctrl_real_t u_min[1];    /* each command is clipped to [u_min, u_max] (u_min <= u_max, both */
   cart_pole_ctrl_real_t u_max[1];    /* finite; by default -+ the largest finite real) */
@@ -77,8 +90,9 @@ typedef struct {
  * and the number of samples accepted. A sample that cart_pole_ctrl_step rejects changes none of it. */
 typedef struct {
   cart_pole_ctrl_real_t u[1];
-  cart_pole_ctrl_real_t t_last;         /* unused before the first accepted sample */
-  long samples;
+  cart_pole_ctrl_real_t t_last;         /* -CART_POLE_CTRL_HUGE before the first accepted sample; alone it
+                                        * decides which t is too early (the counter plays no part) */
+  long samples;                         /* saturates at LONG_MAX (never overflows; a count, nothing else) */
 } cart_pole_ctrl_state_t;
 
 /* Gains and sample time of design `variant` (law must be CART_POLE_LAW_LQR). Returns 0, or -1 (and leaves cfg

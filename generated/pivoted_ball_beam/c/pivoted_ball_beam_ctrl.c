@@ -3,9 +3,11 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
  * Input generated/pivoted_ball_beam/model.json sha256 4b61d18ffd8149195475e4669e42e81ffb9fcac54d39cc35c721969035ba1bd7
- * Input generated/pivoted_ball_beam/design.json sha256 bd96880a6a1f1e1843a1dfd816031b5543050da14044fc5b47209db2aa21d2c0
+ * Input generated/pivoted_ball_beam/design.json sha256 31c1feee6c74eac2ebebc687cb53d6baf166cc0af47fe1ed031b6abe7ebe9e25
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
+#include <limits.h>
+
 #include "pivoted_ball_beam_ctrl.h"
 
 /* pivoted_ball_beam_ctrl_step refuses NaN and infinite samples by IEEE arithmetic (pivoted_ball_beam_ctrl_probe), which
@@ -47,6 +49,10 @@ static const pivoted_ball_beam_ctrl_real_t pivoted_ball_beam_ctrl_K_I[3][1][1] =
 static const pivoted_ball_beam_ctrl_real_t pivoted_ball_beam_ctrl_Ts[3] = {PIVOTED_BALL_BEAM_CTRL_R(0.0), PIVOTED_BALL_BEAM_CTRL_R(0.001), PIVOTED_BALL_BEAM_CTRL_R(0.02)};
 
 static const pivoted_ball_beam_ctrl_real_t pivoted_ball_beam_ctrl_u_g[1] = {PIVOTED_BALL_BEAM_CTRL_R(0.0)};
+
+/* The operating state and the largest |x - x_eq| of a real sample (design.json outlier_bounds). */
+static const pivoted_ball_beam_ctrl_real_t pivoted_ball_beam_ctrl_x_eq[4] = {PIVOTED_BALL_BEAM_CTRL_R(0.0), PIVOTED_BALL_BEAM_CTRL_R(0.0), PIVOTED_BALL_BEAM_CTRL_R(0.0), PIVOTED_BALL_BEAM_CTRL_R(0.0)};
+static const pivoted_ball_beam_ctrl_real_t pivoted_ball_beam_ctrl_x_bound[4] = {PIVOTED_BALL_BEAM_CTRL_R(10.050000000000001), PIVOTED_BALL_BEAM_CTRL_R(10.0), PIVOTED_BALL_BEAM_CTRL_R(1000.0), PIVOTED_BALL_BEAM_CTRL_R(1000.0)};
 
 /* Law 46+FF: x_d's coefficients [c0, a1, b1, ..., aN, bN] per state entry (design.json feedforward.x_d), and u_ff's per variant and hold (sampled, midpoint, average). */
 static const pivoted_ball_beam_ctrl_real_t pivoted_ball_beam_ctrl_ff_x[4][7] = {
@@ -120,6 +126,10 @@ int pivoted_ball_beam_ctrl_config_init(pivoted_ball_beam_ctrl_config_t *cfg, int
     cfg->u_g[i] = pivoted_ball_beam_ctrl_u_g[i];
   }
   cfg->Ts = pivoted_ball_beam_ctrl_Ts[variant];
+  for (j = 0; j < 4; ++j) {
+    cfg->x_eq[j] = pivoted_ball_beam_ctrl_x_eq[j];
+    cfg->x_bound[j] = pivoted_ball_beam_ctrl_x_bound[j];
+  }
   cfg->r_amplitude = PIVOTED_BALL_BEAM_CTRL_R(0.050000000000000003);
   cfg->r_frequency = PIVOTED_BALL_BEAM_CTRL_R(0.10000000000000001);
   {
@@ -148,7 +158,7 @@ void pivoted_ball_beam_ctrl_init(const pivoted_ball_beam_ctrl_config_t *cfg, piv
   for (i = 0; i < 1; ++i) {
     st->u[i] = cfg->u_g[i];
   }
-  st->t_last = PIVOTED_BALL_BEAM_CTRL_R(0.0);
+  st->t_last = -PIVOTED_BALL_BEAM_CTRL_HUGE; /* no sample yet: no finite t is earlier than this */
   st->ref_age = PIVOTED_BALL_BEAM_CTRL_REF_RESYNC; /* the first call evaluates directly */
   st->samples = 0;
 }
@@ -400,7 +410,12 @@ int pivoted_ball_beam_ctrl_step(const pivoted_ball_beam_ctrl_config_t *cfg, pivo
   if (!(pivoted_ball_beam_ctrl_probe(x, 4, t - t) == PIVOTED_BALL_BEAM_CTRL_R(0.0))) {
     status = t - t == PIVOTED_BALL_BEAM_CTRL_R(0.0) ? PIVOTED_BALL_BEAM_CTRL_REJECTED_MEASUREMENT : PIVOTED_BALL_BEAM_CTRL_REJECTED_TIME;
   }
-  if (st->samples > 0 && t < st->t_last - back) {
+  for (i = 0; i < 4 && status == PIVOTED_BALL_BEAM_CTRL_OK; ++i) { /* finite but absurd: the outlier bound */
+    if (!(PIVOTED_BALL_BEAM_CTRL_FABS(x[i] - cfg->x_eq[i]) <= cfg->x_bound[i])) {
+      status = PIVOTED_BALL_BEAM_CTRL_REJECTED_MEASUREMENT;
+    }
+  }
+  if (t < st->t_last - back) { /* by t_last alone: the sample counter plays no part */
     status = PIVOTED_BALL_BEAM_CTRL_REJECTED_TIME;
   }
   if (status == PIVOTED_BALL_BEAM_CTRL_OK) {
@@ -429,7 +444,7 @@ int pivoted_ball_beam_ctrl_step(const pivoted_ball_beam_ctrl_config_t *cfg, pivo
     u[i] = un[i];
   }
   st->t_last = t;
-  st->samples += 1;
+  if (st->samples < LONG_MAX) st->samples += 1; /* saturates: no overflow (a 32-bit long at 1 kHz: 24.9 days) */
   return period ? PIVOTED_BALL_BEAM_CTRL_OK : PIVOTED_BALL_BEAM_CTRL_NO_PERIOD;
 }
 

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
  * Input generated/pivoted_ball_beam/model.json sha256 4b61d18ffd8149195475e4669e42e81ffb9fcac54d39cc35c721969035ba1bd7
- * Input generated/pivoted_ball_beam/design.json sha256 bd96880a6a1f1e1843a1dfd816031b5543050da14044fc5b47209db2aa21d2c0
+ * Input generated/pivoted_ball_beam/design.json sha256 31c1feee6c74eac2ebebc687cb53d6baf166cc0af47fe1ed031b6abe7ebe9e25
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef PIVOTED_BALL_BEAM_CTRL_H
@@ -65,8 +65,8 @@ extern "C" {
 typedef enum {
   /* accepted: u computed, the state advanced */
   PIVOTED_BALL_BEAM_CTRL_OK = 0,
-  /* rejected: an entry of x is NaN or infinite, or x is so large that u or an advanced integrator would not be
-   * finite */
+  /* rejected: an entry of x is NaN or infinite, or beyond its outlier bound (!(|x_i - x_eq_i| <= x_bound_i): a
+   * NaN bound rejects every sample), or x is so large that u or an advanced integrator would not be finite */
   PIVOTED_BALL_BEAM_CTRL_REJECTED_MEASUREMENT = 1,
   /* rejected: t is NaN or infinite, or earlier than the last accepted sample's t by more than cfg->Ts / 2 (by
    * anything when cfg->Ts <= 0); a repeated t and jitter within half a period are accepted */
@@ -78,12 +78,25 @@ typedef enum {
   PIVOTED_BALL_BEAM_CTRL_NO_PERIOD = -1
 } pivoted_ball_beam_ctrl_status_t;
 
+/* The outlier bounds cfg->x_bound from the config's init (design.json outlier_bounds): a sample
+ * whose entry i has |x_i - x_eq_i| > bound_i is rejected like a NaN one (REJECTED_MEASUREMENT).
+ *   r: 10.050000000000001
+ *   theta: 10.0
+ *   r_dot: 1000.0
+ *   theta_dot: 1000.0
+ * Where the model declares none (controller.outlier_bounds), synth's rule: |x_i - x_eq,i| <= max(10 s_i, D_i) +
+ * e_i: s_i = 1/sqrt(Q_ii), the excursion the design's weight allows (Bryson's rule); D_i = 10 for a coordinate,
+ * 1000 for a rate (the simulation's divergence limit); e_i = the largest |x0_i - x_eq,i| of the model's
+ * scenarios. */
+
 /* Everything the controller reads; fill it with pivoted_ball_beam_ctrl_config_init, then change what you like. */
 typedef struct {
   pivoted_ball_beam_ctrl_real_t K_F[1][4];
   pivoted_ball_beam_ctrl_real_t K_I[1][1];
   pivoted_ball_beam_ctrl_real_t u_g[1];      /* gravity compensation, eq. 34 */
   pivoted_ball_beam_ctrl_real_t Ts;             /* sample time of pivoted_ball_beam_ctrl_step, s (0 for the continuous design) */
+  pivoted_ball_beam_ctrl_real_t x_eq[4];     /* operating state: the centre of the outlier bounds */
+  pivoted_ball_beam_ctrl_real_t x_bound[4];  /* outlier bound of each entry of x (above the struct) */
   pivoted_ball_beam_ctrl_real_t r_amplitude; /* m: amplitude of the reference r(t) */
   pivoted_ball_beam_ctrl_real_t r_frequency; /* Hz: frequency of the reference r(t) */
   pivoted_ball_beam_ctrl_real_t ff_u[1][7];  /* law 46+FF: u_ff = c0 + sum a_k cos(k th) + b_k sin(k th), th = the reference's angle: [c0, a1, b1, ...] */
@@ -104,9 +117,11 @@ typedef struct {
   pivoted_ball_beam_ctrl_real_t ref_sin[1];
   pivoted_ball_beam_ctrl_real_t ref_cos[1];
   pivoted_ball_beam_ctrl_real_t u[1];        /* the last accepted command (u_g before the first) */
-  pivoted_ball_beam_ctrl_real_t t_last;         /* the last accepted sample's t (unused before the first) */
+  pivoted_ball_beam_ctrl_real_t t_last;         /* the last accepted sample's t (-PIVOTED_BALL_BEAM_CTRL_HUGE before the first);
+                                        * alone it decides which t is too early, the counter plays no part */
   int ref_age;                          /* calls since the last direct evaluation */
-  long samples;                         /* samples pivoted_ball_beam_ctrl_step accepted since pivoted_ball_beam_ctrl_init */
+  long samples;                         /* samples pivoted_ball_beam_ctrl_step accepted since pivoted_ball_beam_ctrl_init;
+                                        * saturates at LONG_MAX (never overflows; a count, nothing else) */
 } pivoted_ball_beam_ctrl_state_t;
 
 /* Gains and sample time of design `variant`, feedback law `law`, the model's reference. Returns 0, or -1 (and

@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `underact codegen`.
 # Model: Swing pumped through entrainment (swing); seed 000: H. Kajiwara, Y. Hashimoto, T. Matsuda, T. Tsuchiya, 'Control of Swing Using Entrainment' (J. Robotics Society of Japan).
 # Input generated/swing/model.json sha256 66f7ac16b0b183e45c10aa1f070b9c070a14334899f207b3aaeb4bd9f4ce0bbe
-# Input generated/swing/design.json sha256 a072e8ef5d588b5a86b3a9160343cbbeeb0716a499ec1d358b0f05c9b9300d31
+# Input generated/swing/design.json sha256 3cad9d5a42efb3522ab51b9517ceab1266e3e23bfae6d18d8f4794d0543d1594
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 cmake_minimum_required(VERSION 3.10)
 project(swing C)

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Swing pumped through entrainment (swing); seed 000: H. Kajiwara, Y. Hashimoto, T. Matsuda, T. Tsuchiya, 'Control of Swing Using Entrainment' (J. Robotics Society of Japan).
  * Input generated/swing/model.json sha256 66f7ac16b0b183e45c10aa1f070b9c070a14334899f207b3aaeb4bd9f4ce0bbe
- * Input generated/swing/design.json sha256 a072e8ef5d588b5a86b3a9160343cbbeeb0716a499ec1d358b0f05c9b9300d31
+ * Input generated/swing/design.json sha256 3cad9d5a42efb3522ab51b9517ceab1266e3e23bfae6d18d8f4794d0543d1594
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #include <limits.h>
@@ -76,7 +76,7 @@ void swing_ctrl_init(const swing_ctrl_config_t *cfg, swing_ctrl_state_t *st)
   st->z[0] = cfg->x0;
   st->z[1] = cfg->x_dot0;
   (void)swing_ctrl_clip(cfg, cfg->center, &st->u[0]);
-  st->t_last = SWING_CTRL_R(0.0);
+  st->t_last = -SWING_CTRL_HUGE; /* no sample yet: no finite t is earlier than this */
   st->samples = 0;
   st->resets = 0;
 }
@@ -153,7 +153,7 @@ int swing_ctrl_step(const swing_ctrl_config_t *cfg, swing_ctrl_state_t *st, swin
   if (!(swing_ctrl_probe(x, 4, t - t) == SWING_CTRL_R(0.0))) {
     status = t - t == SWING_CTRL_R(0.0) ? SWING_CTRL_REJECTED_MEASUREMENT : SWING_CTRL_REJECTED_TIME;
   }
-  if (st->samples > 0 && t < st->t_last - back) {
+  if (t < st->t_last - back) { /* by t_last alone: the sample counter plays no part */
     status = SWING_CTRL_REJECTED_TIME;
   }
   if (status == SWING_CTRL_OK) {

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Swing pumped through entrainment (swing); seed 000: H. Kajiwara, Y. Hashimoto, T. Matsuda, T. Tsuchiya, 'Control of Swing Using Entrainment' (J. Robotics Society of Japan).
  * Input generated/swing/model.json sha256 66f7ac16b0b183e45c10aa1f070b9c070a14334899f207b3aaeb4bd9f4ce0bbe
- * Input generated/swing/design.json sha256 a072e8ef5d588b5a86b3a9160343cbbeeb0716a499ec1d358b0f05c9b9300d31
+ * Input generated/swing/design.json sha256 3cad9d5a42efb3522ab51b9517ceab1266e3e23bfae6d18d8f4794d0543d1594
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef SWING_REAL_H
@@ -15,7 +15,7 @@
 /* The SHA-256 of the model.json and design.json these sources were generated from (the library returns
  * them from swing_model_hash() and swing_ctrl_design_hash(), so a binding can check them). */
 #define SWING_MODEL_SHA256 "66f7ac16b0b183e45c10aa1f070b9c070a14334899f207b3aaeb4bd9f4ce0bbe"
-#define SWING_DESIGN_SHA256 "a072e8ef5d588b5a86b3a9160343cbbeeb0716a499ec1d358b0f05c9b9300d31"
+#define SWING_DESIGN_SHA256 "3cad9d5a42efb3522ab51b9517ceab1266e3e23bfae6d18d8f4794d0543d1594"
 
 /* The plant's real type: double, or float when SWING_FLOAT or SWING_PLANT_FLOAT is defined. */
 #if defined(SWING_FLOAT) || defined(SWING_PLANT_FLOAT)

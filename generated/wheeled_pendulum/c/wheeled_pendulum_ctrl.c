@@ -3,9 +3,11 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Two-wheeled inverted pendulum (wheeled_pendulum); Y. Kim, S. H. Kim, Y. K. Kwak, 'Dynamic Analysis of a Nonholonomic Two-Wheeled Inverted Pendulum Robot', J. Intelligent and Robotic Systems 44:25–46 (2005): the 3-DOF model (forward, yaw, pitch) with rolling constraints; the parameters here are a small hobby robot's, not the paper's.
  * Input generated/wheeled_pendulum/model.json sha256 7e34cd044b05bab378be137107be122a3d77075b3a1f2119911b8403f8357905
- * Input generated/wheeled_pendulum/design.json sha256 bc732c0827caa5f80094b3eafe0084010b8ac748560be8b03555ab5ea6c06f57
+ * Input generated/wheeled_pendulum/design.json sha256 bfc9e0918bd97bdae4a1f174a3d61f2f33ff53e48211f7ca02bf033bdbdb69ed
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
+#include <limits.h>
+
 #include "wheeled_pendulum_ctrl.h"
 
 /* wheeled_pendulum_ctrl_step refuses NaN and infinite samples, and the clip catches a NaN command, by IEEE arithmetic,
@@ -33,6 +35,9 @@ static const wheeled_pendulum_ctrl_real_t wheeled_pendulum_ctrl_u_eq[2] = {WHEEL
 
 static const wheeled_pendulum_ctrl_real_t wheeled_pendulum_ctrl_x_eq[4] = {WHEELED_PENDULUM_CTRL_R(0.0), WHEELED_PENDULUM_CTRL_R(0.0), WHEELED_PENDULUM_CTRL_R(0.0), WHEELED_PENDULUM_CTRL_R(0.0)};
 
+/* The largest |x - x_eq| of a real sample, per design state (design.json outlier_bounds). */
+static const wheeled_pendulum_ctrl_real_t wheeled_pendulum_ctrl_x_bound[4] = {WHEELED_PENDULUM_CTRL_R(10.050000000000001), WHEELED_PENDULUM_CTRL_R(1000.0), WHEELED_PENDULUM_CTRL_R(1000.0), WHEELED_PENDULUM_CTRL_R(1000.0)};
+
 /* Index in x of each design state. */
 static const int wheeled_pendulum_ctrl_kept[4] = {3, 6, 7, 8};
 
@@ -52,6 +57,7 @@ int wheeled_pendulum_ctrl_config_init(wheeled_pendulum_ctrl_config_t *cfg, int v
   }
   for (j = 0; j < 4; ++j) {
     cfg->x_eq[j] = wheeled_pendulum_ctrl_x_eq[j];
+    cfg->x_bound[j] = wheeled_pendulum_ctrl_x_bound[j];
   }
   cfg->Ts = wheeled_pendulum_ctrl_Ts[variant];
   return 0;
@@ -63,7 +69,7 @@ void wheeled_pendulum_ctrl_init(const wheeled_pendulum_ctrl_config_t *cfg, wheel
   for (i = 0; i < 2; ++i) {
     st->u[i] = cfg->u_eq[i];
   }
-  st->t_last = WHEELED_PENDULUM_CTRL_R(0.0);
+  st->t_last = -WHEELED_PENDULUM_CTRL_HUGE; /* no sample yet: no finite t is earlier than this */
   st->samples = 0;
 }
 
@@ -125,7 +131,12 @@ int wheeled_pendulum_ctrl_step(const wheeled_pendulum_ctrl_config_t *cfg, wheele
   if (!(wheeled_pendulum_ctrl_probe(x, 9, t - t) == WHEELED_PENDULUM_CTRL_R(0.0))) {
     status = t - t == WHEELED_PENDULUM_CTRL_R(0.0) ? WHEELED_PENDULUM_CTRL_REJECTED_MEASUREMENT : WHEELED_PENDULUM_CTRL_REJECTED_TIME;
   }
-  if (st->samples > 0 && t < st->t_last - back) {
+  for (i = 0; i < 4 && status == WHEELED_PENDULUM_CTRL_OK; ++i) { /* finite but absurd: the outlier bound */
+    if (!(WHEELED_PENDULUM_CTRL_FABS(x[wheeled_pendulum_ctrl_kept[i]] - cfg->x_eq[i]) <= cfg->x_bound[i])) {
+      status = WHEELED_PENDULUM_CTRL_REJECTED_MEASUREMENT;
+    }
+  }
+  if (t < st->t_last - back) { /* by t_last alone: the sample counter plays no part */
     status = WHEELED_PENDULUM_CTRL_REJECTED_TIME;
   }
   if (status == WHEELED_PENDULUM_CTRL_OK) {
@@ -145,7 +156,7 @@ int wheeled_pendulum_ctrl_step(const wheeled_pendulum_ctrl_config_t *cfg, wheele
     u[i] = un[i];
   }
   st->t_last = t;
-  st->samples += 1;
+  if (st->samples < LONG_MAX) st->samples += 1; /* saturates: no overflow (a 32-bit long at 1 kHz: 24.9 days) */
   return period ? status : WHEELED_PENDULUM_CTRL_NO_PERIOD;
 }
 

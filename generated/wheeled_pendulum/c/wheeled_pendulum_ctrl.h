@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Two-wheeled inverted pendulum (wheeled_pendulum); Y. Kim, S. H. Kim, Y. K. Kwak, 'Dynamic Analysis of a Nonholonomic Two-Wheeled Inverted Pendulum Robot', J. Intelligent and Robotic Systems 44:25–46 (2005): the 3-DOF model (forward, yaw, pitch) with rolling constraints; the parameters here are a small hobby robot's, not the paper's.
  * Input generated/wheeled_pendulum/model.json sha256 7e34cd044b05bab378be137107be122a3d77075b3a1f2119911b8403f8357905
- * Input generated/wheeled_pendulum/design.json sha256 bc732c0827caa5f80094b3eafe0084010b8ac748560be8b03555ab5ea6c06f57
+ * Input generated/wheeled_pendulum/design.json sha256 bfc9e0918bd97bdae4a1f174a3d61f2f33ff53e48211f7ca02bf033bdbdb69ed
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef WHEELED_PENDULUM_CTRL_H
@@ -58,8 +58,9 @@ extern "C" {
 typedef enum {
   /* accepted: u computed and held */
   WHEELED_PENDULUM_CTRL_OK = 0,
-  /* rejected: an entry of x is NaN or infinite, or the command from it is NaN before the clip or not finite
-   * after it (an overflow, a NaN or infinity in cfg) */
+  /* rejected: an entry of x is NaN or infinite, a design state is beyond its outlier bound
+   * (!(|x_i - x_eq_i| <= x_bound_i): a NaN bound rejects every sample), or the command from it is NaN before the
+   * clip or not finite after it (an overflow, a NaN or infinity in cfg) */
   WHEELED_PENDULUM_CTRL_REJECTED_MEASUREMENT = 1,
   /* rejected: t is NaN or infinite, or earlier than the last accepted sample's t by more than cfg->Ts / 2 (by
    * anything when cfg->Ts <= 0); a repeated t and jitter within half a period are accepted */
@@ -70,11 +71,23 @@ typedef enum {
   WHEELED_PENDULUM_CTRL_NO_PERIOD = -1
 } wheeled_pendulum_ctrl_status_t;
 
+/* The outlier bounds cfg->x_bound from the config's init (design.json outlier_bounds): a sample
+ * whose entry i has |x_i - x_eq_i| > bound_i is rejected like a NaN one (REJECTED_MEASUREMENT).
+ *   theta: 10.050000000000001
+ *   v: 1000.0
+ *   psi_dot: 1000.0
+ *   theta_dot: 1000.0
+ * Where the model declares none (controller.outlier_bounds), synth's rule: |x_i - x_eq,i| <= max(10 s_i, D_i) +
+ * e_i: s_i = 1/sqrt(Q_ii), the excursion the design's weight allows (Bryson's rule); D_i = 10 for a coordinate,
+ * 1000 for a rate (the simulation's divergence limit); e_i = the largest |x0_i - x_eq,i| of the model's
+ * scenarios. */
+
 /* Everything the controller reads; fill it with wheeled_pendulum_ctrl_config_init, then change what you like. */
 typedef struct {
   wheeled_pendulum_ctrl_real_t K[2][4];
   wheeled_pendulum_ctrl_real_t u_eq[2];     /* operating input */
   wheeled_pendulum_ctrl_real_t x_eq[4];     /* operating state (design entries) */
+  wheeled_pendulum_ctrl_real_t x_bound[4];  /* outlier bound of each design entry (above the struct) */
   wheeled_pendulum_ctrl_real_t Ts;             /* sample time of wheeled_pendulum_ctrl_step, s (0 for the continuous design) */
   wheeled_pendulum_ctrl_real_t u_min[2];    /* each command is clipped to [u_min, u_max] (u_min <= u_max, both */
   wheeled_pendulum_ctrl_real_t u_max[2];    /* finite; by default -+ the largest finite real) */
@@ -84,8 +97,9 @@ typedef struct {
  * and the number of samples accepted. A sample that wheeled_pendulum_ctrl_step rejects changes none of it. */
 typedef struct {
   wheeled_pendulum_ctrl_real_t u[2];
-  wheeled_pendulum_ctrl_real_t t_last;         /* unused before the first accepted sample */
-  long samples;
+  wheeled_pendulum_ctrl_real_t t_last;         /* -WHEELED_PENDULUM_CTRL_HUGE before the first accepted sample; alone it
+                                        * decides which t is too early (the counter plays no part) */
+  long samples;                         /* saturates at LONG_MAX (never overflows; a count, nothing else) */
 } wheeled_pendulum_ctrl_state_t;
 
 /* Gains and sample time of design `variant` (law must be WHEELED_PENDULUM_LAW_LQR). Returns 0, or -1 (and leaves cfg
