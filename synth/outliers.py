@@ -18,6 +18,8 @@ gets the default (:data:`derive.spec.OUTLIER_RULE`)::
   diverged there anyway, so the bound never rejects a sample of a run the simulation still counts as alive;
 - ``e_i``: the largest ``|x0_i − x_eq,i|`` over the model's scenarios (the default regulation run's
   :data:`derive.spec.DEFAULT_PERTURBATION` when it declares none), since the divergence limit counts from x0.
+
+A default bound is rounded up to :data:`SIGNIFICANT_DIGITS` significant digits (never tighter than the rule).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from decimal import ROUND_CEILING, Decimal
 
 import numpy as np
 
@@ -36,6 +39,8 @@ DIVERGE_LIMIT = 10.0
 DIVERGE_RATE_LIMIT = 1000.0
 #: The multiple of the design scale s_i.
 SCALE_FACTOR = 10.0
+#: A default bound is rounded up to this many significant digits (design.json writes it exactly).
+SIGNIFICANT_DIGITS = 6
 
 
 @dataclass(frozen=True)
@@ -48,11 +53,18 @@ class OutlierBounds:
     rule: str = OUTLIER_RULE
 
 
+def round_up(v: float, digits: int = SIGNIFICANT_DIGITS) -> float:
+    """``v`` rounded up to ``digits`` significant digits: never tighter than the rule, the same on every machine."""
+    d = Decimal(f"{v:.15g}")  # the decimal the float stands for (10.05, not 10.050000000000000711)
+    r = float(d.quantize(Decimal(1).scaleb(d.adjusted() - digits + 1), rounding=ROUND_CEILING))
+    return r if r >= v else math.nextafter(r, math.inf)
+
+
 def default_bound(*, q_ii: float, rate: bool, offset: float) -> float:
-    """``max(10 s_i, D_i) + e_i`` with ``s_i = 1 / sqrt(q_ii)`` (no scale term when q_ii <= 0)."""
+    """``max(10 s_i, D_i) + e_i`` with ``s_i = 1 / sqrt(q_ii)`` (no scale term when q_ii <= 0), rounded up."""
     d = DIVERGE_RATE_LIMIT if rate else DIVERGE_LIMIT
     scale = SCALE_FACTOR / math.sqrt(q_ii) if q_ii > 0.0 else 0.0
-    return max(scale, d) + abs(offset)
+    return round_up(max(scale, d) + abs(offset))
 
 
 def scenario_offsets(x_eq: np.ndarray, state_names: Sequence[str], n_positions: int,

@@ -60,8 +60,11 @@ OSCILLATOR_MODELS = [m for m in MODELS if _kind(m) == "oscillator"]
 CONFIGS = [BuildConfig(cc, fl) for cc in ("gcc", "clang") for fl in (False, True)]
 N_GOOD, N_BAD = 600, 60
 BAD_KINDS = ("x nan", "x +inf", "x -inf", "t nan", "t +inf", "t -inf", "t stale")
-#: The oscillator's further bad sample: the observed velocity beyond the model's measurement_bound (either sign).
+#: Further bad samples, finite but beyond a bound (either sign): the oscillator's observed velocity beyond the
+#: model's measurement_bound; for lq_servo and lqr one design state beyond its outlier bound (design.json
+#: outlier_bounds), by twice the bound or at 1e30 (the issue's sample that wound the integrator up for good).
 BOUND_KINDS = ("x +beyond", "x -beyond")
+OUTLIER_KINDS = ("x +1e30", "x -1e30")
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,12 +167,19 @@ def _observed(b: Built) -> tuple[int, float, float]:
     return names.index(name), float(w), float(ctl["options"]["measurement_bound"])
 
 
+def _outlier_bounds(b: Built) -> list[float]:
+    """design.json's outlier bound of each design state (lq_servo, lqr), in ``kept`` order."""
+    names = [s.name for s in (*b.model.x, *b.model.xd)]
+    bound = b.design.doc["outlier_bounds"]["bound"]
+    return [float(bound[names[i]]) for i in b.design.kept]
+
+
 def _sequence(b: Built, Ts: float, rng: np.random.Generator) -> tuple[list[tuple[float, np.ndarray]],
                                                                       list[tuple[float, np.ndarray]],
                                                                       list[str | None]]:
     """The clean sequence, the same with bad samples inserted, and what each inserted sample is (None: good)."""
     d = b.design
-    bad_kinds = BAD_KINDS + (BOUND_KINDS if d.kind == "oscillator" else ())
+    bad_kinds = BAD_KINDS + BOUND_KINDS + (() if d.kind == "oscillator" else OUTLIER_KINDS)
     first = tuple(k for k in bad_kinds if k != "t stale")
     clean = [(k * Ts, d.x_op + rng.uniform(-0.2, 0.2, d.x_op.size)) for k in range(N_GOOD)]
     if d.kind == "oscillator":  # a swing at the observer's frequency, large enough that the command saturates
@@ -187,9 +197,14 @@ def _sequence(b: Built, Ts: float, rng: np.random.Generator) -> tuple[list[tuple
             kind = str(rng.choice(first if k == 0 else bad_kinds))
             bt, bx = t, x.copy()
             field, val = kind.split()
-            if val.endswith("beyond"):  # finite, but |y| beyond the bound: twice it, in either direction
+            if val.endswith("beyond") and d.kind == "oscillator":  # finite, |y| beyond the bound: twice it
                 i, w, bound = _observed(b)
                 bx[i] = (1.0 if val[0] == "+" else -1.0) * 2.0 * bound / abs(w)
+            elif val.endswith("beyond") or val.endswith("1e30"):  # one design state beyond its outlier bound
+                j = int(rng.integers(0, len(d.kept)))
+                sign = 1.0 if val[0] == "+" else -1.0
+                i = d.kept[j]
+                bx[i] = d.x_op[i] + sign * (2.0 * _outlier_bounds(b)[j] if val.endswith("beyond") else 1e30)
             elif field == "x":
                 bx[int(rng.integers(0, bx.size))] = {"nan": math.nan, "+inf": math.inf, "-inf": -math.inf}[val]
             else:

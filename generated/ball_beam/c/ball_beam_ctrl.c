@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
  * Input generated/ball_beam/model.json sha256 650665ee05e64eb1e1f9a6364c29a9a038aec7d63005f2baa095b0cf4ac21053
- * Input generated/ball_beam/design.json sha256 62640b52cb7ea6267f1bc3d13b61472c6ee4a6a456306bdef98fd5262526a241
+ * Input generated/ball_beam/design.json sha256 04ae8eb6b608239376767ab74ebc042fdf1456896df951d9d50a6811e7ed6fe5
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #include <limits.h>
@@ -64,7 +64,7 @@ static const ball_beam_ctrl_real_t ball_beam_ctrl_u_g[3] = {BALL_BEAM_CTRL_R(0.0
 
 /* The operating state and the largest |x - x_eq| of a real sample (design.json outlier_bounds). */
 static const ball_beam_ctrl_real_t ball_beam_ctrl_x_eq[8] = {BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0), BALL_BEAM_CTRL_R(0.0)};
-static const ball_beam_ctrl_real_t ball_beam_ctrl_x_bound[8] = {BALL_BEAM_CTRL_R(10.1039772569), BALL_BEAM_CTRL_R(10.0410941606), BALL_BEAM_CTRL_R(10.1), BALL_BEAM_CTRL_R(10.087266462600001), BALL_BEAM_CTRL_R(1000.0), BALL_BEAM_CTRL_R(1000.0), BALL_BEAM_CTRL_R(1000.0), BALL_BEAM_CTRL_R(1000.0)};
+static const ball_beam_ctrl_real_t ball_beam_ctrl_x_bound[8] = {BALL_BEAM_CTRL_R(10.103999999999999), BALL_BEAM_CTRL_R(10.0411), BALL_BEAM_CTRL_R(10.1), BALL_BEAM_CTRL_R(10.087300000000001), BALL_BEAM_CTRL_R(1000.0), BALL_BEAM_CTRL_R(1000.0), BALL_BEAM_CTRL_R(1000.0), BALL_BEAM_CTRL_R(1000.0)};
 
 /* Law 46+FF: x_d's coefficients [c0, a1, b1, ..., aN, bN] per state entry (design.json feedforward.x_d), and u_ff's per variant and hold (sampled, midpoint, average). */
 static const ball_beam_ctrl_real_t ball_beam_ctrl_ff_x[8][9] = {
