@@ -5,10 +5,11 @@ image as a binary file over semihosting, and the image writes its commands back 
 than a const array compiled into the image: one image replays any recording (no rebuild per recording), and its
 flash figure is the controller's and the harness's, not the recording's. The same replay.c is built for the host
 (double, float32) as the reference; the target's commands are compared with the host double build, record by
-record, by the norm-wise relative error ``‖u_target − u_host‖∞ / ‖u_host‖∞``, against the bounds
-:mod:`firmware.bounds` derives from the host builds on the same recording. Where a command passes near zero
-(a single input crossing zero while tracking), that per-record figure measures cancellation rather than the
-target; the error against the run's command scale, ``max_k ‖Δu_k‖∞ / max_k ‖u_host,k‖∞``, is reported beside it.
+record and input by input, relative to each input's command range over the run
+(``|u_target,ki − u_host,ki| / max_k |u_host,ki|``, :func:`firmware.bounds.scaled_errors`), against the bounds
+:mod:`firmware.bounds` derives from the host builds on the same recording on the same scale. (A relative error
+per record, ``‖Δu_k‖∞ / ‖u_k‖∞``, measured cancellation where a command passes near zero and reached 3.6: no
+bound on it could fail.)
 """
 
 from __future__ import annotations
@@ -38,11 +39,10 @@ class ReplayResult:
     image: str
     precision: str
     records: int
-    max_rel_err: float
+    max_err: float  # max over records and inputs of |Δu_ki| / (input i's command range over the run)
     bound: float
     worst: dict[str, Any]  # record index, t, target and host commands
-    max_rel_err_vs_host_f32: float | None
-    max_err_rel_to_range: float  # max_k ‖Δu_k‖∞ / max_k ‖u_host,k‖∞: the error against the run's command scale
+    max_err_vs_host_f32: float | None
     instructions_per_step: float
     stack_measured_bytes: int
     raw: dict[str, Any]
@@ -112,7 +112,7 @@ def host_references(target: ControllerTarget, recording: Recording, work: Path) 
     host = {p: _host_replay(exe[p], rec_path, work / "host" / f"cmds_{p}.bin", target.n_out) for p in exe}
     host["f64_rounded_inputs"] = _host_replay(exe["f64"], rounded, work / "host" / "cmds_f64_rounded.bin",
                                               target.n_out)
-    err = float(bounds.rel_errors(host["f64"], recording.cmds).max())
+    err = bounds.max_error(host["f64"], recording.cmds)
     if not err <= SELF_CONSISTENCY_RTOL:
         raise CodegenError(f"{target.name}: the host replay (double) differs from the driver's commands by {err:.3g}: "
                            "the recording does not replay its own controller (design or law mismatch?)")
@@ -133,16 +133,16 @@ def replay(target: ControllerTarget, images: dict[str, Path], recording: Recordi
         u = np.fromfile(out_bin, dtype="<f8").reshape(-1, target.n_out)
         if u.shape != host["f64"].shape:
             raise CodegenError(f"{name} wrote {u.shape[0]} commands for {recording.rec.shape[0]} records")
-        errs = bounds.rel_errors(u, host["f64"])
-        k = int(np.argmax(errs))
+        errs = bounds.scaled_errors(u, host["f64"])
+        per_record = np.where(np.isfinite(errs), errs, np.inf).max(axis=1)
+        k = int(np.argmax(per_record))
         worst = {"record": k, "t_s": float(recording.rec[k, 0]), "target": u[k].tolist(),
-                 "host_f64": host["f64"][k].tolist(), "rel_err": float(errs[k]),
+                 "host_f64": host["f64"][k].tolist(), "err": float(per_record[k]),
+                 "command_range_per_output": bounds.command_ranges(host["f64"]).tolist(),
                  "max_abs_err_per_output": np.abs(u - host["f64"]).max(axis=0).tolist()}
-        f32 = float(bounds.rel_errors(u, host["f32"]).max()) if prec == "f32" else None
-        scale = float(np.abs(host["f64"]).max())
-        to_range = float(np.abs(u - host["f64"]).max() / scale) if scale > 0 else 0.0
+        f32 = bounds.max_error(u, host["f32"]) if prec == "f32" else None
         n = int(raw["records"])
         ips = (raw["ticks_step"] - raw["ticks_nop"]) / n * raw["cal_insns"] / raw["ticks_cal"]
-        results.append(ReplayResult(name, prec, n, float(errs.max()), bound.for_precision(prec), worst, f32,
-                                    to_range, float(ips), int(raw["stack_step"]) - int(raw["stack_nop"]), raw))
+        results.append(ReplayResult(name, prec, n, bounds.max_error(u, host["f64"]), bound.for_precision(prec), worst,
+                                    f32, float(ips), int(raw["stack_step"]) - int(raw["stack_nop"]), raw))
     return Replay(target, bound, tuple(results), int(recording.rec.shape[0]), recording.truncated_at_s)

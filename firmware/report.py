@@ -15,7 +15,8 @@ Methods (recorded in the report under ``methods``):
 - ``instructions_per_step``: SysTick under ``qemu -icount shift=0``, the record loop calling the step minus the
   same loop calling an empty function, over all records, scaled by a calibration loop of 200 000 known
   instructions (1 SysTick tick = 40 instructions at mps2-an386's 25 MHz, resolution 0.04 instruction per step).
-- ``max_rel_err_vs_host`` against ``max_rel_err_bound``: :mod:`firmware.harness`, bounds by :mod:`firmware.bounds`.
+- ``max_err_vs_host`` against ``max_err_bound``: per input, relative to the input's command range over the run
+  (:mod:`firmware.harness`, bounds by :mod:`firmware.bounds`).
 - closed loop: :mod:`firmware.closed_loop`; every figure within :data:`CLOSED_LOOP_RTOL` of the host's.
 """
 
@@ -43,10 +44,10 @@ METHODS = {
     "stack_measured_bytes": "run time: stack painting, loop with the step minus loop with an empty function",
     "instructions_per_step": "qemu -icount shift=0, SysTick ticks of the record loop with the step minus with an "
                              "empty function, calibrated by a loop of 200000 known instructions",
-    "max_rel_err_vs_host": "max over records of ||u_target - u_host_f64||_inf / ||u_host_f64||_inf",
-    "max_rel_err_bound": bounds.RULE,
-    "max_err_rel_to_command_range": "max over records of ||u_target - u_host_f64||_inf / max over records of "
-                                    "||u_host_f64||_inf (not held to a bound: the scale of the per-record figure)",
+    "max_err_vs_host": "max over records k and inputs i of |u_target,ki - u_host_f64,ki| / max_k |u_host_f64,ki| "
+                       "(per input, relative to its command range over the run; absolute for an input that is "
+                       "zero throughout)",
+    "max_err_bound": bounds.RULE,
     "closed_loop": "sim.metrics.run_metrics of the first scenario, flattened; rel_diff = |target - host| / |host|",
 }
 
@@ -66,14 +67,13 @@ def image_entry(elf: Path, r: ReplayResult, rp: Replay) -> dict[str, Any]:
         "flash_bytes": flash, "ram_bytes": ram, "stack_bytes": st.bytes, "stack_path": list(st.path),
         "stack_external": list(st.external), "stack_measured_bytes": r.stack_measured_bytes,
         "instructions_per_step": round(r.instructions_per_step, 2), "records": r.records,
-        "max_rel_err_vs_host": r.max_rel_err, "worst_case": r.worst, "max_rel_err_bound": r.bound,
-        "max_err_rel_to_command_range": r.max_err_rel_to_range,
+        "max_err_vs_host": r.max_err, "worst_case": r.worst, "max_err_bound": r.bound,
         "controller_flash_bytes": sum(f for f, _ in objs), "controller_ram_bytes": sum(m for _, m in objs),
     }
     if rp.truncated_at_s is not None:
         entry["recording_truncated_at_s"] = rp.truncated_at_s
-    if r.max_rel_err_vs_host_f32 is not None:
-        entry["max_rel_err_vs_host_f32_build"] = r.max_rel_err_vs_host_f32
+    if r.max_err_vs_host_f32 is not None:
+        entry["max_err_vs_host_f32_build"] = r.max_err_vs_host_f32
     return entry
 
 
@@ -105,9 +105,10 @@ def check(doc: dict[str, Any]) -> list[str]:
     """The tolerance violations of a report, as messages."""
     bad = []
     for name, e in sorted(doc["images"].items()):
-        tol = e["max_rel_err_bound"]
-        if not e["max_rel_err_vs_host"] <= tol:
-            bad.append(f"{name}: relative error {e['max_rel_err_vs_host']:.3g} > {tol:.3g} (worst {e['worst_case']})")
+        tol = e["max_err_bound"]
+        if not e["max_err_vs_host"] <= tol:
+            bad.append(f"{name}: error {e['max_err_vs_host']:.3g} of the command range > {tol:.3g} "
+                       f"(worst {e['worst_case']})")
     for model, m in sorted(doc["models"].items()):
         if "failed" in m:
             bad.append(f"{model}: failed: {m['failed']}")
@@ -137,11 +138,11 @@ def _g(v: float | None) -> str:
 def table(doc: dict[str, Any]) -> str:
     """The report as text."""
     lines = [f"{'image':36s} {'flash':>7s} {'(ctrl)':>6s} {'RAM':>6s} {'stack':>6s} {'(run)':>6s} "
-             f"{'insn/step':>10s} {'rel err':>9s} {'bound':>9s}"]
+             f"{'insn/step':>10s} {'err/range':>9s} {'bound':>9s}"]
     for name, e in sorted(doc["images"].items()):
         lines.append(f"{name:36s} {e['flash_bytes']:7d} {e['controller_flash_bytes']:6d} {e['ram_bytes']:6d} "
                      f"{e['stack_bytes']:6d} {e['stack_measured_bytes']:6d} {e['instructions_per_step']:10.1f} "
-                     f"{e['max_rel_err_vs_host']:9.2g} {e['max_rel_err_bound']:9.2g}")
+                     f"{e['max_err_vs_host']:9.2g} {e['max_err_bound']:9.2g}")
         if "recording_truncated_at_s" in e:
             lines.append(f"  host run non-finite from t = {e['recording_truncated_at_s']} s: replayed the "
                          f"{e['records']} records before it")

@@ -10,6 +10,7 @@ precisions, the closed loops: about 20 s on two cores).
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 from pathlib import Path
@@ -64,10 +65,11 @@ def test_replay_within_the_derived_bound(fw: tuple[dict[str, Any], Path], name: 
             i = doc["images"][image]
             assert (i["model"], i["law"]) == (name, law)
             assert i["records"] == pl["records"]
-            assert i["max_rel_err_bound"] == b[i["precision"]]
-            assert i["max_rel_err_vs_host"] <= i["max_rel_err_bound"], i["worst_case"]
+            assert i["max_err_bound"] == b[i["precision"]]
+            assert i["max_err_vs_host"] <= i["max_err_bound"], i["worst_case"]
+            assert i["max_err_bound"] < 1e-3  # a check that can fail: far below 1 % of the command range
             if i["precision"] == "f32":  # it really computes in float: far above double rounding
-                assert i["max_rel_err_vs_host"] > 1e-9, image
+                assert i["max_err_vs_host"] > 1e-9, image
 
 
 @needs_target
@@ -131,7 +133,7 @@ def test_report_is_valid_json_and_covers_every_model(fw: tuple[dict[str, Any], P
     for name, why in doc["skipped"].items():
         assert doc["models"][name] == {"skipped": why} and why
     assert report.check(doc) == []
-    assert "max_rel_err_bound" in doc["methods"] and doc["target"]["machine"].startswith("qemu-system-arm")
+    assert "max_err_bound" in doc["methods"] and doc["target"]["machine"].startswith("qemu-system-arm")
 
 
 # ---- without the toolchain ----
@@ -154,13 +156,13 @@ def test_static_stack_follows_the_deepest_chain(tmp_path: Path) -> None:
 
 def test_check_names_a_violation() -> None:
     worst = {"record": 3}
-    doc = {"images": {"x_f64": {"max_rel_err_vs_host": 1e-9, "max_rel_err_bound": 1e-12, "worst_case": worst},
-                      "x_f32": {"max_rel_err_vs_host": 1e-7, "max_rel_err_bound": 2e-6, "worst_case": worst}},
+    doc = {"images": {"x_f64": {"max_err_vs_host": 1e-9, "max_err_bound": 1e-12, "worst_case": worst},
+                      "x_f32": {"max_err_vs_host": 1e-7, "max_err_bound": 2e-6, "worst_case": worst}},
            "models": {"x": {"closed_loop": {"rtol": 0.01, "noise_floor": 1e-9, "figures": {
                "a": {"target": 1.0, "host_ctrl_f32": 1.005}, "b": {"target": 1e-12, "host_ctrl_f32": 3e-12},
                "c": {"target": 2.0, "host_ctrl_f32": 1.0}}}}, "y": {"skipped": "why"}}}
     msgs = report.check(doc)
-    assert len(msgs) == 2 and msgs[0].startswith("x_f64: relative error 1e-09")
+    assert len(msgs) == 2 and msgs[0].startswith("x_f64: error 1e-09")
     assert msgs[1].startswith("x closed loop: c = 2.0")
 
 
@@ -234,3 +236,54 @@ def test_closed_loop_figures_flatten_and_compare() -> None:
     assert closed_loop.agrees(1e-18, 3e-18, rtol=0.01, atol=1e-9)
     assert not closed_loop.agrees(1.0, 1.02, rtol=0.01, atol=1e-9)
     assert not closed_loop.agrees(None, 1.0, rtol=0.01, atol=1.0) and closed_loop.agrees(None, None, rtol=0, atol=0)
+
+
+def _tracking_run() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Host double commands of two inputs, one crossing zero while tracking (the case where a per-record relative
+    error measured cancellation), the float32 build of them and the double build on float32-rounded inputs."""
+    t = np.linspace(0.0, 10.0, 1001)
+    ref = np.column_stack([2.0 * np.sin(2 * np.pi * 0.5 * t), 9.81 + 0.3 * np.cos(t)])
+    f32 = ref.astype(np.float32).astype(float) + 1e-7 * np.sin(7 * t)[:, None]
+    return ref, f32, ref + 1e-8 * np.cos(3 * t)[:, None]
+
+
+def test_replay_error_is_per_input_against_the_command_range() -> None:
+    ref, f32, rounded = _tracking_run()
+    assert np.array_equal(bounds.command_ranges(ref), np.abs(ref).max(axis=0))
+    assert np.array_equal(bounds.command_ranges(np.zeros((3, 2))), np.ones(2))  # zero throughout: absolute
+    e = bounds.scaled_errors(f32, ref)
+    assert e.shape == ref.shape and bounds.max_error(f32, ref) == float(e.max()) < 1e-6
+    # the per-record relative figure of before, for the single input that crosses zero (pivoted_ball_beam's case),
+    # was large here (it measured cancellation): the figure per input against its range is not
+    one = slice(0, 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        per_record = np.max(np.abs(f32[:, one] - ref[:, one]), axis=1) / np.max(np.abs(ref[:, one]), axis=1)
+    assert np.nanmax(per_record[1:]) > 100 * bounds.max_error(f32[:, one], ref[:, one])
+    bad = f32.copy()
+    bad[5, 1] = np.nan
+    assert bounds.max_error(bad, ref) == math.inf
+
+
+@pytest.mark.parametrize("precision", ["f32", "f64"])
+@pytest.mark.parametrize("record", [0, 250, 500, 1000])  # record 500: the first input passes zero there
+@pytest.mark.parametrize("column", [0, 1])
+def test_a_command_altered_by_one_percent_of_its_range_fails(precision: str, record: int, column: int) -> None:
+    ref, f32, rounded = _tracking_run()
+    b = bounds.derive(host_f64=ref, host_f32=f32, host_f64_rounded_inputs=rounded)
+    assert b.f32 < 1e-5 and b.f64 < 1e-13, b
+    target = f32 if precision == "f32" else ref.copy()
+    worst = {"record": 0}
+
+    def doc(u: np.ndarray) -> dict[str, Any]:
+        return {"images": {f"m_{precision}": {"max_err_vs_host": bounds.max_error(u, ref),
+                                               "max_err_bound": b.for_precision(precision), "worst_case": worst}},
+                "models": {}}
+
+    assert report.check(doc(target)) == []  # the faithful replay passes
+    corrupted = target.copy()
+    corrupted[record, column] += 0.01 * bounds.command_ranges(ref)[column]
+    msgs = report.check(doc(corrupted))
+    assert len(msgs) == 1 and msgs[0].startswith(f"m_{precision}: error 0.01 of the command range"), msgs
+    tiny = target.copy()  # and a far smaller corruption still fails the float32 bound: it bites
+    tiny[record, column] += 1e-4 * bounds.command_ranges(ref)[column]
+    assert report.check(doc(tiny)) != []
