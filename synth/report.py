@@ -200,7 +200,21 @@ def _paper(doc: dict[str, Any]) -> list[str]:
 def render(doc: dict[str, Any]) -> str:
     """The markdown text of one design document."""
     body = _lqr(doc) if doc["kind"] == "lqr" else _servo(doc)
-    return "\n".join(_header(doc) + body + _paper(doc)).rstrip("\n") + "\n"
+    return "\n".join(_header(doc) + body + _outliers(doc) + _paper(doc)).rstrip("\n") + "\n"
+
+
+def _outliers(doc: dict[str, Any]) -> list[str]:
+    """The outlier bounds of the design states (synth.outliers), when design.json has them."""
+    ob = doc.get("outlier_bounds")
+    if not ob:
+        return []
+    units = (doc.get("units") or {}).get("state", {})
+    rows = [[f"`{k}`", f"{_f(v)} {units.get(k, '')}".strip(), "declared" if k in ob["declared"] else "default"]
+            for k, v in ob["bound"].items()]
+    return ["## Outlier bounds", "",
+            "A sample with |x_i - x_eq,i| beyond its state's bound is rejected by the generated controller like a NaN "
+            "one (REJECTED_MEASUREMENT: the last command held, no state changed). Default rule: " + ob["rule"] + ".",
+            "", *_table(["state", "bound", "from"], rows), ""]
 
 
 def _servo(doc: dict[str, Any]) -> list[str]:

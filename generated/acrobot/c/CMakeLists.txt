@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `underact codegen`.
 # Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
 # Input generated/acrobot/model.json sha256 59ab404dde20f2349af04416a033e901ecfeba90fe290d9787c4873b2bb17d1b
-# Input generated/acrobot/design.json sha256 acf613efb0354d89a5453f8cbd792fc8504070516c1f4cbd31a51743ad3f4307
+# Input generated/acrobot/design.json sha256 e26ff6ebbb612bab265f8cd5c67d39be02c630ff405f2799b89c7c0d10ce69fa
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 cmake_minimum_required(VERSION 3.10)
 project(acrobot C)

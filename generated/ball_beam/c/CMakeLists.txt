@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `underact codegen`.
 # Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
 # Input generated/ball_beam/model.json sha256 650665ee05e64eb1e1f9a6364c29a9a038aec7d63005f2baa095b0cf4ac21053
-# Input generated/ball_beam/design.json sha256 04ae8eb6b608239376767ab74ebc042fdf1456896df951d9d50a6811e7ed6fe5
+# Input generated/ball_beam/design.json sha256 5c4e3c2fb4307e596e730786076b1a9c37bc2e189ac6eae88ff242a28dd98c1f
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 cmake_minimum_required(VERSION 3.10)
 project(ball_beam C)

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Cart–pole balanced upright (cart_pole); Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg.
  * Input generated/cart_pole/model.json sha256 49a29ffcc7bca6d314bd0babecaa647791a8350952aab31b15f65e404a769736
- * Input generated/cart_pole/design.json sha256 3d3fbf21d77abf21612a8761b0389df7f14f832366ae440ac137b8fb6e22c775
+ * Input generated/cart_pole/design.json sha256 d1837025464661539a352b7e7c450179b81f57603ac3618f1d4ecf5ddefe9b04
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef CART_POLE_PLANT_H

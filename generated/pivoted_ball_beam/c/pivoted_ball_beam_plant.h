@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
  * Input generated/pivoted_ball_beam/model.json sha256 4b61d18ffd8149195475e4669e42e81ffb9fcac54d39cc35c721969035ba1bd7
- * Input generated/pivoted_ball_beam/design.json sha256 e5df50ab37e68736cf4be718fbc1f1f31f79b4dffea1148e3e8f0d5c23da4eb0
+ * Input generated/pivoted_ball_beam/design.json sha256 1f99028d53815af9c3bae676129ab448e5491fe5aff8a2cd609dc322c8831e9d
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef PIVOTED_BALL_BEAM_PLANT_H

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Two-wheeled inverted pendulum (wheeled_pendulum); Y. Kim, S. H. Kim, Y. K. Kwak, 'Dynamic Analysis of a Nonholonomic Two-Wheeled Inverted Pendulum Robot', J. Intelligent and Robotic Systems 44:25–46 (2005): the 3-DOF model (forward, yaw, pitch) with rolling constraints; the parameters here are a small hobby robot's, not the paper's.
  * Input generated/wheeled_pendulum/model.json sha256 7e34cd044b05bab378be137107be122a3d77075b3a1f2119911b8403f8357905
- * Input generated/wheeled_pendulum/design.json sha256 c51b303292be03863c9d1f9ecae332d9d1ae37066ab47cc783ea72902ed2e878
+ * Input generated/wheeled_pendulum/design.json sha256 b5531ea1929649e6400bfa2ad07073d5ad1c0fddd7cff06156e4a262cc76c464
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed-loop simulation driver: plant (full or reduced) + state-feedback controller (continuous or sampled).
