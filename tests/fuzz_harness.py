@@ -17,7 +17,8 @@ What the harness passes, by the declared type of each argument:
   ``<P>_LAW*`` macros) of ``<p>_ctrl_config_init`` in turn, one pair per episode; in a fifth of the episodes one to
   three fields changed afterwards to edge values ("then change what you like"); as an argument of a fuzzed call of
   ``<p>_ctrl_config_init``, variants and laws outside the header's too;
-- ``<p>_ctrl_state_t *``: from ``<p>_ctrl_init`` at the start of each episode, then carried through the calls;
+- ``<p>_ctrl_state_t *``: from ``<p>_ctrl_init`` at the start of each episode, then carried through the calls; in
+  an eighth of the episodes its ``long`` counters set at or next to LONG_MAX, or to LONG_MIN or -1 (caller-owned);
 - real arrays ``x[8]``: a buffer of exactly that many reals on the heap (so ASan and valgrind see a one-element
   overrun), every element filled before each call: all moderate, moderate with one edge value, each element a
   random pick of moderate / log-uniform over the whole exponent range / edge, all one edge value, or all
@@ -531,6 +532,18 @@ def _setter(api: Api, var: str, members: list[Member], value: str, *, skip: tupl
     return out
 
 
+def _counter_edits(api: Api) -> list[str]:
+    """C lines: in an eighth of the episodes, the state's counters (its ``long`` members) set at or near their
+    limits (LONG_MAX - 0..3, LONG_MIN, -1): the caller owns the struct, and a counter must neither overflow nor
+    decide which samples are accepted (issue 19)."""
+    longs = [m for m in api.structs.get(f"{api.prefix}_ctrl_state_t", []) if m.ctype == "long" and not m.dims]
+    if not longs:
+        return []
+    sets = " ".join(f"ST->{m.name} = r == 0u ? LONG_MIN : r == 1u ? -1L : LONG_MAX - (long)rnd_below(4);"
+                    for m in longs)
+    return [f"  if (rnd_below(8) == 0) {{ const unsigned r = rnd_below(4); {sets} }}"]
+
+
 def _call_named(api: Api, funcs: list[Function], suffix: str, args: str, assign: str = "") -> str:
     """A counted call of ``<p>_<suffix>`` as C statements ("" when the header has no such function)."""
     f = api.function(suffix)
@@ -593,6 +606,7 @@ def _episode(api: Api, have: dict[str, bool], funcs: list[Function]) -> str:
                 lines.append(f"  if (n_calls >= n_budget) return;\n  {ci};")
             else:
                 lines.append("  memset(ST, 0, sizeof *ST);")
+            lines += _counter_edits(api)
     lines.append("  start_time();")
     lines.append("  len = 1u + rnd_below(rnd_below(4) == 0 ? 400u : 60u);")
     lines.append("  for (i = 0; i < len && n_calls < n_budget; ++i) {\n    unsigned w = rnd_below(W_TOTAL), k = 0;\n"
