@@ -27,7 +27,7 @@ from typing import Any
 from codegen.artefacts import load_design_for, load_model
 from codegen.build import BuildConfig, make
 from codegen.spec import spec_of
-from derive import golden, registry
+from derive import artefact, golden, registry
 from sweep import sample, stage
 from underact import project
 
@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"bench sweep {name}: {r['sweep_runs_per_s']:.4g} runs/s on 2 workers, scaling "
                       f"{r['sweep_scaling_2_workers']:.4g}× over 1", file=sys.stderr, flush=True)
     path = args.out / "bench.json"
-    doc: dict[str, Any] = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
+    doc: dict[str, Any] = artefact.read(path, stage="bench") if path.is_file() else {}
     doc["sweep"] = found
     ratios = doc.setdefault("ratios", {})
     for name, r in found.items():

@@ -7,7 +7,6 @@ and every file is identified by the SHA-256 of its bytes, which the generated fi
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +16,7 @@ import numpy as np
 import sympy as sp
 
 from codegen.errors import ArtefactError
+from derive import artefact, model_check
 from derive.safe_expr import ArtefactParseError
 from derive.serialise import load_expr
 
@@ -90,12 +90,15 @@ def _outputs(doc: dict[str, Any]) -> tuple[tuple[str, sp.Expr], ...]:
 
 
 def _json(path: Path, raw: bytes, stage: str) -> Any:
-    """The JSON document of an artefact; text that does not parse (a write cut short, garbage) is refused."""
+    """The JSON document of an artefact, read strictly (:mod:`derive.artefact`).
+
+    Text that does not parse (a write cut short, garbage), a duplicate key, NaN or an infinity, nesting too deep or
+    a file too large is refused.
+    """
     try:
-        return json.loads(raw)
-    except ValueError as e:  # JSONDecodeError, UnicodeDecodeError
-        raise ArtefactError(f"{path} is not valid JSON ({e}); it is damaged (a write cut short?): regenerate it with "
-                            f"`underact {stage}`") from e
+        return artefact.loads(raw, where=str(path), stage=stage)
+    except artefact.ArtefactFormatError as e:
+        raise ArtefactError(str(e)) from e
 
 
 def load_model(path: Path) -> ModelArtefact:
@@ -112,9 +115,12 @@ def load_model(path: Path) -> ModelArtefact:
         raise ArtefactError(f"{path} holds a JSON {type(doc).__name__}, not a model.json object; regenerate it with "
                             "`underact derive`")
     try:
+        model_check.check(doc, str(path))
         return _model(path, raw, doc)
     except ArtefactError:
         raise
+    except artefact.ArtefactFormatError as e:  # names the file already
+        raise ArtefactError(str(e)) from e
     except ArtefactParseError as e:
         raise ArtefactError(f"{path}: {e}") from e
     except (KeyError, TypeError, IndexError, AttributeError, ValueError) as e:
@@ -259,15 +265,51 @@ def load_design(path: Path, *, n_x: int, n_u: int, n_y: int, model_sha256: str |
         return _design(path, raw, doc, n_x=n_x, n_u=n_u, n_y=n_y, model_sha256=model_sha256)
     except ArtefactError:
         raise
+    except artefact.ArtefactFormatError as e:
+        raise ArtefactError(str(e)) from e
     except (KeyError, TypeError, IndexError, AttributeError, ValueError) as e:
         what = f"the key {e.args[0]!r}" if isinstance(e, KeyError) else f"{type(e).__name__}: {e}"
         raise ArtefactError(f"{path} is not a design.json of this version ({what}); regenerate it with "
                             "`underact synth`") from e
 
 
+#: The design.json format this reader knows (synth.serialise.FORMAT_VERSION, not imported: codegen reads no synth).
+DESIGN_FORMAT_VERSION = 1
+#: The controller kinds a design.json may name (synth's kinds; codegen.kinds has an emitter for each).
+KINDS = ("lq_servo", "lqr", "oscillator")
+
+
+def _checked(path: Path, doc: Any, n_x: int) -> tuple[str, tuple[int, ...]]:
+    """The kind and the design state indices of design.json, checked with the types of what codegen reads."""
+    root = artefact.At.root(doc, path, "synth")
+    root.table()
+    artefact.check_version(doc, where=str(path), stage="synth", supported=DESIGN_FORMAT_VERSION)
+    kind = root["kind"].text()
+    if kind not in KINDS:
+        root["kind"].fail(f"is {kind!r}, not a controller kind ({', '.join(KINDS)})")
+    op = root["operating_point"].only(("u_g", "x"))
+    op["x"].numbers()
+    op["u_g"].numbers()
+    kept = tuple(range(n_x))
+    if (names := root.get("names")) is not None:
+        for k, v in names.items():
+            if k == "excluded":
+                v.table()
+            elif k != "design_state_indices":
+                v.texts()
+        if names.has("design_state_indices"):
+            kept = names["design_state_indices"].indices(n_x, "state index")
+            if list(kept) != sorted(kept):
+                names["design_state_indices"].fail(f"= {list(kept)} is not in increasing state order")
+    for key in ("continuous", "discrete", "integrator", "feedforward", "controller"):
+        if (section := root.get(key)) is not None:
+            section.table()
+    return kind, kept
+
+
 def _design(path: Path, raw: bytes, doc: Any, *, n_x: int, n_u: int, n_y: int,
             model_sha256: str | None) -> DesignArtefact:
-    kind = doc["kind"]
+    kind, kept = _checked(path, doc, n_x)
     op = doc["operating_point"]
     hashes = doc.get("input_sha256")
     made_from = hashes.get("model_json") if isinstance(hashes, dict) else None
@@ -284,7 +326,6 @@ def _design(path: Path, raw: bytes, doc: Any, *, n_x: int, n_u: int, n_y: int,
     if u_g.shape != (n_u,) or x_op.shape != (n_x,):
         raise ArtefactError(f"design.json operating point has x {x_op.shape} and u_g {u_g.shape}, expected "
                             f"({n_x},) and ({n_u},)")
-    kept = tuple(int(i) for i in doc.get("names", {}).get("design_state_indices", range(n_x)))
     sha = sha256_bytes(raw)
     if kind not in ("lq_servo", "lqr"):
         ts = doc.get("controller", {}).get("sample_times", []) if isinstance(doc.get("controller"), dict) else []

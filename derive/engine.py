@@ -156,6 +156,9 @@ def _christoffel_coriolis(M: sp.Matrix, q: tuple[sp.Symbol, ...], qd: tuple[sp.S
 def _validate(model: MechanicalModel) -> None:
     # Shapes and counts first (a missing control variable is named so, not as an undeclared symbol), then symbols.
     n, k = len(model.q), len(model.inputs)
+    if k == 0:
+        raise ModelError("the model declares no inputs (inputs=()); give at least one input symbol u and the matrix "
+                         "B that maps the inputs to the generalised forces (n × k)")
     if len(model.qd) != n:
         raise DimensionError("qd", expected=(n,), actual=(len(model.qd),), fix="give one velocity per coordinate")
     _check_shape("B", model.B, (n, k), "B maps the inputs u to one generalised force per coordinate")

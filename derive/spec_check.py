@@ -11,9 +11,20 @@ import re
 
 import sympy as sp
 
+from derive import limits
 from derive.engine import DerivedModel
 from derive.errors import DimensionError, ModelError, UnboundSymbolError
-from derive.spec import CONTROLLER_KINDS, DEFAULT_STEP, Choice, Controller, Distribution, Normal, Sweep, Uniform
+from derive.spec import (
+    CONTROLLER_KINDS,
+    DEFAULT_STEP,
+    Choice,
+    Controller,
+    Distribution,
+    Normal,
+    Scenario,
+    Sweep,
+    Uniform,
+)
 from derive.trig import is_zero
 
 #: C keywords (C99 and C11) and names the generated C itself uses as identifiers: a model may not be called so.
@@ -33,10 +44,40 @@ def check_name(name: str) -> None:
                          "and single underscores, starting with a letter, and not a C keyword (e.g. 'my_model')")
 
 
+def _finite(what: str, v: object) -> None:
+    """``v`` is a finite real number (not a boolean, not a string)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ModelError(f"{what} = {v!r} is not a finite number; give a finite value")
+
+
+def _check_scenario_numbers(sc: Scenario, positive: set[sp.Symbol]) -> None:
+    """Every number of a scenario is finite; an override of a parameter declared positive is > 0."""
+    what = f"scenario {sc.name!r}"
+    for field_name, table in (("initial", sc.initial), ("parameter_overrides", sc.parameter_overrides),
+                              ("measurement_noise", sc.measurement_noise),
+                              ("measurement_bias", sc.measurement_bias), ("controller_options", sc.controller_options)):
+        for k, v in table.items():
+            _finite(f"{what}: {field_name}[{k}]", v)
+    for k, v in sc.parameter_overrides.items():
+        if k in positive and not v > 0:
+            raise ModelError(f"{what}: parameter_overrides[{k}] = {v!r}, but {k} is declared positive; give a value "
+                             "> 0")
+    for t, _ in sc.law_switches:
+        _finite(f"{what}: a law switch time", t)
+    for i in sc.impulses:
+        _finite(f"{what}: an impulse time", i.time)
+        _finite(f"{what}: the impulse on {i.state}", i.change)
+    if isinstance(sc.seed, bool) or not isinstance(sc.seed, int) or not 0 <= sc.seed < 2**53:
+        raise ModelError(f"{what}: seed {sc.seed!r} is not a whole number in 0..2^53 - 1; give e.g. seed=1")
+
+
 def _weight_shape(what: str, w: object, n: int) -> None:
     if w is None:
         return
     rows = list(w)  # type: ignore[call-overload]
+    for r in rows:
+        for v in (r if isinstance(r, (tuple, list)) else (r,)):
+            _finite(f"{what} entry", v)
     if rows and isinstance(rows[0], (tuple, list)):
         shape = (len(rows), len(rows[0]))
         if shape != (n, n) or any(len(r) != n for r in rows):
@@ -58,6 +99,8 @@ def check(d: DerivedModel) -> None:
         if c.kind is not None and c.kind not in CONTROLLER_KINDS:
             raise ModelError(f"controller kind {c.kind!r} is unknown; use one of {', '.join(CONTROLLER_KINDS)} "
                              "(or None for the default)")
+        for k, v in c.options.items():
+            _finite(f"controller option {k}", v)
         bad_ts = [t for t in c.sample_times if not (isinstance(t, (int, float)) and 0.0 < float(t) < 1e3)]
         if bad_ts:
             raise ModelError(f"controller sample_times {bad_ts} are not finite positive seconds; give e.g. (0.01,)")
@@ -94,9 +137,10 @@ def check(d: DerivedModel) -> None:
         if unknown:
             raise ModelError(f"scenario {sc.name!r} sets {', '.join(unknown)}, which are not states of the reduced "
                              f"model ({names})")
-        if not (0.0 < sc.step <= sc.duration < 1e7):
-            raise ModelError(f"scenario {sc.name!r}: need 0 < step <= duration (got step {sc.step}, duration "
-                             f"{sc.duration})")
+        problem = limits.run_problem(sc.duration, sc.step)
+        if problem is not None:
+            raise ModelError(f"scenario {sc.name!r}: {problem}")
+        _check_scenario_numbers(sc, {p.symbol for p in m.parameters if p.symbol.is_positive})
     frames = {k: R for k, R in m.constraint_frames.items()}
     for f, i in m.contact_normals.items():
         if f not in frames:
@@ -377,6 +421,8 @@ def _check_sweeps(d: DerivedModel) -> None:
         if sw.duration is not None and not (isinstance(sw.duration, (int, float)) and step <= sw.duration < 1e7):
             raise ModelError(f"{what}: duration {sw.duration!r} must be a number of seconds from the plant step "
                              f"({step:g} s) to 1e7")
+        if sw.duration is not None and (problem := limits.run_problem(sw.duration, step)) is not None:
+            raise ModelError(f"{what}: {problem}")
         if sw.sample_times is not None:
             off = [t for t in sw.sample_times.values if abs(round(t / step) * step - t) > 1e-4 * t or t < step]
             if off:

@@ -15,7 +15,6 @@ float) and ``…_f64`` (double).
 
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +23,7 @@ from typing import Any
 from codegen import kinds as codegen_kinds
 from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from codegen.errors import CodegenError
-from derive import registry
+from derive import artefact, registry
 from derive.errors import ModelError
 
 PRECISIONS = ("f32", "f64")
@@ -192,8 +191,9 @@ def kind_of(name: str, generated: Path) -> str:
     if not (folder / "c").is_dir():
         raise NoFirmware(f"{folder / 'c'} does not exist; run `underact codegen`")
     try:
-        kind = json.loads((folder / "design.json").read_text(encoding="utf-8")).get("kind")
-    except (OSError, ValueError) as e:
+        doc = artefact.read(folder / "design.json", stage="synth")
+        kind = doc.get("kind") if isinstance(doc, dict) else None
+    except (OSError, ValueError) as e:  # ArtefactFormatError is a ValueError
         raise NoFirmware(f"{folder / 'design.json'} cannot be read ({e}); run `underact synth`") from e
     if not isinstance(kind, str):
         raise NoFirmware(f"{folder / 'design.json'} names no controller kind (written by an older synth); "

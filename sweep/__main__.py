@@ -64,6 +64,10 @@ def main(argv: list[str] | None = None) -> int:
                         workers=args.workers, processes=not args.threads, chunk=args.chunk, only=args.sweep)
 
     def body() -> int:
+        if args.workers is not None:  # before any build: a worker count the machine cannot hold is refused at once
+            from sweep import cluster
+
+            cluster.check_workers(args.workers)
         if args.scheduler is not None:  # before any build or design: an unreachable scheduler is refused at once
             from sweep import cluster
 

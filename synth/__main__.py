@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from derive import golden
+from derive.artefact import ArtefactFormatError
 from derive.errors import ModelError
 from derive.safe_expr import ArtefactParseError
 from synth import kinds, serialise
@@ -29,7 +30,7 @@ def read_model(path: Path, name: str) -> PlantModel:
     """:func:`synth.load.load`, with a damaged model.json (bad JSON, bad expression, bad structure) named as such."""
     try:
         return load(path, name)
-    except (SynthError, ModelError):
+    except (SynthError, ModelError, ArtefactFormatError):  # the last names the file already
         raise
     except ArtefactParseError as e:
         raise ModelFileError(f"{path}: {cli.one_line(str(e))}") from e

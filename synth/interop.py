@@ -25,7 +25,6 @@ the gains (tests/test_interop.py).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,6 +32,7 @@ from typing import Any
 import control
 import numpy as np
 
+from derive import artefact
 from synth import discrete, laws, lqr
 from synth.design import Design, Synthesis
 from synth.errors import SynthError
@@ -130,8 +130,8 @@ def _array(doc: dict[str, Any], *keys: str, cols: int | None = None) -> np.ndarr
 def from_files(design_json: Path, model_json: Path | None = None) -> LinearDesign:
     """The linear model and gains from design.json (and model.json for the ``oscillator`` kind)."""
     try:
-        doc = json.loads(design_json.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        doc = artefact.read(design_json, stage="synth")
+    except (OSError, artefact.ArtefactFormatError) as e:
         raise InteropError(f"cannot read {design_json} as design.json ({e}); regenerate it with "
                            "`underact synth`") from e
     if not isinstance(doc, dict) or "kind" not in doc or "names" not in doc:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -12,7 +11,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from derive import spec_json
+from derive import artefact, model_check, spec_json
 from derive.serialise import load_expr
 from derive.spec import Controller, PrintedLinearisation, ServoActuator
 from derive.units import Units, infer
@@ -100,7 +99,8 @@ def load(path: Path, name: str) -> PlantModel:
     if not path.is_file():
         raise ModelFileError(f"no model file {path}; write it with `underact derive` (python -m derive --out ...)")
     raw = path.read_bytes()
-    doc = json.loads(raw)
+    doc = artefact.loads(raw, where=str(path), stage="derive")
+    model_check.check(doc, str(path))
     where = str(path)
     for key in _REQUIRED:
         _get(doc, key, where)
