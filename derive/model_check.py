@@ -24,6 +24,9 @@ TOP = ("A", "AS", "Adot_qdot", "B", "B_c", "C_c", "F_g", "F_gc", "M", "M_c", "Q"
        "coriolis", "energy", "energy_c", "format_version", "generator", "h", "input_sha256", "lambda",
        "linearisation", "model", "null_space", "outputs", "parameters", "printed_linearisations", "q", "q_of_x", "qd",
        "quantities", "scenarios", "sweeps", "u", "x_c", "x_kinematics", "x_of_q", "xc_ddot", "xd_c")
+#: Keys every reader needs (codegen.artefacts.load_model, synth.load.load).
+REQUIRED = ("A", "M", "M_c", "lambda", "linearisation", "model", "outputs", "parameters", "q", "qd", "u", "x_c",
+            "xc_ddot", "xd_c")
 _MODEL = ("name", "notes", "source", "title")
 _PARAMETER = ("meaning", "numeric", "source", "symbol", "unit", "value")
 _CONTROLLER = ("Q", "R", "excluded", "kind", "options", "reference", "sample_times", "source")
@@ -165,6 +168,8 @@ def check(doc: Any, file: str, *, stage: str = "derive") -> At:
     root = At.root(doc, file, stage)
     root.table()
     check_version(doc, where=file, stage=stage, supported=FORMAT_VERSION)
+    for key in REQUIRED:  # a renamed key is named as missing, before the unknown new name
+        root[key]
     root.only(TOP)
     model = root["model"].only(_MODEL)
     for k in ("name", "title", "source"):

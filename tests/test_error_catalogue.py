@@ -192,6 +192,38 @@ def declaring_quantities(field: str) -> tuple[tuple[str, str], tuple[str, str]]:
             ('outputs={"theta": th},', f'outputs={{"theta": th}}, quantities={field},'))
 
 
+def _names(key: str, value: Any) -> Callable[[dict[str, Any], Path], None]:
+    """design.json's ``names[key]`` set to ``value``."""
+    return lambda d, t: d["names"].__setitem__(key, value)
+
+
+def _numeric(text: str, name: str, literal: str) -> str:
+    """model.json's text with parameter ``name``'s number written as ``literal`` (NaN, 1e400: what dumps cannot)."""
+    doc = json.loads(text)
+    doc["parameters"][name]["numeric"] = "@@"
+    return json.dumps(doc, indent=2).replace('"@@"', literal)
+
+
+_A_SCENARIO = {"name": "a", "initial": {}, "duration": 1.0, "step": 0.001, "description": ""}
+
+
+def _scenario(**fields: Any) -> Callable[[dict[str, Any], Path], None]:
+    """model.json with one scenario, ``fields`` replaced."""
+    return lambda d, t: d.__setitem__("scenarios", [_A_SCENARIO | fields])
+
+
+def _scenario_text(**literals: str) -> Callable[[str, Path], str]:
+    """model.json's text with one scenario whose ``literals`` are written as given (NaN)."""
+    def edit(text: str, tmp: Path) -> str:
+        doc = json.loads(text)
+        doc["scenarios"] = [_A_SCENARIO | {k: f"@@{k}" for k in literals}]
+        out = json.dumps(doc, indent=2)
+        for k, v in literals.items():
+            out = out.replace(f'"@@{k}"', v)
+        return out
+    return edit
+
+
 def design(edit: Callable[[Any, Path], Any], stage: str = "codegen") -> Setup:
     return artefact("design.json", stage, edit)
 
@@ -260,14 +292,14 @@ CASES: list[tuple[str, str, str, Setup]] = [
      artefact("model.json", "synth", _attack)),
     ("model.json eval attack (codegen)", "codegen", _ATTACK_REFUSED,
      artefact("model.json", "codegen", _attack)),
-    ("model.json wrong key", "synth", r"has no key 'xc_ddot'; regenerate it with `underact derive`",
+    ("model.json wrong key", "synth", r"lacks the key 'xc_ddot'; .*regenerate it with `underact derive`",
      artefact("model.json", "synth", lambda d, t: d.__setitem__("xc_dot", d.pop("xc_ddot")))),
     ("model.json name not a C identifier", "codegen", r"model name 'my-model' is not usable as a C symbol prefix",
      artefact("model.json", "codegen", lambda d, t: d["model"].__setitem__("name", "my-model"))),
     # design.json (codegen, sim)
     ("design.json truncated", "codegen", r"design\.json is not valid JSON .* `underact synth`",
      artefact("design.json", "codegen", lambda t, tmp: t[: len(t) // 3], text=True)),
-    ("design.json NaN gain", "codegen", r"non-finite number at \['continuous'\]\['K_F'\]\[0\]\[1\]; .*`underact synth`",
+    ("design.json NaN gain", "codegen", r"non-finite number at \['continuous'\]\['K_F'\]\[0\]\[1\] \(NaN\); .*`underact synth`",
      design(lambda d, t: d["continuous"]["K_F"][0].__setitem__(1, math.nan))),
     ("design.json infinite u_g", "codegen", r"non-finite number at \['operating_point'\]\['u_g'\]\[0\]",
      design(lambda d, t: d["operating_point"].__setitem__("u_g", [math.inf]))),
@@ -283,6 +315,81 @@ CASES: list[tuple[str, str, str, Setup]] = [
                                                                                                "0" * 64))),
     ("sim with a NaN gain", "sim", r"non-finite number at \['continuous'\]\['K_F'\]",
      design(lambda d, t: d["continuous"]["K_F"][0].__setitem__(0, math.nan), stage="sim")),
+    # issue 19: every number and index read from a model file or an artefact is checked before use
+    ("run longer than the C counts", "derive", r"scenario 'long': duration 2500 s at step 1e-06 s is 2500000000 "
+     r"steps, more than the 2147483647 \(2\^31 - 1\) a run of the generated C can count; shorten the run",
+     model_file(*declaring('scenarios=(Scenario(name="long", initial={}, duration=2500, step=1e-6),)'))),
+    ("NaN scenario duration", "derive", r"scenario 'a': the duration nan is not a finite number of seconds",
+     model_file(*declaring('scenarios=(Scenario(name="a", initial={}, duration=float("nan")),)'))),
+    ("zero scenario step", "derive", r"scenario 'a': need 0 < step <= duration < 1e\+07 s \(got step 0\.0",
+     model_file(*declaring('scenarios=(Scenario(name="a", initial={}, step=0.0),)'))),
+    ("NaN initial state", "derive", r"scenario 'a': initial\[theta\] = nan is not a finite number",
+     model_file(*declaring('scenarios=(Scenario(name="a", initial={th: float("nan")}),)'))),
+    ("negative override of a positive parameter", "derive", r"scenario 'a': parameter_overrides\[m\] = -1\.0, "
+     r"but m is declared positive; give a value > 0",
+     model_file(*declaring('scenarios=(Scenario(name="a", initial={}, parameter_overrides={m.symbol: -1.0}),)'))),
+    ("NaN weight", "derive", r"controller\.Q entry = nan is not a finite number; give a finite value",
+     model_file(*declaring('controller=Controller(Q=(1.0, float("nan"), 1.0))'))),
+    ("Float('1e400') parameter", "derive", r"parameter l \(rod length, m\) has the value inf, not a finite number",
+     model_file(('parameter("l", 0.3,', 'parameter("l", sp.Float("1e400"),'))),
+    ("no inputs", "derive", r"the model declares no inputs \(inputs=\(\)\); give at least one input",
+     model_file(("inputs=(tau,), B=sp.Matrix([[1]])", "inputs=(), B=sp.zeros(1, 0)"),
+                ("inputs={tau: 0}", "inputs={}"))),
+    ("design_state_indices -1", "codegen", r"\['names'\]\['design_state_indices'\] = \[-1, 1\] has the state "
+     r"index\(es\) \[-1\] outside 0\.\.1; .*`underact synth`", design(_names("design_state_indices", [-1, 1]))),
+    ("design_state_indices repeated", "codegen", r"= \[0, 0\] repeats the state index\(es\) \[0\]",
+     design(_names("design_state_indices", [0, 0]))),
+    ("design_state_indices out of bounds", "codegen", r"= \[0, 99\] has the state index\(es\) \[99\] outside",
+     design(_names("design_state_indices", [0, 99]))),
+    ("design_state_indices not whole", "codegen", r"\['design_state_indices'\]\[1\] is a number \(1\.5\), not a "
+     r"whole number", design(_names("design_state_indices", [0, 1.5]))),
+    ("design_state_indices empty", "codegen", r"\['design_state_indices'\] is empty",
+     design(_names("design_state_indices", []))),
+    ("design_state_indices in sim", "sim", r"has the state index\(es\) \[-1\]",
+     design(_names("design_state_indices", [-1, 1]), stage="sim")),
+    ("kind a list", "codegen", r"design\.json: \['kind'\] is an array \(\[\"lqr\"\]\), not a string",
+     design(lambda d, t: d.__setitem__("kind", ["lqr"]))),
+    ("kind unknown", "codegen", r"\['kind'\] is 'pid', not a controller kind \(lq_servo, lqr, oscillator\)",
+     design(lambda d, t: d.__setitem__("kind", "pid"))),
+    ("design.json duplicate key", "codegen", r"duplicate key 'kind' at \(top\) .*`underact synth`",
+     artefact("design.json", "codegen", lambda t, tmp: t.replace('"kind"', '"kind": "lqr", "kind"', 1), text=True)),
+    ("design.json nested too deep", "codegen", r"nests arrays and objects 100001 levels deep, more than the 32",
+     artefact("design.json", "codegen", lambda t, tmp: t.rstrip()[:-1] + ', "x": ' + "[" * 100000 + "]" * 100000
+              + "}", text=True)),
+    ("design.json Infinity", "codegen", r"non-finite number at \['operating_point'\]\['x'\]\[0\] \(Infinity\)",
+     design(lambda d, t: d["operating_point"]["x"].__setitem__(0, math.inf))),
+    ("design.json 1e400", "codegen", r"non-finite number at \['operating_point'\]\['x'\]\[0\] \(1e400\)",
+     artefact("design.json", "codegen", lambda t, tmp: re.sub(r'("x": \[\s*)[-0-9.e]+', r"\g<1>1e400", t, count=1),
+              text=True)),
+    ("design.json newer format", "codegen", r"has format_version 99, newer than the 1 this underact reads",
+     design(lambda d, t: d.__setitem__("format_version", 99))),
+    ("design.json unknown operating-point key", "codegen", r"\['operating_point'\] has the key\(s\) 'v', which "
+     r"this version does not write", design(lambda d, t: d["operating_point"].__setitem__("v", 1.0))),
+    ("model.name null", "codegen", r"model\.json: \['model'\]\['name'\] is null \(null\), not a string; .*"
+     r"`underact derive`", artefact("model.json", "codegen", lambda d, t: d["model"].__setitem__("name", None))),
+    ("model.json parameter 1e400 (synth)", "synth", r"non-finite number at \['parameters'\]\['l'\]\['numeric'\] "
+     r"\(1e400\)", artefact("model.json", "synth", lambda t, tmp: _numeric(t, "l", "1e400"), text=True)),
+    ("model.json NaN parameter (synth)", "synth", r"non-finite number at \['parameters'\]\['l'\]\['numeric'\] "
+     r"\(NaN\)", artefact("model.json", "synth", lambda t, tmp: _numeric(t, "l", "NaN"), text=True)),
+    ("model.json negative positive parameter (synth)", "synth", r"\['parameters'\]\['m'\]\['numeric'\] is -0\.5, "
+     r"but the symbol m is declared positive", artefact("model.json", "synth", lambda t, tmp: _numeric(t, "m", "-0.5"),
+                                                        text=True)),
+    ("model.json negative positive parameter (codegen)", "codegen", r"\['numeric'\] is -0\.5, but the symbol m is "
+     r"declared positive", artefact("model.json", "codegen", lambda t, tmp: _numeric(t, "m", "-0.5"), text=True)),
+    ("model.json scenario NaN duration", "codegen", r"non-finite number at \['scenarios'\]\[0\]\['duration'\]",
+     artefact("model.json", "codegen", _scenario_text(duration="NaN"), text=True)),
+    ("model.json scenario zero duration (sim)", "sim", r"\['scenarios'\]\[0\] \(scenario 'a'\): need 0 < step <= "
+     r"duration", artefact("model.json", "sim", _scenario(duration=0.0))),
+    ("model.json scenario too many steps", "codegen", r"\(scenario 'a'\): duration 2500 s at step 1e-06 s is "
+     r"2500000000 steps", artefact("model.json", "codegen", _scenario(duration=2500.0, step=1e-6))),
+    ("model.json scenario duration a string", "codegen", r"\['scenarios'\]\[0\]\['duration'\] is a string",
+     artefact("model.json", "codegen", _scenario(duration="20"))),
+    ("model.json scenario unknown key", "codegen", r"\['scenarios'\]\[0\] has the key\(s\) 'bogus', which this "
+     r"version does not write", artefact("model.json", "codegen", _scenario(bogus=1))),
+    ("model.json unknown top-level key", "synth", r"\(top\) has the key\(s\) 'extra'",
+     artefact("model.json", "synth", lambda d, t: d.__setitem__("extra", 1))),
+    ("model.json seed out of range", "codegen", r"\['seed'\] is -3, outside 0\.\.", artefact(
+        "model.json", "codegen", _scenario(seed=-3))),
     # command lines and paths
     ("unknown model", "derive", r"no model 'no_such_model' under derive/models/, .*models/ or UNDERACT_MODEL_PATH",
      lambda tmp, b: (["-m", "derive", "--out", str(tmp / "gen"), "no_such_model"], tmp / "gen")),
@@ -310,7 +417,7 @@ def test_malformed_input_is_refused_in_one_line(case: str, stage: str, pattern: 
     after = snapshot(watched)
     assert after == before, f"{watched} changed: {sorted(set(after or {}) ^ set(before or {}))}"
     assert not (tmp_path / "pwned").exists(), "the expression in model.json was executed"
-    assert len(CASES) >= 25 and len({c[0] for c in CASES}) == len(CASES)  # issue 12: at least 25, each its own
+    assert len(CASES) >= 60 and len({c[0] for c in CASES}) == len(CASES)  # issues 12, 19: each its own
 
 
 def test_a_read_only_output_folder_is_refused(base: Base, tmp_path: Path) -> None:
