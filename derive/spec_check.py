@@ -99,8 +99,8 @@ def check(d: DerivedModel) -> None:
         if c.kind is not None and c.kind not in CONTROLLER_KINDS:
             raise ModelError(f"controller kind {c.kind!r} is unknown; use one of {', '.join(CONTROLLER_KINDS)} "
                              "(or None for the default)")
-        for k, v in c.options.items():
-            _finite(f"controller option {k}", v)
+        for option, v in c.options.items():
+            _finite(f"controller option {option}", v)
         bad_ts = [t for t in c.sample_times if not (isinstance(t, (int, float)) and 0.0 < float(t) < 1e3)]
         if bad_ts:
             raise ModelError(f"controller sample_times {bad_ts} are not finite positive seconds; give e.g. (0.01,)")
