@@ -299,7 +299,8 @@ CASES: list[tuple[str, str, str, Setup]] = [
     # design.json (codegen, sim)
     ("design.json truncated", "codegen", r"design\.json is not valid JSON .* `underact synth`",
      artefact("design.json", "codegen", lambda t, tmp: t[: len(t) // 3], text=True)),
-    ("design.json NaN gain", "codegen", r"non-finite number at \['continuous'\]\['K_F'\]\[0\]\[1\] \(NaN\); .*`underact synth`",
+    ("design.json NaN gain", "codegen",
+     r"non-finite number at \['continuous'\]\['K_F'\]\[0\]\[1\] \(NaN\); .*`underact synth`",
      design(lambda d, t: d["continuous"]["K_F"][0].__setitem__(1, math.nan))),
     ("design.json infinite u_g", "codegen", r"non-finite number at \['operating_point'\]\['u_g'\]\[0\]",
      design(lambda d, t: d["operating_point"].__setitem__("u_g", [math.inf]))),
