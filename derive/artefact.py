@@ -27,7 +27,7 @@ from typing import Any, NoReturn
 
 from derive.safe_expr import ArtefactParseError
 
-#: Largest artefact read (bytes); the largest underact writes (wheeled_pendulum's model.json) has 2.6 MB.
+#: Largest artefact read (bytes); the largest model.json a shipped example writes has 2.6 MB.
 MAX_BYTES = 64 * 2**20
 #: Deepest nesting of arrays and objects read; underact writes at most 7 levels.
 MAX_DEPTH = 32

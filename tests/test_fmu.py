@@ -267,7 +267,7 @@ def test_bad_requests_are_one_line_and_write_nothing(capsys: pytest.CaptureFixtu
     design = json.loads((broken / "cart_pole" / "design.json").read_text())
     design["kind"] = "mpc"
     (broken / "cart_pole" / "design.json").write_text(json.dumps(design))
-    _one_line_refusal(capsys, ["--generated", str(broken), "--role", "closed_loop", "cart_pole"], out, "kind 'mpc'")
+    _one_line_refusal(capsys, ["--generated", str(broken), "--role", "closed_loop", "cart_pole"], out, "'mpc', not a controller kind")
     shutil.copy(GENERATED / "cart_pole" / "design.json", broken / "cart_pole" / "design.json")
     # C generated from another design.json (stale): refused.
     stale = broken / "cart_pole" / "c" / "cart_pole_plant.c"

@@ -66,6 +66,21 @@ def module(kind: str) -> ModuleType | None:
     return importlib.import_module(KINDS[kind]) if kind in KINDS else None
 
 
+def sample_guards(n: int) -> tuple[dict[sp.Symbol, str], tuple[tuple[str, float, float], ...]]:
+    """What a state-feedback step reads before its law (outlier bounds, last accepted time): names, check inputs.
+
+    They are ``cfg->x_bound[j]`` and ``st->t_last``, as symbols that no law reads.
+
+    The check sets the bounds to 1e300 (its seeded states are not outliers) and ``t_last`` to -1e300 (no sample
+    yet, as ``ctrl_init`` leaves it; a zeroed struct would refuse every seeded t < 0 as a sample in the past); the
+    timing program keeps the design's values (``config_init``, ``ctrl_init``).
+    """
+    names = {sp.Symbol(f"x_bound_{j}", positive=True): f"cfg->x_bound[{j}]" for j in range(n)}
+    names[sp.Symbol("t_last", real=True)] = "st->t_last"
+    inputs = tuple((f"cfg->x_bound[{j}]", 1e300, 0.0) for j in range(n)) + (("st->t_last", -1e300, 0.0),)
+    return names, inputs
+
+
 def ctrl_setup(ctx: KindContext, law: int) -> tuple[str, ...]:
     """Timing-program set-up through the uniform API: the first sampled design (else the first, at 1 ms), init.
 

@@ -11,7 +11,7 @@ import numpy as np
 import sympy as sp
 
 from bench.kernels import Kernel
-from bench.kinds import ContinuousLaw, KindContext, SymbolicLaw, ctrl_setup
+from bench.kinds import ContinuousLaw, KindContext, SymbolicLaw, ctrl_setup, sample_guards
 from codegen.controller import integrator_symbols, reference_trig, servo_symbols
 
 #: The law benchmarked: the driver's name for it and its C number.
@@ -33,8 +33,11 @@ def ctrl_kernel(ctx: KindContext) -> Kernel:
     # is left out.
     na = reference_trig(m, spec).size
     ops_of = (f"{c.prefix}_ctrl_step46_sc",) + ((f"{c.prefix}_ctrl_ref_angles",) if na else ())
-    return Kernel("ctrl_step", ctx.step, tuple(outs), names.table(), None, extra_setup=ctrl_setup(ctx, LAW[1]),
+    guard_names, guard_inputs = sample_guards(len(ctx.design.kept))
+    table = tuple(sorted((*names.table(), *guard_names.items()), key=lambda kv: kv[1]))
+    return Kernel("ctrl_step", ctx.step, tuple(outs), table, None, extra_setup=ctrl_setup(ctx, LAW[1]),
                   ops_of=ops_of, ops_extra=(ny + 12 * na, ny + 14 * na, 0, 0),
+                  inputs=guard_inputs,
                   ints=(("cfg->law", LAW[1]), ("st->ref_age", 1 << 20)))
 
 

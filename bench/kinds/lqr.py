@@ -11,7 +11,7 @@ import numpy as np
 import sympy as sp
 
 from bench.kernels import Kernel
-from bench.kinds import ContinuousLaw, KindContext, SymbolicLaw, ctrl_setup
+from bench.kinds import ContinuousLaw, KindContext, SymbolicLaw, ctrl_setup, sample_guards
 
 #: The law benchmarked: the driver's name for it and its C number.
 LAW = ("lqr", 0)
@@ -35,6 +35,9 @@ def ctrl_kernel(ctx: KindContext) -> Kernel:
         us.append(sp.Min(umax, sp.Max(umin, acc)))
     outs = [(f"u[{i}]", e) for i, e in enumerate(us)] + [(f"st->u[{i}]", e) for i, e in enumerate(us)]
     inputs = tuple((f"cfg->u_{k}[{i}]", sign * 0.2, 0.05) for i in range(nu) for k, sign in (("min", -1), ("max", 1)))
+    guard_names, guard_inputs = sample_guards(len(kept))
+    names |= guard_names
+    inputs += guard_inputs
     return Kernel("ctrl_step", ctx.step, tuple(outs), tuple(sorted(names.items(), key=lambda kv: kv[1])), None,
                   extra_setup=ctrl_setup(ctx, LAW[1]), ops_of=(f"{c.prefix}_ctrl_step",), ops_loops=True,
                   inputs=inputs)
