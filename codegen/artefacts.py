@@ -17,6 +17,7 @@ import numpy as np
 import sympy as sp
 
 from codegen.errors import ArtefactError
+from derive import text
 from derive.safe_expr import ArtefactParseError
 from derive.serialise import load_expr
 
@@ -111,6 +112,7 @@ def load_model(path: Path) -> ModelArtefact:
     if not isinstance(doc, dict):
         raise ArtefactError(f"{path} holds a JSON {type(doc).__name__}, not a model.json object; regenerate it with "
                             "`underact derive`")
+    text.check_model_json(doc, file=str(path), error=ArtefactError)  # artefacts are data: text as derive wrote it
     try:
         return _model(path, raw, doc)
     except ArtefactError:
@@ -255,6 +257,7 @@ def load_design(path: Path, *, n_x: int, n_u: int, n_y: int, model_sha256: str |
         raise ArtefactError(f"{path} does not exist; run `underact synth` first")
     raw = path.read_bytes()
     doc = _json(path, raw, "synth")
+    text.check_design_json(doc, file=str(path), error=ArtefactError)
     try:
         return _design(path, raw, doc, n_x=n_x, n_u=n_u, n_y=n_y, model_sha256=model_sha256)
     except ArtefactError:

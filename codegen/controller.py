@@ -22,6 +22,7 @@ from codegen.plant import CNames
 from codegen.printer import real_literal
 from codegen.program import cse_program
 from codegen.spec import CodegenSpec
+from derive import text
 
 
 def reference(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> CFunction:
@@ -236,8 +237,8 @@ def gain_tables(design: DesignArtefact, c: CNames) -> str:
         rows = [indent + "  {" + ", ".join(lit(c, v) for v in row) + "}" for row in a]
         return indent + "{\n" + ",\n".join(rows) + "\n" + indent + "}"
 
-    kf = ",\n".join(f"  /* {g.label} */\n" + mat(g.K_F.tolist(), "  ") for g in vs)
-    ki = ",\n".join(f"  /* {g.label} */\n" + mat(g.K_I.tolist(), "  ") for g in vs)
+    kf = ",\n".join(f"  /* {text.c_comment(g.label)} */\n" + mat(g.K_F.tolist(), "  ") for g in vs)
+    ki = ",\n".join(f"  /* {text.c_comment(g.label)} */\n" + mat(g.K_I.tolist(), "  ") for g in vs)
     ts = ", ".join(lit(c, g.Ts or 0.0) for g in vs)
     ug = ", ".join(lit(c, v) for v in design.u_g)
     p = c.prefix

@@ -23,6 +23,7 @@ from codegen.functions import prototype, render
 from codegen.plant import CNames
 from codegen.printer import RealCPrinter, real_literal
 from codegen.spec import CodegenSpec, spec_of
+from derive import text
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,8 @@ class Inputs:
 
 
 def _param_lines(model: ModelArtefact, c: CNames) -> tuple[str, str, str, list[str]]:
-    fields = "\n".join(f"  {c.real} {p.name}; /* {p.unit}: {p.meaning} */" for p in model.parameters)
+    fields = "\n".join(f"  {c.real} {p.name}; /* {text.c_comment(f'{p.unit}: {p.meaning}')} */"
+                       for p in model.parameters)
     defaults = "\n".join(f"  p->{p.name} = {'-' if p.numeric < 0 else ''}{c.macro}R({real_literal(abs(p.numeric))});"
                          for p in model.parameters)
     syms = set(model.parameter_symbols)
@@ -53,9 +55,9 @@ _SIGNS = (("positive", ">", "> 0"), ("negative", "<", "< 0"), ("nonnegative", ">
 
 def _sign(sym: sp.Symbol) -> tuple[str, str] | None:
     """The C comparison with 0 and its text for the sign ``sym`` is declared with (its assumptions), or None."""
-    for name, op, text in _SIGNS:
+    for name, op, said in _SIGNS:
         if getattr(sym, f"is_{name}") is True:
-            return op, text
+            return op, said
     return None
 
 
@@ -81,7 +83,7 @@ def _param_checks(model: ModelArtefact, c: CNames) -> tuple[str, str, str]:
             line = " *  "
         line += f" {item},"
     lines.append(line.rstrip(","))
-    names = ", ".join(f'"{prm.name}"' for prm in model.parameters) or '""'
+    names = ", ".join(f'"{text.c_string(prm.name)}"' for prm in model.parameters) or '""'
     return "\n".join(body) or "  (void)p;", "\n".join(lines), names
 
 
@@ -179,7 +181,7 @@ def generate(inp: Inputs) -> dict[str, str]:
         prefix=p, PREFIX=P, provenance_make=prov("codegen.emit", "Makefile.in", "make"), headers=headers,
         lib_sources=lib)
     files["CMakeLists.txt"] = template("CMakeLists.txt.in").substitute(
-        prefix=p, PREFIX=P, provenance_make=prov("codegen.emit", "CMakeLists.txt.in", "make"), lib_sources=lib)
+        prefix=p, PREFIX=P, provenance_make=prov("codegen.emit", "CMakeLists.txt.in", "cmake"), lib_sources=lib)
     return files
 
 

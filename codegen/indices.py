@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from codegen.artefacts import ModelArtefact
 from codegen.errors import ArtefactError
+from derive import text
 
 _MACRO_SAFE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -30,9 +31,9 @@ class Entry:
     meaning: str
 
     def comment(self) -> str:
-        """``unit: meaning`` for the C comment (the model's text as given; derive refuses a ``*/`` in it)."""
+        """``unit: meaning`` for a C comment, escaped (:func:`derive.text.c_comment`; derive refuses a ``*/`` too)."""
         unit = self.unit if self.unit else "unit not declared"
-        return f"{unit}: {self.meaning}" if self.meaning else unit
+        return text.c_comment(f"{unit}: {self.meaning}" if self.meaning else unit)
 
 
 def _text(where: str, v: object, *, optional: bool = False) -> str | None:

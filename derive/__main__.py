@@ -39,16 +39,19 @@ def _model(name: str) -> MechanicalModel:
 
 def write_model(name: str, out: Path) -> float:
     """Derive one model into ``out/<name>/``; return the seconds it took. Nothing is written unless all succeed."""
-    from derive import audit, golden, registry, report, serialise, spec_check  # here: re-exec'd main() imports no SymPy
+    from derive import audit, golden, registry, report, serialise, spec_check, text  # re-exec'd main() imports no SymPy
     from derive.engine import derive
+    from derive.errors import ModelError
 
     t0 = time.perf_counter()
     model = _model(name)
+    spec_check.check_text(model)  # before the derivation: a 50 MB title is refused at once
     derived = derive(model)
     spec_check.check(derived)
     rows = audit.run(derived)
     inputs = registry.model_files(name)
     doc = serialise.to_json(derived, rows, inputs=inputs)
+    text.check_model_json(doc, file="model.json", error=ModelError)  # what every later stage re-checks
     md = report.render(derived, rows, input_sha256=doc["input_sha256"]["model_file"])
     folder = out / name
     folder.mkdir(parents=True, exist_ok=True)

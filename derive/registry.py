@@ -23,6 +23,7 @@ from types import ModuleType
 from typing import Any
 
 import derive.models
+from derive import text
 from derive.errors import ModelError
 from derive.model import MechanicalModel
 from underact import project
@@ -180,8 +181,8 @@ def load(name: str) -> MechanicalModel:
         raise ModelError(f"derive/models/{name}: model() returned {type(model).__name__}, not a MechanicalModel; "
                          "return MechanicalModel(...)")
     if model.name != name:
-        raise ModelError(f"derive/models/{name}: model() is named {model.name!r}; the name must be the file's, "
-                         f"{name!r}")
+        said = text.preview(model.name) if isinstance(model.name, str) else repr(model.name)
+        raise ModelError(f"derive/models/{name}: model() is named {said}; the name must be the file's, {name!r}")
     audit_mod = _submodule(name, "audit")
     if audit_mod is not None:
         model = dataclasses.replace(model, audit=tuple(audit_mod.entries(model)))

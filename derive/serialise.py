@@ -23,7 +23,8 @@ def sha256_file(path: Path) -> str:
 
 #: The modules whose code determines model.json and equations.md (not the CLI, discovery or check helpers).
 ENGINE_MODULES = ("algebra.py", "audit.py", "engine.py", "latex.py", "model.py", "nonholonomic.py", "report.py",
-                  "safe_expr.py", "serialise.py", "spec.py", "spec_check.py", "spec_json.py", "trig.py", "units.py")
+                  "safe_expr.py", "serialise.py", "spec.py", "spec_check.py", "spec_json.py", "text.py", "trig.py",
+                  "units.py")
 
 
 def engine_sha256() -> str:

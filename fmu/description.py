@@ -7,13 +7,12 @@ initial unknowns FMI 2.0 requires (outputs and derivatives that are calculated, 
 
 from __future__ import annotations
 
-from xml.sax.saxutils import quoteattr
-
+from derive import text
 from fmu.spec import FmuSpec, Variable
 
 
 def _attrs(pairs: list[tuple[str, str | None]]) -> str:
-    return "".join(f" {k}={quoteattr(v)}" for k, v in pairs if v is not None)
+    return "".join(f' {k}="{text.xml(v)}"' for k, v in pairs if v is not None)
 
 
 def _variable(v: Variable, index_of: dict[str, int]) -> str:

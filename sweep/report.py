@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from derive import text
+
 #: Equal-width bins of a continuously drawn quantity.
 BINS = 4
 
@@ -129,7 +131,7 @@ def markdown(title: str, description: str, doc: Mapping[str, Any], meta: Mapping
     n = doc["runs"]
     w = meta.get("workers", "?")
     on = w if isinstance(w, str) else f"{w} workers"
-    lines = [f"# Sweep {title}", "", description, "",
+    lines = [f"# Sweep {text.markdown(title)}", "", text.markdown(description), "",
              f"model.json sha256 `{meta['model_sha256']}`, design.json sha256 `{meta['design_sha256']}`, "
              f"sampled designs sha256 `{meta.get('designs_sha256', '—')}`; {n} runs, seed {meta['seed']}; "
              f"{meta.get('wall_s', 0):.4g} s wall on {on} "

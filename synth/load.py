@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from derive import spec_json
+from derive import spec_json, text
 from derive.serialise import load_expr
 from derive.spec import Controller, PrintedLinearisation, ServoActuator
 from derive.units import Units, infer
@@ -102,6 +102,7 @@ def load(path: Path, name: str) -> PlantModel:
     raw = path.read_bytes()
     doc = json.loads(raw)
     where = str(path)
+    text.check_model_json(doc, file=where, error=ModelFileError)  # artefacts are data: text as derive wrote it
     for key in _REQUIRED:
         _get(doc, key, where)
     lin = doc["linearisation"]

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from derive import text
 from derive import units as un
 
 DIGITS = 6
@@ -52,11 +53,11 @@ class _Units:
 
 
 def _label(name: str, unit: str) -> str:
-    return f"`{name}` [{unit}]"
+    return f"`{name}` [{text.markdown(unit)}]"
 
 
 def _cell(v: float, unit: str) -> str:
-    return "0" if v == 0.0 else f"{_f(v)} {unit}" if unit != "1" else _f(v)
+    return "0" if v == 0.0 else f"{_f(v)} {text.markdown(unit)}" if unit != "1" else _f(v)
 
 
 def _matrix(m: list[list[float]], rows: Sequence[str], cols: Sequence[str], *,
@@ -192,7 +193,8 @@ def _paper(doc: dict[str, Any]) -> list[str]:
     L = ["## The paper's printed linearisation on the exact plant", "", paper["note"] + ".", ""]
     L += _table(["variant", "printed model", "stable on exact plant", "max Re on exact plant [1/s]",
                  "poles on exact plant [1/s]"],
-                [[k, v["label"], v["stable_on_exact_plant"], v["max_real_part_on_exact_plant"],
+                [[text.markdown(k), text.markdown(v["label"]), v["stable_on_exact_plant"],
+                  v["max_real_part_on_exact_plant"],
                   _poles(v["poles_on_exact_plant"])] for k, v in paper["variants"].items()])
     return L
 

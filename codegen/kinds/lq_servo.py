@@ -14,6 +14,7 @@ from codegen.functions import CFunction, prototype, render
 from codegen.kinds import KindContext, feedforward, identity, index_blocks
 from codegen.kinds.state_feedback import batch_files, sim_driver
 from codegen.printer import real_literal
+from derive import text
 
 #: The laws of this kind: name on the driver's command line → C law number.
 LAWS = (("44", 44), ("46", 46))
@@ -47,7 +48,7 @@ def emit(ctx: KindContext) -> dict[str, str]:
     variant_defines = "\n".join(f"#define {P}_CTRL_{controller.variant_symbol(g.label)} {i}"
                                 f"{'  /* Ts = ' + real_literal(g.Ts) + ' s */' if g.Ts else ''}"
                                 for i, g in enumerate(variants))
-    ref_fields = "\n".join(f"  {c.ctrl_real} {s.name}; /* {unit}: {meaning} */"
+    ref_fields = "\n".join(f"  {c.ctrl_real} {s.name}; /* {text.c_comment(f'{unit}: {meaning}')} */"
                            for s, _, unit, meaning in spec.reference_parameters)
     ref_defaults = "\n".join(f"  cfg->{s.name} = {c.ctrl_macro}R({real_literal(v)});"
                              for s, v, *_ in spec.reference_parameters)

@@ -14,6 +14,7 @@ from codegen.emit_common import template
 from codegen.kinds import KindContext, identity, index_blocks
 from codegen.kinds.state_feedback import batch_files, sim_driver
 from codegen.printer import real_literal
+from derive import text
 
 LAWS = (("lqr", 0),)
 
@@ -38,7 +39,7 @@ def _tables(ctx: KindContext) -> str:
     def mat(a: list[list[float]]) -> str:
         return "  {\n" + ",\n".join("    {" + ", ".join(lit(c, v) for v in row) + "}" for row in a) + "\n  }"
 
-    k = ",\n".join(f"  /* {g.label} */\n" + mat(g.K_F.tolist()) for g in vs)
+    k = ",\n".join(f"  /* {text.c_comment(g.label)} */\n" + mat(g.K_F.tolist()) for g in vs)
     ts = ", ".join(lit(c, g.Ts or 0.0) for g in vs)
     ueq = ", ".join(lit(c, v) for v in d.u_g)
     xeq = ", ".join(lit(c, d.x_op[i]) for i in d.kept)
@@ -60,7 +61,8 @@ def emit(ctx: KindContext) -> dict[str, str]:
                                 f"{'  /* Ts = ' + real_literal(g.Ts) + ' s */' if g.Ts else ''}"
                                 for i, g in enumerate(variants))
     cc = dict(prefix=p, PREFIX=P, NX=len(states), NU=len(m.u), NK=len(d.kept), NV=len(variants),
-              state_doc=", ".join(s.name for s in states), input_doc=", ".join(s.name for s in m.u))
+              state_doc=text.c_comment(", ".join(s.name for s in states)),
+              input_doc=text.c_comment(", ".join(s.name for s in m.u)))
     xs = indices.reduced_state(m)
     kept = [indices.Entry(xs[i].name, k, xs[i].unit, xs[i].meaning) for k, i in enumerate(d.kept)]
     ids = identity(ctx, extra=(("nk", f"{P}_CTRL_NK", "the number of design states (columns of K)"),))

@@ -33,7 +33,7 @@ from codegen.emit_common import template
 from codegen.errors import ArtefactError
 from codegen.kinds import KindContext, identity, index_blocks
 from codegen.printer import RealCPrinter, real_literal
-from derive import spec_json
+from derive import spec_json, text
 
 #: The configuration fields of the kind that ``opt.NAME=V`` may set (model options with these names go there), and
 #: the driver's open-loop settings (the scenario law ``OPEN_LOOP``: u = center + amplitude sin 2πft, in the driver).
@@ -179,8 +179,9 @@ def emit(ctx: KindContext) -> dict[str, str]:
         f"{p}_ctrl.h": template("oscillator_ctrl.h.in").substitute(
             cc, provenance=ctx.prov("codegen.kinds.oscillator", "oscillator_ctrl.h.in"), **ids,
             index_defines=index_blocks(ctx, commands=[command]),
-            state_doc=", ".join(s.name for s in states), command_doc=cmd["coordinate"],
-            observed_doc=" + ".join(f"{w:g} {k}" for k, w in obs["observe"].items()), bound_doc=bound_doc,
+            state_doc=text.c_comment(", ".join(s.name for s in states)), command_doc=text.c_comment(cmd["coordinate"]),
+            observed_doc=text.c_comment(" + ".join(f"{w:g} {k}" for k, w in obs["observe"].items())),
+            bound_doc=bound_doc,
             variant_defines="\n".join(f"#define {P}_CTRL_{variant_symbol(lab)} {i}  /* Ts = {real_literal(t)} s */"
                                       for i, (lab, t) in enumerate(zip(variant_labels, ts, strict=True))),
             law_defines="\n".join(f"#define {P}_LAW_{n} {v if v >= 0 else f'({v})'}" for n, v in lw)),
@@ -211,15 +212,17 @@ def _sim(ctx: KindContext, lw: tuple[tuple[str, int], ...], variant_labels: list
         ol_frequency=real_literal(float(ctx.design_doc["controller"]["command"]["open_loop"]["frequency_hz"])),
         ol_amplitude=real_literal(float(ctx.design_doc["controller"]["command"]["open_loop"]["amplitude"])),
         two_pi=real_literal(2 * math.pi),
-        scenario_list=" | ".join(n for n, _, _ in scs), law_list=" | ".join(n for n, _ in modes),
-        state_list=" ".join(states),
-        scenario_doc="\n".join(f" *   {n}: {d}\n *     {s}" for n, d, s in scs),
-        scenario_names=", ".join(f'"{n}"' for n, _, _ in scs),
-        scenario_settings=",\n".join(f'  "{s}"' for _, _, s in scs),
-        state_names=", ".join(f'"{s}"' for s in states), law_names=", ".join(f'"{n}"' for n, _ in modes),
-        law_numbers=", ".join(str(v) for _, v in modes), variant_names=", ".join(f'"{v}"' for v in variant_labels),
+        scenario_list=text.c_comment(" | ".join(n for n, _, _ in scs)),
+        law_list=text.c_comment(" | ".join(n for n, _ in modes)), state_list=text.c_comment(" ".join(states)),
+        scenario_doc="\n".join(f" *   {text.c_comment(f'{n}: {d}')}\n *     {text.c_comment(s)}" for n, d, s in scs),
+        scenario_names=", ".join(f'"{text.c_string(n)}"' for n, _, _ in scs),
+        scenario_settings=",\n".join(f'  "{text.c_string(s)}"' for _, _, s in scs),
+        state_names=", ".join(f'"{text.c_string(s)}"' for s in states),
+        law_names=", ".join(f'"{text.c_string(n)}"' for n, _ in modes),
+        law_numbers=", ".join(str(v) for _, v in modes),
+        variant_names=", ".join(f'"{text.c_string(v)}"' for v in variant_labels),
         servo_rows=", ".join(str(i) for i in servo.rows), x_op=", ".join(real_literal(float(v)) for v in x_op),
-        param_fields="\n".join(f'  if (strcmp(name, "{n}") == 0) return &p->{n};' for n in params),
+        param_fields="\n".join(f'  if (strcmp(name, "{text.c_string(n)}") == 0) return &p->{n};' for n in params),
         option_fields="\n".join(f'  if (strcmp(name, "{n}") == 0) return &c->{n};' for n in OPTION_FIELDS),
-        csv_header=",".join(csv_columns(ctx)),
+        csv_header=text.c_string(",".join(csv_columns(ctx))),
     )

@@ -13,6 +13,7 @@ from codegen import dop853
 from codegen.emit_common import DIVERGE_LIMIT, DIVERGE_RATE_LIMIT, csv_columns, diverge_limits, template
 from codegen.kinds import KindContext
 from codegen.printer import real_literal
+from derive import text
 
 
 def _lit(macro: str, v: float) -> str:
@@ -42,16 +43,20 @@ def sim_driver(ctx: KindContext, *, laws: Sequence[tuple[str, int]], integrators
         prefix=p, PREFIX=P, NU=len(m.u), provenance=ctx.prov("codegen.kinds.state_feedback", "state_feedback_sim.c.in"),
         feature_defines="\n".join(f"#define {k} {int(v)}" for k, v in features.items()),
         plant_list="full | reduced" if constrained else "reduced",
-        law_list=" | ".join(n for n, _ in laws), NLAWS=len(laws),
-        law_names=", ".join(f'"{n}"' for n, _ in laws), law_numbers=", ".join(str(v) for _, v in laws),
-        variant_list=" | ".join(names), variant_names=", ".join(f'"{n}"' for n in names),
-        scenario_doc="\n".join(f" *   {sc.name}: {sc.description}" for sc in scs),
-        scenario_list=" | ".join(sc.name for sc in scs), NSC=len(scs),
-        scenario_names=", ".join(f'"{sc.name}"' for sc in scs), scenario_x0=x0,
+        law_list=text.c_comment(" | ".join(n for n, _ in laws)), NLAWS=len(laws),
+        law_list_str=text.c_string(" | ".join(n for n, _ in laws)),
+        law_list_fmt=text.c_string(" | ".join(n for n, _ in laws)).replace("%", "%%"),
+        law_names=", ".join(f'"{text.c_string(n)}"' for n, _ in laws), law_numbers=", ".join(str(v) for _, v in laws),
+        variant_list=text.c_comment(" | ".join(names)), variant_list_str=text.c_string(" | ".join(names)),
+        variant_names=", ".join(f'"{text.c_string(n)}"' for n in names),
+        scenario_doc="\n".join(f" *   {text.c_comment(f'{sc.name}: {sc.description}')}" for sc in scs),
+        scenario_list=text.c_comment(" | ".join(sc.name for sc in scs)), NSC=len(scs),
+        scenario_list_str=text.c_string(" | ".join(sc.name for sc in scs)),
+        scenario_names=", ".join(f'"{text.c_string(sc.name)}"' for sc in scs), scenario_x0=x0,
         durations=", ".join(_lit(c.macro, sc.duration) for sc in scs),
         steps=", ".join(_lit(c.macro, sc.step) for sc in scs),
         diverge_limit=real_literal(DIVERGE_LIMIT), diverge_rate_limit=real_literal(DIVERGE_RATE_LIMIT),
-        diverge_table=_diverge_table(ctx), csv_header=",".join(cols),
+        diverge_table=_diverge_table(ctx), csv_header=text.c_string(",".join(cols)),
         normal=normal, tangential=1 - normal,
     )
 
@@ -104,7 +109,8 @@ def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
     if integrators:
         fields.append(f"  {c.real} w_final[{len(m.outputs)}];  /* the servo integrators at t_end */")
     if contact:
-        fields += [f"  {c.real} fn_min;              /* least normal force in frame '{spec.contact_frame}' */",
+        fields += [f"  {c.real} fn_min;              /* least normal force in frame "
+                   f"'{text.c_comment(spec.contact_frame or '')}' */",
                    f"  {c.real} mu_max;              /* largest |tangential / normal| force ratio there */"]
         init += ["  res->fn_min = (real)HUGE_VAL;", "  res->mu_max = R(0.0);"]
     if constrained:
@@ -125,9 +131,9 @@ def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
     return {
         f"{p}_batch.h": template("state_feedback_batch.h.in").substitute(
             common, provenance=ctx.prov("codegen.kinds.state_feedback", "state_feedback_batch.h.in"),
-            NPARAMS=len(m.parameters), error_doc=error_doc, gain_doc=gain_doc, traj_doc=", ".join(cols),
+            NPARAMS=len(m.parameters), error_doc=text.c_comment(error_doc), gain_doc=gain_doc, traj_doc=", ".join(cols),
             result_fields="\n".join(fields),
-            default_doc=f"scenario '{sc.name}' (x0, duration {sc.duration:g} s, h {sc.step:g} s), "
+            default_doc=f"scenario '{text.c_comment(sc.name)}' (x0, duration {sc.duration:g} s, h {sc.step:g} s), "
                         f"{'full' if constrained else 'reduced'} plant, RK4; adaptive tolerances rtol 1e-9, atol "
                         "1e-12; the metrics over the whole run; check points every h; no noise, no disturbance, "
                         "no trajectory"),
