@@ -168,9 +168,9 @@ def _text_fields(m: MechanicalModel) -> Iterator[tuple[str, object, text.FieldCl
     for what, keys in (("output", m.outputs), ("constraint frame", m.constraint_frames),
                        ("contact_normals frame", m.contact_normals)):
         yield from ((f"{what} name", k, t.IDENTIFIER) for k in keys)
-    for a in m.audit:
-        yield "the label of an audit entry", a.label, t.LINE
-        yield f"the note of audit entry {a.label!r}", a.note, t.PARAGRAPHS
+    for entry in m.audit:
+        yield "the label of an audit entry", entry.label, t.LINE
+        yield f"the note of audit entry {text.preview(str(entry.label))}", entry.note, t.PARAGRAPHS
     c = m.controller
     if c is not None:
         yield "controller.source", c.source, t.TEXT

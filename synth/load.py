@@ -100,8 +100,12 @@ def load(path: Path, name: str) -> PlantModel:
     if not path.is_file():
         raise ModelFileError(f"no model file {path}; write it with `underact derive` (python -m derive --out ...)")
     raw = path.read_bytes()
-    doc = json.loads(raw)
     where = str(path)
+    try:
+        doc = json.loads(raw)
+    except ValueError as e:  # JSONDecodeError, UnicodeDecodeError (bytes that are not UTF-8)
+        raise ModelFileError(f"{where} is not valid JSON ({e}); it is damaged: regenerate it with `underact "
+                             "derive`") from e
     text.check_model_json(doc, file=where, error=ModelFileError)  # artefacts are data: text as derive wrote it
     for key in _REQUIRED:
         _get(doc, key, where)

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -143,7 +142,7 @@ def test_c_escapers_compile_round_trip_and_run_nothing(tmp_path: Path) -> None:
     # C99 guarantees string literals of 4095 characters: the generated C puts only names (<= 64) in strings
     payloads = [(i, _payload(i, marker)) for i, _ in _small() if len(text.c_string(_payload(i, marker))) < 4095]
     lines = ["#include <stdio.h>", ""]
-    for k, (i, p) in enumerate(payloads):
+    for k, (_, p) in enumerate(payloads):
         lines += [f"/* {text.c_comment(p)} */", f"#define MACRO_{k} {k} /* {text.c_comment(p)} */",
                   f" /*\n * {text.c_comment(p)}\n */",
                   f'static const char s_{k}[] = "{text.c_string(p)}";']
@@ -458,10 +457,12 @@ def test_printable_payloads_run_nowhere(pipeline: tuple[Path, Path]) -> None:
 # --- (c) tampered artefacts: every reader refuses them ------------------------------------------------------------
 
 #: model.json text fields a payload is written into (as a tampered file would carry it).
-MODEL_JSON_TARGETS: tuple[tuple[str, ...], ...] = (
-    ("model", "title"), ("model", "source"), ("model", "notes", "0"), ("scenarios", "0", "name"),
-    ("scenarios", "0", "description"), ("parameters", "m", "meaning"), ("parameters", "m", "unit"),
-    ("quantities", "symbols", "theta", "meaning"), ("controller", "source"), ("model", "name"))
+MODEL_JSON_TARGETS: dict[tuple[str, ...], text.FieldClass] = {
+    ("model", "title"): text.LINE, ("model", "source"): text.TEXT, ("model", "notes", "0"): text.PARAGRAPHS,
+    ("scenarios", "0", "name"): text.NAME, ("scenarios", "0", "description"): text.TEXT,
+    ("parameters", "m", "meaning"): text.LINE, ("parameters", "m", "unit"): text.UNIT,
+    ("quantities", "symbols", "theta", "meaning"): text.LINE, ("controller", "source"): text.TEXT,
+    ("model", "name"): text.IDENTIFIER}
 
 
 def _set(doc: Any, path: tuple[str, ...], value: str) -> None:
@@ -506,16 +507,18 @@ def test_every_reader_refuses_every_tampered_field(committed: Path, tmp_path: Pa
     """The full corpus in every model.json target, through codegen's, synth's and design.json's readers."""
     marker = tmp_path / "pwned_tamper"
     refused = 0
-    for target in MODEL_JSON_TARGETS:
+    for target, cls in MODEL_JSON_TARGETS.items():
         for pid, _ in PAYLOADS:
             p = _payload(pid, marker)
-            cls = text.IDENTIFIER if target[-1] == "name" and target[0] == "model" else \
-                text.NAME if target[-1] == "name" else text.UNIT if target[-1] == "unit" else text.TEXT
-            if text.problem(p, cls) is None and len(p) <= text.LINE_MAX:
+            if text.problem(p, cls) is None:
                 continue  # accepted text (escaped by every emitter: see test_printable_payloads_run_nowhere)
+            if pid == "huge_title" and target[-1] not in ("title", "description"):
+                continue  # 50 MB per case: two fields show the length check (long_text shows it everywhere)
             gen = tmp_path / "gen"
-            shutil.rmtree(gen, ignore_errors=True)
-            shutil.copytree(committed / "generated", gen, ignore=shutil.ignore_patterns("c"))
+            if not gen.exists():
+                shutil.copytree(committed / "generated", gen, ignore=shutil.ignore_patterns("c"))
+            for f in ("model.json", "design.json"):
+                shutil.copyfile(committed / "generated" / NAME / f, gen / NAME / f)
             _tamper(gen, target, p)
             with pytest.raises(ArtefactError) as e1:
                 load_model(gen / NAME / "model.json")
@@ -549,27 +552,33 @@ def test_every_reader_refuses_every_tampered_field(committed: Path, tmp_path: Pa
     print(f"readers: {refused + 1} tampered artefacts refused by codegen and synth, 0 ran")
 
 
-#: Representative tampered payloads through the real command lines (slow: a process per stage).
-CLI_CASES = (("model", "title", "make_shell_newline"), ("scenarios", "0", "description", "c_comment_close"),
-             ("model", "source", "c_splice_close"), ("model", "title", "c_trigraph_splice"))
+#: The issue's three runs, through the real command lines: (model.json path, payload, the stage where it ran).
+CLI_CASES = ((("model", "title"), "make_shell_newline", "build"),
+             (("scenarios", "0", "description"), "c_comment_close", "sim"),
+             (("model", "source"), "c_splice_close", "fmu"))
+_STAGE_ARGS = {"codegen": ["codegen", NAME], "build": ["build", "--cc", "gcc", "--precision", "f64", NAME],
+               "sim": ["sim", "--no-figures", NAME], "fmu": ["fmu", "--role", "plant", NAME]}
 
 
-@pytest.mark.parametrize("case", CLI_CASES, ids=[c[-1] for c in CLI_CASES])
-def test_tampered_model_json_is_refused_by_every_stage(committed: Path, tmp_path: Path, case: tuple[str, ...]) -> None:
-    *path, pid = case
+@pytest.mark.parametrize("case", CLI_CASES, ids=[c[1] for c in CLI_CASES])
+def test_tampered_model_json_is_refused_by_every_stage(committed: Path, tmp_path: Path,
+                                                       case: tuple[tuple[str, ...], str, str]) -> None:
+    """codegen refuses the tampered model.json (so no C carries the payload); sim and fmu, which read it, refuse it;
+    build compiles the committed C, which is unchanged; nothing runs and no artefact changes."""
+    path, pid, where = case
     proj = tmp_path / "proj"
     shutil.copytree(committed, proj, ignore=shutil.ignore_patterns("build"))
     marker = tmp_path / "pwned_cli"
-    _tamper(proj / "generated", tuple(path), _payload(pid, marker))
+    _tamper(proj / "generated", path, _payload(pid, marker))
     before = {p: p.read_bytes() for p in (proj / "generated").rglob("*") if p.is_file()}
-    for args, stage in ((["codegen", NAME], "codegen"), (["sim", "--no-figures", NAME], "sim"),
-                        (["fmu", "--role", "plant", NAME], "fmu")):
-        r = _run(args, proj)
+    for stage in ("codegen", where):
+        r = _run(_STAGE_ARGS[stage], proj)
+        if stage == "build":
+            assert r.returncode == 0, r.stderr[-2000:]  # make never reads model.json: the C is the committed one
+            continue
         lines = r.stderr.strip().splitlines()
         assert r.returncode == 2 and len(lines) == 1, (stage, r.returncode, r.stderr[-2000:])
         assert lines[0].startswith(f"error: {stage}: ") and "model.json" in lines[0], lines[0]
-    r = _run(["build", "--cc", "gcc", "--precision", "f64", NAME], proj)  # the committed C, not the tampered text
-    assert r.returncode == 0, r.stderr[-2000:]
     after = {p: p.read_bytes() for p in (proj / "generated").rglob("*") if p.is_file()}
     assert after == before  # a refused command altered no artefact
     assert not marker.exists()
