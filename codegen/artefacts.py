@@ -112,6 +112,15 @@ def load_model(path: Path) -> ModelArtefact:
     if not isinstance(doc, dict):
         raise ArtefactError(f"{path} holds a JSON {type(doc).__name__}, not a model.json object; regenerate it with "
                             "`underact derive`")
+    name = doc.get("model", {}).get("name") if isinstance(doc.get("model"), dict) else None
+    if isinstance(name, str):
+        from derive.errors import ModelError
+        from derive.spec_check import check_name
+
+        try:
+            check_name(name)  # before the generic text check: the message says what a model name must be
+        except ModelError as e:
+            raise ArtefactError(f"{path}: {e}") from e
     text.check_model_json(doc, file=str(path), error=ArtefactError)  # artefacts are data: text as derive wrote it
     try:
         return _model(path, raw, doc)

@@ -44,8 +44,9 @@ _IDENTIFIER = re.compile(r"^[a-z][a-z0-9_]*$")
 
 def check_name(name: str) -> None:
     """A model name is a lower-case C identifier, not a keyword: it prefixes every generated C symbol."""
-    if not _IDENTIFIER.match(name) or name in C_RESERVED or keyword.iskeyword(name) or "__" in name:
-        raise ModelError(f"model name {name!r} is not usable as a C symbol prefix; use lower-case letters, digits "
+    if not _IDENTIFIER.fullmatch(name) or name in C_RESERVED or keyword.iskeyword(name) or "__" in name:
+        said = text.preview(name) if isinstance(name, str) else repr(name)
+        raise ModelError(f"model name {said} is not usable as a C symbol prefix; use lower-case letters, digits "
                          "and single underscores, starting with a letter, and not a C keyword (e.g. 'my_model')")
 
 

@@ -177,7 +177,7 @@ MODEL_JSON_FIELDS: tuple[tuple[str, FieldClass], ...] = (
 
 #: The text fields of design.json that reach generated files (the rest is :data:`DATA`; keys are names).
 DESIGN_JSON_FIELDS: tuple[tuple[str, FieldClass], ...] = (
-    ("kind", IDENTIFIER), ("model", IDENTIFIER), ("discrete.{}", NAME), ("names.*.[]", IDENTIFIER),
+    ("kind", IDENTIFIER), ("model", IDENTIFIER), ("discrete.{}", LINE), ("names.*.[]", IDENTIFIER),
     ("controller.laws.[].[]", IDENTIFIER), ("controller.command.coordinate", IDENTIFIER),
     ("controller.observer.observe.{}", IDENTIFIER), ("controller.integrator.coefficients.{}", IDENTIFIER),
     ("controller.options.{}", NAME), ("units.*.{}", IDENTIFIER), ("units.*.*", UNIT),

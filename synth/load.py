@@ -104,8 +104,8 @@ def load(path: Path, name: str) -> PlantModel:
     try:
         doc = json.loads(raw)
     except ValueError as e:  # JSONDecodeError, UnicodeDecodeError (bytes that are not UTF-8)
-        raise ModelFileError(f"{where} is not valid JSON ({e}); it is damaged: regenerate it with `underact "
-                             "derive`") from e
+        raise ModelFileError(f"{where} is not valid JSON ({e}); it is damaged (a write cut short?): regenerate "
+                             "it with `underact derive`") from e
     text.check_model_json(doc, file=where, error=ModelFileError)  # artefacts are data: text as derive wrote it
     for key in _REQUIRED:
         _get(doc, key, where)

@@ -229,8 +229,8 @@ CASES: list[tuple[str, str, str, Setup]] = [
     ("quantity of an unknown name", "derive", r"quantities names 'phi', which is no coordinate, velocity, input or "
      r"output of model 'inverted_pendulum' \(theta, theta_dot, tau\); correct the key",
      model_file(*declaring_quantities('{"phi": Quantity("rad")}'))),
-    ("quantity text ends a C comment", "derive", r"quantities\['theta'\]\.meaning is 'angle \*/ up'; give one line of "
-     r"text without '\*/' \(it is quoted in C comments\)",
+    ("quantity text ends a C comment", "derive", r"quantities\['theta'\]\.meaning holds a C comment terminator '\*/' "
+     r"\('angle \*/ up'\); give one line of at most 200 characters .*without .*'\*/'",
      model_file(*declaring_quantities('{"theta": Quantity("rad", "angle */ up")}'))),
     ("unit the mechanics contradict", "derive", r"quantities\['tau'\]: unit 'N' \(declared\) contradicts the "
      r"mechanics, which give 'N m' .*; fix the unit in the model's quantities= declaration",
