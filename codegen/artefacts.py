@@ -16,7 +16,7 @@ import numpy as np
 import sympy as sp
 
 from codegen.errors import ArtefactError
-from derive import artefact, model_check
+from derive import artefact, model_check, text
 from derive.safe_expr import ArtefactParseError
 from derive.serialise import load_expr
 
@@ -114,6 +114,16 @@ def load_model(path: Path) -> ModelArtefact:
     if not isinstance(doc, dict):
         raise ArtefactError(f"{path} holds a JSON {type(doc).__name__}, not a model.json object; regenerate it with "
                             "`underact derive`")
+    name = doc.get("model", {}).get("name") if isinstance(doc.get("model"), dict) else None
+    if isinstance(name, str):
+        from derive.errors import ModelError
+        from derive.spec_check import check_name
+
+        try:
+            check_name(name)  # before the generic text check: the message says what a model name must be
+        except ModelError as e:
+            raise ArtefactError(f"{path}: {e}") from e
+    text.check_model_json(doc, file=str(path), error=ArtefactError)  # artefacts are data: text as derive wrote it
     try:
         model_check.check(doc, str(path))
         return _model(path, raw, doc)
@@ -261,6 +271,7 @@ def load_design(path: Path, *, n_x: int, n_u: int, n_y: int, model_sha256: str |
         raise ArtefactError(f"{path} does not exist; run `underact synth` first")
     raw = path.read_bytes()
     doc = _json(path, raw, "synth")
+    text.check_design_json(doc, file=str(path), error=ArtefactError)
     try:
         return _design(path, raw, doc, n_x=n_x, n_u=n_u, n_y=n_y, model_sha256=model_sha256)
     except ArtefactError:

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from derive import artefact, model_check, spec_json
+from derive import artefact, model_check, spec_json, text
 from derive.serialise import load_expr
 from derive.spec import Controller, PrintedLinearisation, ServoActuator
 from derive.units import Units, infer
@@ -101,9 +101,13 @@ def load(path: Path, name: str) -> PlantModel:
     if not path.is_file():
         raise ModelFileError(f"no model file {path}; write it with `underact derive` (python -m derive --out ...)")
     raw = path.read_bytes()
-    doc = artefact.loads(raw, where=str(path), stage="derive")
-    model_check.check(doc, str(path))
     where = str(path)
+    try:
+        doc = artefact.loads(raw, where=where, stage="derive")
+    except artefact.ArtefactFormatError as e:  # names the file already
+        raise ModelFileError(str(e)) from e
+    text.check_model_json(doc, file=where, error=ModelFileError)  # artefacts are data: text as derive wrote it
+    model_check.check(doc, where)
     for key in _REQUIRED:
         _get(doc, key, where)
     lin = doc["linearisation"]
