@@ -241,6 +241,10 @@ def _sample_time(path: Path, key: str, d: Any) -> float:
     return ts
 
 
+#: Largest magnitude of an LQ weight entry read from design.json (1e150: its square still fits a double).
+WEIGHT_MAX = 1e150
+
+
 def _check_weights(path: Path, cont: dict[str, Any]) -> None:
     """Q = Qᵀ ≥ 0 and R = Rᵀ > 0 (the LQ cost of the design), with the most negative eigenvalue when not."""
     for name, definite in (("Q", False), ("R", True)):
@@ -251,13 +255,18 @@ def _check_weights(path: Path, cont: dict[str, Any]) -> None:
             raise ArtefactError(f"{path}: continuous.{name} has shape {w.shape}, expected a square matrix; "
                                 "regenerate it with `underact synth`")
         scale = max(1.0, float(np.max(np.abs(w)))) if w.size else 1.0
+        if scale > WEIGHT_MAX:
+            raise ArtefactError(f"{path}: continuous.{name} has an entry of magnitude {scale:.3g} > {WEIGHT_MAX:g} "
+                                "(no LQ design is conditioned for it, and its symmetry test would overflow); correct "
+                                "the model's controller weights and regenerate it with `underact synth`")
+        w = w / scale  # the tests below on the unit scale: no overflow
         asym = float(np.max(np.abs(w - w.T))) if w.size else 0.0
         low = float(np.min(np.linalg.eigvalsh((w + w.T) / 2))) if w.size else 0.0
-        if asym > 1e-9 * scale or low < -1e-9 * scale or (definite and low <= 0.0):
+        if asym > 1e-9 or low < -1e-9 or (definite and low <= 0.0):
             need = "positive definite" if definite else "positive semidefinite"
             raise ArtefactError(f"{path}: continuous.{name} is not symmetric {need}: most negative eigenvalue "
-                                f"{low:.6g}, max |{name} - {name}^T| = {asym:.3g}; correct the model's controller "
-                                f"weights and regenerate it with `underact synth`")
+                                f"{low * scale:.6g}, max |{name} - {name}^T| = {asym * scale:.3g}; correct the model's "
+                                "controller weights and regenerate it with `underact synth`")
 
 
 def load_design(path: Path, *, n_x: int, n_u: int, n_y: int, model_sha256: str | None = None) -> DesignArtefact:

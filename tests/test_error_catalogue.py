@@ -299,6 +299,8 @@ CASES: list[tuple[str, str, str, Setup]] = [
     # design.json (codegen, sim)
     ("design.json truncated", "codegen", r"design\.json is not valid JSON .* `underact synth`",
      artefact("design.json", "codegen", lambda t, tmp: t[: len(t) // 3], text=True)),
+    ("design.json weight of 1e308", "codegen", r"continuous\.Q has an entry of magnitude 1e\+308 > 1e\+150",
+     design(lambda d, t: d["continuous"]["Q"][0].__setitem__(0, 1e308))),
     ("design.json NaN gain", "codegen",
      r"non-finite number at \['continuous'\]\['K_F'\]\[0\]\[1\] \(NaN\); .*`underact synth`",
      design(lambda d, t: d["continuous"]["K_F"][0].__setitem__(1, math.nan))),
