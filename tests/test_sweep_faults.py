@@ -98,8 +98,15 @@ def _sweep() -> Sweep:
     return Sweep(name="faults", initial={theta: Uniform(-0.2, 0.2)}, runs=RUNS, seed=7, duration=3.0)
 
 
-def _killer(victim: subprocess.Popen[bytes], done: list[int]) -> Callable[[int, int], Callable[[int], None]]:
-    """A progress factory whose tick kills ``victim`` after the first chunk has come back (the sweep mid-run)."""
+def _killer(victim: subprocess.Popen[bytes], done: list[int], address: str,
+            in_flight: list[int]) -> Callable[[int, int], Callable[[int], None]]:
+    """A progress factory whose tick kills ``victim`` after the first chunk has come back (the sweep mid-run).
+
+    Just before the kill it asks the scheduler how many tasks the victim is processing (``in_flight``): the test
+    then knows that the kill took work with it, not an idle worker.
+    """
+    from distributed import Client
+
     lock = threading.Lock()
 
     def make(total: int, workers: int) -> Callable[[int], None]:
@@ -107,6 +114,9 @@ def _killer(victim: subprocess.Popen[bytes], done: list[int]) -> Callable[[int, 
             with lock:
                 done.append(n)
                 if len(done) == 1:
+                    with Client(address, timeout=10) as client:
+                        addr = next(a for a, pid in client.run(os.getpid).items() if pid == victim.pid)
+                        in_flight.append(len(client.processing(workers=[addr])[addr]))
                     os.kill(victim.pid, signal.SIGKILL)
         return tick
 
@@ -119,12 +129,15 @@ def test_a_killed_worker_loses_no_run_and_duplicates_none(dask_cluster: tuple[st
     address, workers = dask_cluster
     sw = _sweep()
     done: list[int] = []
+    in_flight: list[int] = []
     settings = stage.Settings(generated=GENERATED, out_root=tmp_path / "faulty", scheduler=address, chunk=CHUNK)
     t0 = time.monotonic()
-    stage.run_sweep("cart_pole", sw, settings, progress=_killer(workers[0], done))
+    stage.run_sweep("cart_pole", sw, settings, progress=_killer(workers[0], done, address, in_flight))
     assert time.monotonic() - t0 < 300
     assert workers[0].wait(timeout=10) == -signal.SIGKILL, "the worker was not killed"
     assert workers[1].poll() is None, "the surviving worker died too"
+    assert in_flight and in_flight[0] > 0, f"the killed worker was processing no task ({in_flight}): no fault shown"
+    print(f"killed a worker processing {in_flight[0]} task(s); {len(done)} chunks came back, {sum(done)} runs")
     assert len(done) >= 2 and sum(done) == RUNS, done  # the kill came with runs still to do; each counted once
     table, meta = results.read(tmp_path / "faulty" / "cart_pole" / "sweep" / f"{sw.name}.parquet")
     rows = table.to_pylist()
