@@ -20,7 +20,7 @@ from underact import cli, project
 
 def main(argv: list[str] | None = None) -> int:
     """Build the FMUs of each model."""
-    ap = cli.parser("fmu", prog="python -m fmu", description=__doc__)
+    ap = cli.parser("fmu", prog="underact fmu", description=__doc__)
     ap.add_argument("models", nargs="+", help="model names (folders under the artefact root)")
     ap.add_argument("--generated", type=Path, default=project.generated(),
                     help="artefact root with <model>/model.json, design.json, c/ (default <project>/generated)")

@@ -219,7 +219,14 @@ REJECT_REASONS = {1000: "x0 not finite", 1001: "duration not finite and > 0", 10
                   1006: "unknown plant (or full plant of an unconstrained model)", 1007: "noise on a continuous run",
                   1008: "noise_std, dist, window or traj_dt not finite and >= 0, or monitor_dt not finite",
                   1009: "Ts not finite and >= 0, or (RK4) no multiple of h", 1010: "a gain of the config not finite",
-                  1011: "params cache stale"}
+                  1011: "params cache stale",
+                  1012: "more RK4 steps (duration / h) or samples (duration / Ts) than a long counts (MAX_COUNT)",
+                  1013: "traj_dt asks for more rows (floor(duration / traj_dt) + 1) than the trajectory holds"}
+
+
+#: ``<P>_SIM_MAX_COUNT``: the most RK4 steps, samples or trajectory rows of one run (what a C long counts and a
+#: double indexes exactly).
+MAX_COUNT = float(min(2 ** (8 * ct.sizeof(ct.c_long) - 1) - 2, 2 ** 53))
 
 
 def _np_dtype(struct: Any) -> np.dtype:
@@ -426,7 +433,7 @@ class BatchSimulator:
                 raise BatchInputError(f"run {i}: unknown controller variant {variant[i]} or law {law[i]}")
         return buf[off:off + n * size]
 
-    def _check(self, runs: RunArrays) -> None:
+    def _check(self, runs: RunArrays, *, traj_rows: int = 0) -> None:
         n = runs.n
         shapes: dict[str, tuple[int, ...]] = {"params": (n, len(self.param_names)), "x0": (n, self.nx),
                                               "noise_std": (n, self.nx), "dist": (n, self.nu)}
@@ -473,6 +480,19 @@ class BatchSimulator:
         ratio = np.round(np.where(Ts > 0, Ts, 1.0) / runs.h)
         multiple = (ratio >= 1) & (np.abs(ratio * runs.h - Ts) <= 1e-4 * Ts)
         first_bad("Ts", adaptive | (Ts == 0) | multiple, "a multiple of h for an RK4 run (or use dopri5 / dop853)")
+        # Counts the C keeps in a long (<P>_SIM_MAX_COUNT; reject codes 1012 and 1013): steps, samples, rows.
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            steps = np.floor(runs.duration / runs.h + 0.5)
+            samples = np.where(Ts > 0, np.ceil(runs.duration / np.where(Ts > 0, Ts, 1.0)), 0.0)
+            first_bad("h", adaptive | (steps < MAX_COUNT), f"at least duration / {MAX_COUNT:.17g} for an RK4 run "
+                      "(more steps than the C counts); give a larger h or a shorter duration")
+            first_bad("Ts", samples < MAX_COUNT, f"at least duration / {MAX_COUNT:.17g} (more samples than the C "
+                      "counts); give a larger Ts or a shorter duration")
+            if traj_rows > 0:
+                dt = np.where(adaptive, runs.traj_dt, np.maximum(np.floor(runs.traj_dt / runs.h + 0.5), 1) * runs.h)
+                first_bad("traj_dt", (runs.traj_dt == 0) | (np.floor(runs.duration / dt * (1 + 1e-9)) + 1 <= traj_rows),
+                          f"0 or large enough that its rows, floor(duration / traj_dt) + 1, fit traj_rows = "
+                          f"{traj_rows}; give a larger traj_dt or more traj_rows")
         if runs.gains is not None:
             first_bad("gains", np.isfinite(runs.gains), "finite")
 
@@ -518,8 +538,11 @@ class BatchSimulator:
 
         :meth:`run` is ``prepare``, ``call``, ``result``; a benchmark times ``call`` alone (the C, nothing else).
         """
+        if not (isinstance(traj_rows, (int, np.integer)) and 0 <= traj_rows < MAX_COUNT):
+            raise BatchInputError(f"traj_rows = {traj_rows!r} must be a whole number in [0, {MAX_COUNT:.17g}); "
+                                  "give the rows to keep per run (0: none)")
         if validate:
-            self._check(runs)
+            self._check(runs, traj_rows=int(traj_rows))
         n = runs.n
         P = self._params(runs, validate=validate)
         cfg = self._configs(runs.variant, runs.law)

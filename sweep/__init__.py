@@ -1,6 +1,6 @@
 """The sweep stage: robustness sweeps of a model's closed loop, many runs as Dask tasks, results in Parquet.
 
-``python -m sweep MODEL…`` reads each sweep the model declares (:class:`derive.spec.Sweep`, in model.json),
+``underact sweep MODEL…`` reads each sweep the model declares (:class:`derive.spec.Sweep`, in model.json),
 draws its runs (:mod:`sweep.sample`), designs the controller at each distinct sample time (:mod:`sweep.designs`),
 runs chunks of them on a ``dask.distributed`` cluster (:mod:`sweep.cluster`) through the controller kind's
 runner (:mod:`sweep.runners`; the state-feedback kinds through the one adapter :mod:`sweep.backend`), and writes

@@ -1,4 +1,4 @@
-"""``python -m sweep [--scheduler ADDRESS] [--workers N] [--runs N] [--sweep NAME] MODEL…``: run the model's sweeps.
+"""``underact sweep [--scheduler ADDRESS] [--workers N] [--runs N] [--sweep NAME] MODEL…``: run the model's sweeps.
 
 For each model and each sweep it declares (derive.spec.Sweep): draw the runs from the sweep's seed, design the
 controller at each distinct sample time, run them in chunks as Dask tasks (a LocalCluster of one worker per core,
@@ -39,7 +39,7 @@ def _progress(enabled: bool) -> Callable[[int, int], Callable[[int], None]] | No
 
 def main(argv: list[str] | None = None) -> int:
     """Run the sweeps of each named model (see the module docstring)."""
-    ap = cli.parser("sweep", prog="python -m sweep", description=__doc__)
+    ap = cli.parser("sweep", prog="underact sweep", description=__doc__)
     ap.add_argument("models", nargs="+")
     ap.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:8786); "
                     "default: a LocalCluster on this machine")

@@ -29,6 +29,7 @@ from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, lo
 from derive import registry
 from sim import metrics as sim_metrics
 from sweep import backend
+from underact import fmt
 
 
 @dataclass(frozen=True)
@@ -112,8 +113,8 @@ def _oscillator(chunk: Chunk) -> list[dict[str, Any]]:
             res = subprocess.run([chunk.driver, chunk.scenario, str(csv), *settings], capture_output=True, text=True,
                                  check=False)
             if res.returncode not in (0, 3):
-                raise RuntimeError(f"{Path(chunk.driver).name} {chunk.scenario} {' '.join(settings)} failed "
-                                   f"({res.returncode}): {res.stderr.strip()}")
+                raise RuntimeError(f"{Path(chunk.driver).name} {chunk.scenario} {' '.join(settings)} "
+                                   f"{fmt.exit_status(res.returncode)}: {res.stderr.strip()}")
             status = json.loads(res.stdout.strip().splitlines()[-1])
             cols = sim_metrics.load_csv(csv)
             met = oscillator.run_metrics(cols, status, d.doc)

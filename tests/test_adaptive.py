@@ -254,5 +254,6 @@ def test_float_build_runs_the_adaptive_loop(integrator: str, env: dict[str, Any]
                           "0", "1", env["sc"].name, f"{integrator}:1e-7:1e-10"], capture_output=True, text=True,
                          check=False)
     assert bad.returncode == 2 and "is below 10 eps of the plant's real type" in bad.stderr
-    assert len(bad.stderr.strip().splitlines()) == 1 and bad.stdout == ""
+    assert len(bad.stderr.strip().splitlines()) == 1
+    assert json.loads(bad.stdout)["status"] == "bad_arguments"  # the JSON status object on a refusal too
     assert np.abs(out[True]["final"][1:] - out[False]["final"][1:]).max() < 1e-3

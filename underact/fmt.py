@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import sys
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
@@ -79,3 +80,19 @@ def bar(*, desc: str, total: int, unit: str = "step") -> Iterator[Callable[[int]
 
     with tqdm(desc=desc, total=total, unit=unit, file=sys.stderr, leave=False, dynamic_ncols=True) as b:
         yield b.update
+
+
+def exit_status(code: int) -> str:
+    """A child process's return code as words: ``exited with 2``, or ``killed by SIGXFSZ: file size limit exceeded``.
+
+    ``subprocess`` reports a child killed by signal N as the return code -N (a shell as 128 + N is not decoded:
+    that is an ordinary exit status).
+    """
+    if code >= 0:
+        return f"exited with {code}"
+    try:
+        sig = signal.Signals(-code)
+    except ValueError:
+        return f"killed by signal {-code}"
+    meaning = signal.strsignal(sig) or "no description"
+    return f"killed by {sig.name}: {meaning[:1].lower()}{meaning[1:]}"

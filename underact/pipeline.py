@@ -88,7 +88,7 @@ def _run(stage: str, cmd: list[str]) -> None:
         return
     prefix = f"error: {stage}: "
     line = held[-1][len(prefix):] if held and held[-1].startswith(prefix) else \
-        (held[-1][len("error: "):] if held else f"`{' '.join(cmd[2:])}` exited with {code}")
+        (held[-1][len("error: "):] if held else f"`{' '.join(cmd[2:])}` {fmt.exit_status(code)}")
     raise StageFailed(stage, line, code if code > 0 else 128 - code)  # a negative code: killed by that signal
 
 

@@ -29,7 +29,7 @@ import sympy as sp
 from codegen import actuator, indices
 from codegen.artefacts import DesignArtefact
 from codegen.controller import lit, variant_symbol
-from codegen.emit_common import template
+from codegen.emit_common import sim_csv_helpers, template
 from codegen.errors import ArtefactError
 from codegen.kinds import KindContext, identity, index_blocks
 from codegen.printer import RealCPrinter, real_literal
@@ -222,4 +222,5 @@ def _sim(ctx: KindContext, lw: tuple[tuple[str, int], ...], variant_labels: list
         param_fields="\n".join(f'  if (strcmp(name, "{n}") == 0) return &p->{n};' for n in params),
         option_fields="\n".join(f'  if (strcmp(name, "{n}") == 0) return &c->{n};' for n in OPTION_FIELDS),
         csv_header=",".join(csv_columns(ctx)),
+        csv_helpers=sim_csv_helpers(),
     )

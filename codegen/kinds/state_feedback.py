@@ -10,7 +10,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from codegen import dop853
-from codegen.emit_common import DIVERGE_LIMIT, DIVERGE_RATE_LIMIT, csv_columns, diverge_limits, template
+from codegen.emit_common import (DIVERGE_LIMIT, DIVERGE_RATE_LIMIT, csv_columns, diverge_limits, sim_csv_helpers,
+                                  template)
 from codegen.kinds import KindContext
 from codegen.printer import real_literal
 
@@ -53,6 +54,7 @@ def sim_driver(ctx: KindContext, *, laws: Sequence[tuple[str, int]], integrators
         diverge_limit=real_literal(DIVERGE_LIMIT), diverge_rate_limit=real_literal(DIVERGE_RATE_LIMIT),
         diverge_table=_diverge_table(ctx), csv_header=",".join(cols),
         normal=normal, tangential=1 - normal,
+        csv_helpers=sim_csv_helpers(),
     )
 
 

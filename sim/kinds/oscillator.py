@@ -51,8 +51,8 @@ def execute(exe: Path, scenario: str, csv: Path | None, overrides: Mapping[str, 
     args = [str(exe), scenario, str(csv) if csv else "-", *tokens]
     res = subprocess.run(args, capture_output=True, text=True, check=False)
     if res.returncode not in (0, 3):
-        raise RuntimeError(f"{exe.name} {' '.join(args[1:])} failed ({res.returncode}): {res.stdout.strip()} "
-                           f"{res.stderr.strip()}")
+        raise RuntimeError(f"{exe.name} {' '.join(args[1:])} {fmt.exit_status(res.returncode)}: "
+                           f"{res.stdout.strip()} {res.stderr.strip()}")
     status: dict[str, Any] = json.loads(res.stdout.strip().splitlines()[-1])
     return status
 

@@ -73,7 +73,8 @@ def execute(exe: Path, run: Run, csv: Path | None, *, log_every: int = 1, distur
             run.scenario, integrator]
     res = subprocess.run(args, capture_output=True, text=True, check=False)
     if res.returncode not in (0, 3):
-        raise RuntimeError(f"{exe.name} {' '.join(args[1:])} failed ({res.returncode}): {res.stderr.strip()}")
+        raise RuntimeError(f"{exe.name} {' '.join(args[1:])} {fmt.exit_status(res.returncode)}: "
+                           f"{res.stderr.strip() or res.stdout.strip()}")
     status: dict[str, Any] = json.loads(res.stdout.strip().splitlines()[-1])
     return status
 

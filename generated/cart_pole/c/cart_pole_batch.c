@@ -52,6 +52,7 @@ typedef cart_pole_ctrl_real_t creal;
 /* The bound on |x - x0| of each entry (the driver's: coordinates, rates; 1e300 for a cyclic coordinate). */
 static const double diverge_limit[NX] = {10.0, 10.0, 1000.0, 1000.0};
 #define MAX_STEPS_DEFAULT 10000000L
+#define MAX_COUNT CART_POLE_SIM_MAX_COUNT
 
 /* Index in x of each design state (design.json). */
 static const int cart_pole_sim_kept[4] = {0, 1, 2, 3};
@@ -465,6 +466,32 @@ static int reject_code(const cart_pole_params_t *p, const cart_pole_ctrl_config_
       return CART_POLE_SIM_BAD_SAMPLE_TIME;
     }
   }
+  /* Counts in double before any becomes a long: none may exceed what a long counts (or a double indexes). */
+  if (s->integrator == CART_POLE_SIM_RK4 && !(floor((double)s->duration / (double)s->h + 0.5) < MAX_COUNT)) {
+    return CART_POLE_SIM_TOO_LONG;
+  }
+  if (cfg->Ts > 0 && !(ceil((double)s->duration / (double)cfg->Ts) < MAX_COUNT)) return CART_POLE_SIM_TOO_LONG;
+  return 0;
+}
+
+/* The row spacing the run uses (RK4: traj_dt rounded to a multiple of h, at least h); 0: no rows. */
+static double traj_spacing(const cart_pole_sim_settings_t *s)
+{
+  double e;
+  if (!(s->traj_dt > 0)) return 0.0;
+  if (s->integrator != CART_POLE_SIM_RK4) return (double)s->traj_dt;
+  e = floor((double)s->traj_dt / (double)s->h + 0.5);
+  return (e < 1.0 ? 1.0 : e) * (double)s->h;
+}
+
+/* BAD_TRAJ_DT when the rows on the grid, floor(duration / spacing) + 1, exceed cap (cap < 0: MAX_COUNT); else 0.
+ * (The row at t_end, off the grid, is dropped when it finds the trajectory full.) */
+static int traj_code(const cart_pole_sim_settings_t *s, double cap)
+{
+  const double dt = traj_spacing(s);
+  if (dt > 0 && !(floor((double)s->duration / dt * (1.0 + 1e-9)) + 1.0 <= (cap < 0 ? MAX_COUNT : cap))) {
+    return CART_POLE_SIM_BAD_TRAJ_DT;
+  }
   return 0;
 }
 
@@ -477,8 +504,7 @@ static void run_rk4(loop_t *L, real *y)
   cart_pole_sim_result_t *r = L->res;
   real h = s->h, t = R(0.0), k1[NMAX], u[NU], x[NX], f[2];
   long k, n_steps, ratio = 1;
-  double steps_d = (double)s->duration / (double)h + 0.5;
-  n_steps = steps_d < 2e9 ? (long)steps_d : 0;
+  n_steps = (long)floor((double)s->duration / (double)h + 0.5); /* < MAX_COUNT (reject_code) */
   if (!L->continuous) ratio = (long)((double)L->cfg->Ts / (double)h + 0.5);
   for (k = 0; k <= n_steps; ++k) {
     int i, row = L->row != NULL && (k % L->traj_every == 0 || k == n_steps);
@@ -979,7 +1005,7 @@ static void run_adaptive(loop_t *L, real *y, int dop853)
   S.ynew = ynew;
   if (Ts > 0) {
     double ns = ceil(T / Ts - 1e-9);
-    n_samples = ns < 2e9 ? (long)ns : 2000000000L;
+    n_samples = (long)ns; /* < MAX_COUNT (reject_code) */
   }
   for (;;) {
     double t_seg = T;
@@ -1087,8 +1113,9 @@ static void traj_append(void *ctx, const real row[COLS])
   ++b->used;
 }
 
-int cart_pole_sim_run_stream(const cart_pole_params_t *p, const cart_pole_ctrl_config_t *cfg,
-    const cart_pole_sim_settings_t *s, cart_pole_sim_result_t *res, cart_pole_sim_row_fn row, void *ctx)
+/* A run whose rows go to row(ctx, ...), at most cap of them (cap < 0: MAX_COUNT). */
+static int run_rows(const cart_pole_params_t *p, const cart_pole_ctrl_config_t *cfg,
+    const cart_pole_sim_settings_t *s, cart_pole_sim_result_t *res, cart_pole_sim_row_fn row, void *ctx, double cap)
 {
   loop_t L;
   real y[NMAX], x[NX];
@@ -1108,6 +1135,7 @@ int cart_pole_sim_run_stream(const cart_pole_params_t *p, const cart_pole_ctrl_c
   }
 
   code = reject_code(p, cfg, s);
+  if (code == 0 && s->traj_dt > 0 && row != NULL) code = traj_code(s, cap);
   if (code != 0) {
     res->status = CART_POLE_SIM_REJECTED;
     res->reject_code = code;
@@ -1130,9 +1158,9 @@ int cart_pole_sim_run_stream(const cart_pole_params_t *p, const cart_pole_ctrl_c
   for (i = 0; i < (NE ? NE : 1); ++i) L.e2_prev[i] = L.e2_int[i] = 0.0;
   L.traj_next = 0;
   L.traj_every = 1;
-  if (s->traj_dt > 0) {
-    double e = (double)s->traj_dt / (double)s->h + 0.5;
-    L.traj_every = e < 1.0 ? 1 : (e < 2e9 ? (long)e : 2000000000L);
+  if (s->traj_dt > 0 && s->integrator == CART_POLE_SIM_RK4) {
+    double e = traj_spacing(s) / (double)s->h + 0.5; /* >= 1; rows at most n_steps + 1 */
+    L.traj_every = e < MAX_COUNT ? (long)e : (long)MAX_COUNT;
   }
   L.fn_prev = 1.0;
   L.last_row_t = -R(1.0);
@@ -1169,14 +1197,23 @@ int cart_pole_sim_run_stream(const cart_pole_params_t *p, const cart_pole_ctrl_c
   return res->status;
 }
 
+int cart_pole_sim_run_stream(const cart_pole_params_t *p, const cart_pole_ctrl_config_t *cfg,
+    const cart_pole_sim_settings_t *s, cart_pole_sim_result_t *res, cart_pole_sim_row_fn row, void *ctx)
+{
+  return run_rows(p, cfg, s, res, row, ctx, -1.0);
+}
+
 int cart_pole_sim_run(const cart_pole_params_t *p, const cart_pole_ctrl_config_t *cfg, const cart_pole_sim_settings_t *s,
     cart_pole_sim_result_t *res, cart_pole_real_t *traj, long traj_cap)
 {
   traj_buffer_t b;
+  int st;
   b.traj = traj;
   b.cap = traj != NULL && traj_cap > 0 ? traj_cap : 0;
   b.used = 0;
-  return cart_pole_sim_run_stream(p, cfg, s, res, b.cap > 0 ? traj_append : NULL, &b);
+  st = run_rows(p, cfg, s, res, b.cap > 0 ? traj_append : NULL, &b, (double)b.cap);
+  res->traj_rows = b.used; /* the rows stored (a t_end row that found the trajectory full is not) */
+  return st;
 }
 
 long cart_pole_sim_batch(long n, const cart_pole_params_t *p, const cart_pole_ctrl_config_t *cfg,

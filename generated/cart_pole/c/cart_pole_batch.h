@@ -9,6 +9,7 @@
 #ifndef CART_POLE_BATCH_H
 #define CART_POLE_BATCH_H
 
+#include <limits.h>
 #include <stddef.h>
 
 #include "cart_pole_plant.h"
@@ -56,6 +57,16 @@ extern "C" {
 #define CART_POLE_SIM_BAD_SAMPLE_TIME 1009 /* cfg.Ts not finite and >= 0, or (RK4) no multiple of h */
 #define CART_POLE_SIM_BAD_CONFIG 1010     /* a gain of cfg is not finite */
 #define CART_POLE_SIM_STALE_CACHE 1011    /* p->cache does not match p (cart_pole_params_update_cache) */
+#define CART_POLE_SIM_TOO_LONG 1012       /* more RK4 steps (duration / h) or samples (duration / cfg.Ts) than
+                                       * CART_POLE_SIM_MAX_COUNT: the counters could not count them */
+#define CART_POLE_SIM_BAD_TRAJ_DT 1013    /* traj_dt > 0 asks for more rows (floor(duration / traj_dt) + 1, RK4:
+                                       * traj_dt rounded to a multiple of h) than the trajectory holds: traj_cap
+                                       * for cart_pole_sim_run, CART_POLE_SIM_MAX_COUNT for _sim_run_stream */
+
+/* The most steps, samples or trajectory rows one run may have: what a long counts and a double indexes exactly
+ * (2^31 - 2 where long has 32 bits, 2^53 otherwise). A run asking for more is REJECTED (TOO_LONG, BAD_TRAJ_DT),
+ * so that every call returns after a bounded number of steps and rows. */
+#define CART_POLE_SIM_MAX_COUNT ((double)LONG_MAX < 9007199254740992.0 ? (double)LONG_MAX - 1.0 : 9007199254740992.0)
 
 #define CART_POLE_SIM_NE 4             /* errors the metrics track: x - x_eq per design state (x, theta, x_dot, theta_dot) */
 #define CART_POLE_SIM_NG 4             /* flat gains of a config: K (1x4, row-major) */
@@ -94,7 +105,7 @@ typedef struct {
   long steps;                       /* accepted steps */
   long rejected_steps;              /* adaptive steps rejected by the error test */
   long rhs_evals;                   /* plant right-hand side evaluations (the check points' force included) */
-  long traj_rows;                   /* trajectory rows written */
+  long traj_rows;                   /* trajectory rows written (cart_pole_sim_run: at most traj_cap) */
   int status;                       /* CART_POLE_SIM_OK, ... (above) */
   int reject_code;                  /* for CART_POLE_SIM_REJECTED (above), else 0 */
 } cart_pole_sim_result_t;
@@ -106,7 +117,8 @@ typedef void (*cart_pole_sim_row_fn)(void *ctx, const cart_pole_real_t row[6]);
 void cart_pole_sim_settings_default(cart_pole_sim_settings_t *s);
 
 /* One closed loop; returns res->status. traj: room for traj_cap rows of CART_POLE_SIM_TRAJ_COLS (rows at
- * t = 0, traj_dt, 2 traj_dt, ... and at t_end; those beyond traj_cap are dropped), or NULL. */
+ * t = 0, traj_dt, 2 traj_dt, ... and at t_end), or NULL. A traj_dt whose rows floor(duration / traj_dt) + 1
+ * exceed traj_cap is REJECTED (BAD_TRAJ_DT); the row at t_end is dropped when it finds the trajectory full. */
 int cart_pole_sim_run(const cart_pole_params_t *p, const cart_pole_ctrl_config_t *cfg, const cart_pole_sim_settings_t *s,
     cart_pole_sim_result_t *res, cart_pole_real_t *traj, long traj_cap);
 

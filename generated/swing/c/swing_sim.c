@@ -45,16 +45,30 @@
  * controller rejects (SWING_CTRL_REJECTED_*: it holds its last accepted command) is counted and the run goes
  * on; SWING_CTRL_SATURATED is a normal sample; any other status but SWING_CTRL_OK ends the run
  * (controller_error). One JSON line on stdout: status (ok, diverged: a non-finite state, controller_error,
- * bad_arguments, bad_parameters: a plant parameter that swing_params_check refuses, io_error), scenario,
+ * bad_arguments, bad_parameters: a plant parameter that swing_params_check refuses, too_long: more plant steps
+ * than a long counts (duration / step >= 2^31 - 1 where long has 32 bits, 2^53 otherwise), io_error), scenario,
  * t_end, steps (plant steps), samples, rejected (samples the controller rejected), message. Exit status: 0 ok,
- * 3 diverged or controller_error, 2 bad arguments or parameters (then also one line on stderr naming the
- * parameter), 1 an output file that cannot be written.
+ * 3 diverged or controller_error, 2 bad arguments, parameters or too_long (then also one line on stderr saying
+ * why), 1 an output file that cannot be written. The CSV is written to a temporary file beside OUT.csv and renamed
+ * onto it once complete: OUT.csv is never left half-written (a write that fails, a full disk or a file size limit
+ * included, removes the temporary file and reports io_error).
  */
+#if defined(__unix__) || defined(__APPLE__)
+#define _POSIX_C_SOURCE 200809L /* getpid (the temporary CSV's name) and SIGXFSZ */
+#include <unistd.h>
+#define SIM_POSIX 1
+#else
+#define SIM_POSIX 0
+#endif
+#include <float.h>
+#include <limits.h>
 #include <math.h>
+#include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "swing_plant.h"
 #include "swing_ctrl.h"
@@ -69,6 +83,8 @@ typedef swing_ctrl_real_t creal;
 #define NSC 9
 #define NLAWS 3
 #define MAX_EVENTS 32
+/* The most plant steps (and so samples) a run may have: what a long counts and a double indexes exactly. */
+#define MAX_STEPS ((double)LONG_MAX < 9007199254740992.0 ? (double)LONG_MAX - 1.0 : 9007199254740992.0)
 
 static const char *const scenario_names[NSC] = {"b_pump", "a_open", "d_damp", "f_Omega_minus20", "f_Omega_minus10", "f_Omega_plus10", "f_Omega_plus20", "f_gyro_noise", "f_slow_servo"};
 /* Each scenario as KEY=VALUE settings, separated by spaces. */
@@ -328,6 +344,52 @@ static int params_refused(const swing_params_t *p, const char *scenario, const c
   return 2;
 }
 
+/* The CSV file, written atomically: to a temporary file beside the target (its name + ".tmp-" + the process id),
+ * renamed onto the target by csv_commit once complete, removed by csv_abort (and by csv_commit when a write
+ * failed). SIGXFSZ is ignored, so that a file size limit makes a write fail (and the run report io_error) instead of
+ * killing the process with the file cut. The target is never left half-written. */
+typedef struct {
+  FILE *f;
+  const char *target;
+  char tmp[4096];
+} csv_out_t;
+
+static int csv_open(csv_out_t *c, const char *target)
+{
+  unsigned long id;
+  c->f = NULL;
+  c->target = target;
+  if (strlen(target) + 32 > sizeof c->tmp) return -1;
+#if SIM_POSIX
+  id = (unsigned long)getpid();
+#else
+  id = (unsigned long)time(NULL) ^ ((unsigned long)clock() << 16);
+#endif
+#ifdef SIGXFSZ
+  (void)signal(SIGXFSZ, SIG_IGN);
+#endif
+  snprintf(c->tmp, sizeof c->tmp, "%s.tmp-%lu", target, id);
+  c->f = fopen(c->tmp, "w");
+  return c->f != NULL ? 0 : -1;
+}
+
+/* Close, check and rename onto the target: 0, or -1 (the temporary file removed, the target untouched). */
+static int csv_commit(csv_out_t *c)
+{
+  int bad;
+  if (c->f == NULL) return 0;
+  bad = fflush(c->f) != 0 || ferror(c->f) != 0;
+  bad = (fclose(c->f) != 0) || bad;
+  c->f = NULL;
+  if (!bad && rename(c->tmp, c->target) == 0) return 0;
+#if !SIM_POSIX
+  /* rename does not replace an existing file everywhere: replace it (not atomic there) */
+  if (!bad && remove(c->target) == 0 && rename(c->tmp, c->target) == 0) return 0;
+#endif
+  (void)remove(c->tmp);
+  return -1;
+}
+
 static int finite_state(const real x[NX])
 {
   int i;
@@ -351,12 +413,13 @@ static void csv_row(FILE *f, double t, const real x[NX], const creal u[NC], cons
 int main(int argc, char **argv)
 {
   sim_t s;
-  char err[160] = "";
+  char err[320] = "";
   const char *scenario = argc > 1 ? argv[1] : scenario_names[0];
   const char *csv = argc > 2 ? argv[2] : "-";
+  csv_out_t csv_out;
   FILE *out = NULL;
   int sc, i, j, variant = 0, default_law, rc;
-  double h, hp_d;
+  double h, hp_d, n_d;
   long k, n, substeps, steps = 0, rejected = 0;
   real x[NX], r[NA], r1[NA], cmd[NA], acc[NA], f_in[NU], hp;
   creal xm[NX], u[NC];
@@ -379,6 +442,10 @@ int main(int argc, char **argv)
   }
   for (i = 3; i < argc; ++i) variant = variant_of(argv[i], variant);
   default_law = law_numbers[0];
+  memset(&s, 0, sizeof s); /* every field, the event counts included, before anything reads it */
+  s.n_impulses = 0;
+  s.n_switches = 0;
+  csv_out.f = NULL;
   swing_params_default(&s.p);
   if (params_refused(&s.p, scenario, "model.json's value: fix it in the model file and regenerate") != 0) return 2;
   if (variant < 0 || swing_ctrl_config_init(&s.cfg, variant, default_law) != 0) {
@@ -418,13 +485,23 @@ int main(int argc, char **argv)
   }
   hp_d = h / (double)substeps;
   hp = (real)hp_d;
-  n = (long)(s.duration / h + 0.5);
+  /* The samples and plant steps in double first: a run a long cannot count is refused, never cut to 0. */
+  n_d = floor(s.duration / h + 0.5);
+  if (!(n_d * (double)substeps < MAX_STEPS)) {
+    snprintf(err, sizeof err, "the run has %.17g plant steps (duration %g s / step %g s), more than this build "
+             "counts (%.17g); give a shorter duration or a larger step", n_d * (double)substeps, s.duration, hp_d,
+             MAX_STEPS);
+    fprintf(stderr, "error: %s\n", err);
+    report("too_long", scenario, 0.0, 0, 0, 0, err);
+    return 2;
+  }
+  n = (long)n_d;
   if (strcmp(csv, "-") != 0) {
-    out = fopen(csv, "w");
-    if (out == NULL) {
+    if (csv_open(&csv_out, csv) != 0) {
       report("io_error", scenario, 0.0, 0, 0, 0, "cannot open the CSV file");
       return 1;
     }
+    out = csv_out.f;
     fprintf(out, "t,x.theta,x.l,x.theta_dot,x.l_dot,u.l,servo.l,input.f,meas.theta,meas.l,meas.theta_dot,meas.l_dot,obs.x,obs.x_dot,law,energy\n");
   }
   for (i = 0; i < NX; ++i) x[i] = (real)s.x0[i];
@@ -433,10 +510,10 @@ int main(int argc, char **argv)
   for (k = 0; k < n; ++k) {
     const double t = (double)k * h;
     for (j = 0; j < s.n_switches; ++j) {
-      if (k == (long)(s.switches[j].t / h + 0.5)) s.law = s.switches[j].law;
+      if ((double)k == floor(s.switches[j].t / h + 0.5)) s.law = s.switches[j].law;
     }
     for (j = 0; j < s.n_impulses; ++j) {
-      if (k == (long)(s.impulses[j].t / h + 0.5)) x[s.impulses[j].state] += (real)s.impulses[j].change;
+      if ((double)k == floor(s.impulses[j].t / h + 0.5)) x[s.impulses[j].state] += (real)s.impulses[j].change;
     }
     for (i = 0; i < NX; ++i) {
       meas[i] = (double)x[i] + s.bias[i];
@@ -470,8 +547,9 @@ int main(int argc, char **argv)
       break;
     }
   }
-  if (out != NULL && fclose(out) != 0) {
-    report("io_error", scenario, (double)k * h, steps, k, rejected, "cannot write the CSV file");
+  if (out != NULL && csv_commit(&csv_out) != 0) {
+    report("io_error", scenario, (double)k * h, steps, k, rejected, "cannot write the CSV file (the disk full or "
+           "a file size limit?); nothing was written");
     return 1;
   }
   report(status, scenario, (double)k * h, steps, k, rejected, "");

@@ -14,8 +14,9 @@
  *     LAW      lqr
  *     VARIANT  continuous | Ts0.01
  *     OUT.csv  one row every LOG_EVERY plant steps (default 1), and the last one; "-" writes no file
- *     DISTURBANCE  d_1,...,d_2: a constant input disturbance added to the controller's u (default 0); the
- *              CSV's u columns are the input the plant receives, u + d
+ *     DISTURBANCE  d_1,...,d_2: a constant input disturbance added to the controller's u: exactly 2 finite
+ *              numbers separated by commas, no spaces (or a single 0, the default: none); the CSV's u columns are
+ *              the input the plant receives, u + d
  *     SAMPLE_TIME  run the variant's gains sampled at this period instead of its own (0: as designed), for
  *              example the continuous gains under sample-and-hold
  *     MONITOR_EVERY  evaluate the contact force and the constraint residuals (status, extremes) every this many
@@ -40,10 +41,24 @@
  * at every monitored step (null where the model has no such quantity) and the processor time of the stepping
  * loop (loop_cpu_s, by clock(); file output included when there is any). A constrained model's run with
  * MONITOR_EVERY = 0 that finishes reports "unmonitored", not "ok" (a contact lost between checks is not seen).
- * Exit status: 0 ok or unmonitored, 3 contact_lost or diverged, 2 bad arguments or parameters that
- * wheeled_pendulum_params_check refuses, 1 an output file that cannot be written.
+ * A refused command line prints one JSON line too, {"status": S, "t_end": 0, "steps": 0, "message": M}, with S
+ * bad_arguments (an argument that is not as above, or more arguments than above), bad_parameters (a value
+ * wheeled_pendulum_params_check refuses) or too_long (more steps, samples or CSV rows than this build counts: duration /
+ * step >= 2^31 - 1 where long has 32 bits, 2^53 otherwise), and the message on stderr as "error: M"; an output file
+ * that cannot be written prints {"status": "io_error", ...}. The CSV is written to a temporary file beside OUT.csv
+ * and renamed onto it once complete: OUT.csv is never left half-written, and a refused run leaves it untouched.
+ * Exit status: 0 ok or unmonitored, 3 contact_lost or diverged, 2 bad_arguments, bad_parameters or too_long, 1
+ * io_error.
  */
+#if defined(__unix__) || defined(__APPLE__)
+#define _POSIX_C_SOURCE 200809L /* getpid (the temporary CSV's name) and SIGXFSZ */
+#include <unistd.h>
+#define SIM_POSIX 1
+#else
+#define SIM_POSIX 0
+#endif
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -88,6 +103,9 @@ static const real scenario_x0s[NSC][NX] = {
 };
 static const real scenario_durations[NSC] = {WHEELED_PENDULUM_R(10.0)};
 static const real scenario_steps[NSC] = {WHEELED_PENDULUM_R(0.001)};
+/* The usage line (also on a refused command line). */
+#define USAGE "usage: wheeled_pendulum_sim reduced lqr VARIANT OUT.csv [LOG_EVERY [DISTURBANCE " \
+    "[SAMPLE_TIME [MONITOR_EVERY [SCENARIO [INTEGRATOR]]]]]]"
 
 typedef struct {
   int full;
@@ -280,14 +298,124 @@ static void json_item(int i, double v)
   }
 }
 
+/* A JSON string: the text without quotes, backslashes and control characters. */
+static void json_text(const char *text)
+{
+  putchar('"');
+  for (; *text != '\0'; ++text) {
+    if (*text != '"' && *text != '\\' && (unsigned char)*text >= 0x20) putchar(*text);
+  }
+  putchar('"');
+}
+
+/* A refused command line: the JSON status line, "error: message" on stderr; the exit status 2 (1: io_error). */
+static int refuse(const char *status, const char *message)
+{
+  printf("{\"status\": ");
+  json_text(status);
+  printf(", \"t_end\": 0, \"steps\": 0, \"message\": ");
+  json_text(message);
+  printf("}\n");
+  fprintf(stderr, "error: %s\n", message);
+  return strcmp(status, "io_error") == 0 ? 1 : 2;
+}
+
+/* A number as strtod reads it, without leading white space (which strtod would skip); end as strtod's. */
+static double strict_strtod(const char *text, char **end)
+{
+  if (*text == '\0' || *text == ' ' || (*text >= '\t' && *text <= '\r')) {
+    *end = (char *)(size_t)text; /* no number here */
+    return 0.0;
+  }
+  return strtod(text, end);
+}
+
+/* DISTURBANCE: exactly NU finite numbers separated by commas (or a single 0: none) into d; 0 or -1. */
+static int parse_disturbance(const char *text, real d[NU])
+{
+  char *end;
+  double v;
+  int i;
+  for (i = 0; i < NU; ++i) d[i] = (real)0.0;
+  if (strcmp(text, "0") == 0) return 0;
+  for (i = 0; i < NU; ++i) {
+    v = strict_strtod(text, &end);
+    if (end == text || !(v == v && v - v == 0.0)) return -1;
+    d[i] = (real)v;
+    if (!(d[i] - d[i] == 0)) return -1; /* outside the range of the plant's real type */
+    if (i + 1 < NU) {
+      if (*end != ',') return -1;
+      text = end + 1;
+    }
+  }
+  return *end == '\0' ? 0 : -1;
+}
+
 /* A long command-line integer, refusing trailing text and values outside [lo, hi]. */
 static int parse_long(const char *text, long lo, long hi, long *out)
 {
   char *end;
-  long v = strtol(text, &end, 10);
+  long v;
+  if (*text == ' ' || (*text >= '\t' && *text <= '\r')) return -1;
+  v = strtol(text, &end, 10);
   if (end == text || *end != '\0' || v < lo || v > hi) return -1;
   *out = v;
   return 0;
+}
+
+/* The CSV file, written atomically: to a temporary file beside the target (its name + ".tmp-" + the process id),
+ * renamed onto the target by csv_commit once complete, removed by csv_abort (and by csv_commit when a write
+ * failed). SIGXFSZ is ignored, so that a file size limit makes a write fail (and the run report io_error) instead of
+ * killing the process with the file cut. The target is never left half-written. */
+typedef struct {
+  FILE *f;
+  const char *target;
+  char tmp[4096];
+} csv_out_t;
+
+static int csv_open(csv_out_t *c, const char *target)
+{
+  unsigned long id;
+  c->f = NULL;
+  c->target = target;
+  if (strlen(target) + 32 > sizeof c->tmp) return -1;
+#if SIM_POSIX
+  id = (unsigned long)getpid();
+#else
+  id = (unsigned long)time(NULL) ^ ((unsigned long)clock() << 16);
+#endif
+#ifdef SIGXFSZ
+  (void)signal(SIGXFSZ, SIG_IGN);
+#endif
+  snprintf(c->tmp, sizeof c->tmp, "%s.tmp-%lu", target, id);
+  c->f = fopen(c->tmp, "w");
+  return c->f != NULL ? 0 : -1;
+}
+
+/* Close, check and rename onto the target: 0, or -1 (the temporary file removed, the target untouched). */
+static int csv_commit(csv_out_t *c)
+{
+  int bad;
+  if (c->f == NULL) return 0;
+  bad = fflush(c->f) != 0 || ferror(c->f) != 0;
+  bad = (fclose(c->f) != 0) || bad;
+  c->f = NULL;
+  if (!bad && rename(c->tmp, c->target) == 0) return 0;
+#if !SIM_POSIX
+  /* rename does not replace an existing file everywhere: replace it (not atomic there) */
+  if (!bad && remove(c->target) == 0 && rename(c->tmp, c->target) == 0) return 0;
+#endif
+  (void)remove(c->tmp);
+  return -1;
+}
+
+/* Drop the temporary file: the target stays as it was. */
+static void csv_abort(csv_out_t *c)
+{
+  if (c->f == NULL) return;
+  (void)fclose(c->f);
+  c->f = NULL;
+  (void)remove(c->tmp);
 }
 
 /* Where the adaptive run's trajectory rows go: the CSV, with the monitored quantities recomputed per row. */
@@ -335,11 +463,11 @@ static int parse_integrator(const char *text, double *rtol, double *atol)
   text += 6;
   if (*text == '\0') return kind;
   if (*text != ':') return -1;
-  *rtol = strtod(text + 1, &end);
+  *rtol = strict_strtod(text + 1, &end);
   if (end == text + 1) return -1;
   if (*end == ':') {
     text = end + 1;
-    *atol = strtod(text, &end);
+    *atol = strict_strtod(text, &end);
     if (end == text) return -1;
   }
   return *end == '\0' ? kind : -1;
@@ -347,8 +475,9 @@ static int parse_integrator(const char *text, double *rtol, double *atol)
 
 /* The run by wheeled_pendulum_sim_run_stream (adaptive integrator): CSV rows, the JSON line, the exit status. */
 static int run_adaptive(sim_t *s, const real *x0, real duration, real h, int integrator, double rtol, double atol,
-    long log_every, long monitor_every, FILE *out)
+    long log_every, long monitor_every, csv_out_t *csv)
 {
+  FILE *out = csv->f;
   static const char *const names[] = {"ok", "contact_lost", "diverged", "rejected", "step_failed", "unmonitored"};
   wheeled_pendulum_sim_settings_t set;
   wheeled_pendulum_sim_result_t res;
@@ -373,17 +502,25 @@ static int run_adaptive(sim_t *s, const real *x0, real duration, real h, int int
   c0 = clock();
   st = wheeled_pendulum_sim_run_stream(&s->p, &s->cfg, &set, &res, out != NULL ? csv_row : NULL, &sink);
   c0 = clock() - c0;
-  if (out != NULL) fclose(out);
   if (st == WHEELED_PENDULUM_SIM_REJECTED) {
+    char msg[200];
+    csv_abort(csv);
     if (res.reject_code == WHEELED_PENDULUM_SIM_BAD_RTOL) {
-      fprintf(stderr, "error: RTOL %g is below 10 eps of the plant's real type (%g); give a larger RTOL\n", rtol,
-              10.0 * (double)WHEELED_PENDULUM_EPS);
+      snprintf(msg, sizeof msg, "RTOL %g is below 10 eps of the plant's real type (%g); give a larger RTOL", rtol,
+               10.0 * (double)WHEELED_PENDULUM_EPS);
+    } else if (res.reject_code == WHEELED_PENDULUM_SIM_TOO_LONG || res.reject_code == WHEELED_PENDULUM_SIM_BAD_TRAJ_DT) {
+      snprintf(msg, sizeof msg, "the run has more samples or CSV rows than this build counts (%.17g; reject code "
+               "%d of wheeled_pendulum_batch.h); give a larger LOG_EVERY or SAMPLE_TIME", (double)WHEELED_PENDULUM_SIM_MAX_COUNT,
+               res.reject_code);
+      return refuse("too_long", msg);
     } else {
-      fprintf(stderr, "error: the adaptive run refused its settings (reject code %d of wheeled_pendulum_batch.h); check "
-              "RTOL and ATOL (> 0) and SAMPLE_TIME\n", res.reject_code);
+      snprintf(msg, sizeof msg, "the adaptive run refused its settings (reject code %d of wheeled_pendulum_batch.h); "
+               "check RTOL and ATOL (> 0) and SAMPLE_TIME", res.reject_code);
     }
-    return 2;
+    return refuse("bad_arguments", msg);
   }
+  if (csv_commit(csv) != 0) return refuse("io_error", "cannot write the CSV file (the disk full or a file size "
+                                          "limit?); nothing was written");
 #if SIM_CONTACT
   fn = (double)res.fn_min;
   mu = (double)res.mu_max;
@@ -426,21 +563,21 @@ int main(int argc, char **argv)
   int sc = 0, adaptive = 0;
   double rtol = 1e-9, atol = 1e-12;
 
-  if (argc < 5) {
-    fprintf(stderr, "usage: %s reduced lqr VARIANT OUT.csv [LOG_EVERY [DISTURBANCE [SAMPLE_TIME "
-            "[MONITOR_EVERY [SCENARIO [INTEGRATOR]]]]]]\n", argv[0]);
-    return 2;
+  char msg[320];
+  csv_out_t csv;
+  csv.f = NULL;
+  if (argc < 5 || argc > 11) {
+    fprintf(stderr, "%s\n", USAGE);
+    return refuse("bad_arguments", argc < 5 ? "too few arguments (see the usage line)"
+                                            : "too many arguments (see the usage line)");
   }
   s.full = strcmp(argv[1], "full") == 0;
   if (!s.full && strcmp(argv[1], "reduced") != 0) {
-    fprintf(stderr, "unknown plant '%s': use reduced\n", argv[1]);
-    return 2;
+    snprintf(msg, sizeof msg, "unknown plant '%.40s': use reduced", argv[1]);
+    return refuse("bad_arguments", msg);
   }
 #if !SIM_CONSTRAINED
-  if (s.full) {
-    fprintf(stderr, "this model has no constraints: its only plant is 'reduced'\n");
-    return 2;
-  }
+  if (s.full) return refuse("bad_arguments", "this model has no constraints: its only plant is 'reduced'");
 #endif
   for (i = 0; i < 1; ++i) {
     if (strcmp(argv[2], law_names[i]) == 0) lawno = law_numbers[i];
@@ -449,26 +586,14 @@ int main(int argc, char **argv)
     if (strcmp(argv[3], variant_names[i]) == 0) variant = i;
   }
   if (argc > 5 && parse_long(argv[5], 1, 1000000000L, &log_every) != 0) {
-    fprintf(stderr, "LOG_EVERY must be an integer >= 1, got '%s'\n", argv[5]);
-    return 2;
+    snprintf(msg, sizeof msg, "LOG_EVERY must be an integer in [1, 1e9], got '%.40s'", argv[5]);
+    return refuse("bad_arguments", msg);
   }
   for (i = 0; i < NU; ++i) s.dist[i] = WHEELED_PENDULUM_R(0.0);
-  if (argc > 6) {
-    const char *c = argv[6];
-    for (i = 0; i < NU && *c != '\0'; ++i) {
-      char *end;
-      double d = strtod(c, &end);
-      if (end == c || !(d == d && d - d == 0.0)) {
-        fprintf(stderr, "DISTURBANCE must be %d finite numbers separated by commas, got '%s'\n", NU, argv[6]);
-        return 2;
-      }
-      s.dist[i] = (real)d;
-      if (!(s.dist[i] - s.dist[i] == 0)) {
-        fprintf(stderr, "DISTURBANCE entry %g is outside the range of the plant's real type\n", d);
-        return 2;
-      }
-      c = (*end == ',') ? end + 1 : end;
-    }
+  if (argc > 6 && parse_disturbance(argv[6], s.dist) != 0) {
+    snprintf(msg, sizeof msg, "DISTURBANCE must be %d finite numbers separated by commas (no spaces), or 0, got "
+             "'%.40s'", NU, argv[6]);
+    return refuse("bad_arguments", msg);
   }
   if (argc > 9) {
     sc = -1;
@@ -476,68 +601,78 @@ int main(int argc, char **argv)
       if (strcmp(argv[9], scenario_names[i]) == 0) sc = i;
     }
     if (sc < 0) {
-      fprintf(stderr, "unknown scenario '%s' (scenarios: %s)\n", argv[9], "regulation");
-      return 2;
+      snprintf(msg, sizeof msg, "unknown scenario '%.40s' (scenarios: %.200s)", argv[9], "regulation");
+      return refuse("bad_arguments", msg);
     }
   }
   if (argc > 10) {
     adaptive = parse_integrator(argv[10], &rtol, &atol);
     if (adaptive < 0 || !(rtol > 0.0 && rtol < HUGE_VAL) || !(atol > 0.0 && atol < HUGE_VAL)) {
-      fprintf(stderr, "INTEGRATOR must be rk4, dopri5[:RTOL[:ATOL]] or dop853[:RTOL[:ATOL]] with tolerances > 0, "
-              "got '%s'\n", argv[10]);
-      return 2;
+      snprintf(msg, sizeof msg, "INTEGRATOR must be rk4, dopri5[:RTOL[:ATOL]] or dop853[:RTOL[:ATOL]] with "
+               "tolerances > 0, got '%.40s'", argv[10]);
+      return refuse("bad_arguments", msg);
     }
   }
   scenario_x0 = scenario_x0s[sc];
   scenario_duration = scenario_durations[sc];
   wheeled_pendulum_params_default(&s.p);
   if ((i = wheeled_pendulum_params_check(&s.p)) != 0) {
-    fprintf(stderr, "error: parameter %s (field %d of wheeled_pendulum_params_t) is not finite or lacks the sign its "
-            "symbol is declared with; fix its value in the model file and regenerate\n",
-            wheeled_pendulum_params_check_field(i), i);
-    return 2;
+    snprintf(msg, sizeof msg, "parameter %.60s (field %d of wheeled_pendulum_params_t) is not finite or lacks the sign "
+             "its symbol is declared with; fix its value in the model file and regenerate",
+             wheeled_pendulum_params_check_field(i), i);
+    return refuse("bad_parameters", msg);
   }
   h = scenario_steps[sc];
 #if SIM_CONSTRAINED
   wheeled_pendulum_baumgarte_for_step(h, &s.bg);
 #endif
   if (lawno < 0 || wheeled_pendulum_ctrl_config_init(&s.cfg, variant, lawno) != 0) {
-    fprintf(stderr, "unknown law '%s' or variant '%s' (laws: %s; variants: %s)\n", argv[2], argv[3], "lqr",
-            "continuous | Ts0.01");
-    return 2;
+    snprintf(msg, sizeof msg, "unknown law '%.40s' or variant '%.40s' (laws: %s; variants: %.100s)", argv[2],
+             argv[3], "lqr", "continuous | Ts0.01");
+    return refuse("bad_arguments", msg);
   }
   if (argc > 7) {
     char *end;
-    double ts = strtod(argv[7], &end);
+    double ts = strict_strtod(argv[7], &end);
     if (end == argv[7] || *end != '\0' || !(ts >= 0.0 && ts <= (double)scenario_duration)) {
-      fprintf(stderr, "SAMPLE_TIME must be a number in [0, %g] s, got '%s'\n", (double)scenario_duration, argv[7]);
-      return 2;
+      snprintf(msg, sizeof msg, "SAMPLE_TIME must be a number in [0, %g] s, got '%.40s'", (double)scenario_duration,
+               argv[7]);
+      return refuse("bad_arguments", msg);
     }
     if (ts > 0.0) s.cfg.Ts = (creal)ts;
   }
   if (argc > 8 && parse_long(argv[8], 0, 1000000000L, &monitor_every) != 0) {
-    fprintf(stderr, "MONITOR_EVERY must be an integer >= 0, got '%s'\n", argv[8]);
-    return 2;
+    snprintf(msg, sizeof msg, "MONITOR_EVERY must be an integer in [0, 1e9], got '%.40s'", argv[8]);
+    return refuse("bad_arguments", msg);
   }
   wheeled_pendulum_ctrl_init(&s.cfg, &cst);
   if (s.cfg.Ts > 0 && !adaptive) {
     double r = (double)s.cfg.Ts / (double)h + 0.5;
     ratio = r < 1e9 ? (long)r : 0;
     if (ratio < 1 || fabs((double)ratio * (double)h - (double)s.cfg.Ts) > 1e-4 * (double)s.cfg.Ts) {
-      fprintf(stderr, "sample time %g is no multiple of the plant step %g\n", (double)s.cfg.Ts, (double)h);
-      return 2;
+      snprintf(msg, sizeof msg, "sample time %g is no multiple of the plant step %g", (double)s.cfg.Ts, (double)h);
+      return refuse("bad_arguments", msg);
     }
   }
+  /* The steps in double first: a run a long cannot count is refused, never cut to 0 (the adaptive run: its
+   * samples and rows, by wheeled_pendulum_sim_run_stream). */
+  steps_d = floor((double)scenario_duration / (double)h + 0.5);
+  if (!adaptive && !(steps_d < (double)WHEELED_PENDULUM_SIM_MAX_COUNT)) {
+    snprintf(msg, sizeof msg, "the run has %.17g steps (duration %g s / step %g s), more than this build counts "
+             "(%.17g); give a shorter duration or a larger step", steps_d, (double)scenario_duration, (double)h,
+             (double)WHEELED_PENDULUM_SIM_MAX_COUNT);
+    return refuse("too_long", msg);
+  }
   if (strcmp(argv[4], "-") != 0) {
-    out = fopen(argv[4], "w");
-    if (out == NULL) {
-      fprintf(stderr, "cannot write %s\n", argv[4]);
-      return 1;
+    if (csv_open(&csv, argv[4]) != 0) {
+      snprintf(msg, sizeof msg, "cannot write %.200s", argv[4]);
+      return refuse("io_error", msg);
     }
+    out = csv.f;
     write_header(out);
   }
   if (adaptive) {
-    return run_adaptive(&s, scenario_x0, scenario_duration, h, adaptive, rtol, atol, log_every, monitor_every, out);
+    return run_adaptive(&s, scenario_x0, scenario_duration, h, adaptive, rtol, atol, log_every, monitor_every, &csv);
   }
   n = n_plant(&s);
 #if SIM_CONSTRAINED
@@ -556,8 +691,7 @@ int main(int argc, char **argv)
     u_max[i] = -HUGE_VAL;
   }
   mon.unused = 0;
-  steps_d = (double)scenario_duration / (double)h + 0.5;
-  n_steps = steps_d < 2e9 ? (long)steps_d : 0;
+  n_steps = (long)steps_d;
   c0 = clock();
   for (k = 0; k <= n_steps; ++k) {
     int bad = 0, logged, monitored;
@@ -632,7 +766,8 @@ int main(int argc, char **argv)
    * only: a contact lost and regained in between would go unseen, so the run cannot be called ok. */
   if (monitor_every == 0 && status[0] == 'o') status = "unmonitored";
 #endif
-  if (out != NULL) fclose(out);
+  if (csv_commit(&csv) != 0) return refuse("io_error", "cannot write the CSV file (the disk full or a file size "
+                                           "limit?); nothing was written");
 #if !SIM_CONTACT
   fn_min = HUGE_VAL * 0.0; /* NaN: the model has no contact (printed as null) */
   mu = fn_min;
