@@ -10,8 +10,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from codegen import dop853
-from codegen.emit_common import (DIVERGE_LIMIT, DIVERGE_RATE_LIMIT, csv_columns, diverge_limits, sim_csv_helpers,
-                                  template)
+from codegen.emit_common import (
+    DIVERGE_LIMIT,
+    DIVERGE_RATE_LIMIT,
+    csv_columns,
+    diverge_limits,
+    sim_csv_helpers,
+    template,
+)
 from codegen.kinds import KindContext
 from codegen.printer import real_literal
 
