@@ -220,7 +220,8 @@ REJECT_REASONS = {1000: "x0 not finite", 1001: "duration not finite and > 0", 10
                   1008: "noise_std, dist, window or traj_dt not finite and >= 0, or monitor_dt not finite",
                   1009: "Ts not finite and >= 0, or (RK4) no multiple of h", 1010: "a gain of the config not finite",
                   1011: "params cache stale",
-                  1012: "more RK4 steps (duration / h) or samples (duration / Ts) than a long counts (MAX_COUNT)",
+                  1012: "more RK4 steps (duration / h), samples (duration / Ts) or adaptive check points "
+                        "(duration / monitor_dt) than a long counts (MAX_COUNT)",
                   1013: "traj_dt asks for more rows (floor(duration / traj_dt) + 1) than the trajectory holds"}
 
 
@@ -488,6 +489,9 @@ class BatchSimulator:
                       "(more steps than the C counts); give a larger h or a shorter duration")
             first_bad("Ts", samples < MAX_COUNT, f"at least duration / {MAX_COUNT:.17g} (more samples than the C "
                       "counts); give a larger Ts or a shorter duration")
+            checks = np.where(adaptive & (runs.monitor_dt > 0), np.ceil(runs.duration / runs.monitor_dt), 0.0)
+            first_bad("monitor_dt", checks < MAX_COUNT, f"<= 0 or at least duration / {MAX_COUNT:.17g} for an "
+                      "adaptive run (more check points than the C counts); give a larger monitor_dt")
             if traj_rows > 0:
                 dt = np.where(adaptive, runs.traj_dt, np.maximum(np.floor(runs.traj_dt / runs.h + 0.5), 1) * runs.h)
                 first_bad("traj_dt", (runs.traj_dt == 0) | (np.floor(runs.duration / dt * (1 + 1e-9)) + 1 <= traj_rows),

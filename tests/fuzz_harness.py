@@ -699,8 +699,12 @@ def _positional_cases(comment: str, tmp: Path) -> list[SimCase]:
     for v in NUMERIC_BAD:
         cases.append(SimCase(f"LOG_EVERY {v!r}", (*base, v)))
     for v in ("abc", "nan", "inf", "-inf", "1e300", "-1e300", "1e-300", ",".join(["1"] * (nu + 2)), "1,,", "nan,0",
-              "1x", ""):
+              "1x", "", "5,abc", "1 2", " 1", ",".join(["1"] * (nu + 1)), ",".join(["1"] * nu) + ",",
+              " " + ",".join(["1"] * nu), ",".join(["1"] * nu)):
         cases.append(SimCase(f"DISTURBANCE {v!r}", (*base, "1000", v)))
+    cases.append(SimCase("LOG_EVERY ' 5'", (*base, " 5")))
+    cases.append(SimCase("SAMPLE_TIME ' 0.01'", (*base, "1000", zero, " 0.01")))
+    cases.append(SimCase("an argument beyond the usage", (*base, "1000", zero, "0", "1", scenarios[0], "rk4", "x")))
     for v in (*NUMERIC_BAD, "-0", "1e9"):
         cases.append(SimCase(f"SAMPLE_TIME {v!r} ({variants[0]})", (*base, "1000", zero, v)))
     cases.append(SimCase(f"SAMPLE_TIME '0.02' ({variants[-1]})", (plants[0], laws[0], variants[-1], "-", "1000",
@@ -768,6 +772,283 @@ def _keyvalue_cases(comment: str, api: Api, tmp: Path) -> list[SimCase]:
         cases.append(SimCase(f"switch={v.format(l=law0)!r}", (sc, "-", short, f"switch={v.format(l=law0)}")))
     cases.append(SimCase("33 impulses", (sc, "-", short, *(f"impulse=0.{i:02d}:{st0}:0.001" for i in range(33)))))
     cases.append(SimCase("33 switches", (sc, "-", short, *(f"switch=0.{i:02d}:{law0}" for i in range(33)))))
+    cases.append(SimCase("more steps than a long counts", (sc, "-", "duration=1e7", "step=1e-9", "opt.Ts=1e-9")))
+    for law in laws:
+        for name in options:
+            cases.append(SimCase(f"law={law}, opt.{name}=1e308", (sc, "-", short, f"law={law}", f"opt.{name}=1e308")))
     cases.append(SimCase("very long value", (sc, "-", short, "x0." + "a" * 5000 + "=1")))
     cases.append(SimCase("very long impulse", (sc, "-", short, "impulse=" + "1" * 300 + ":" + st0 + ":1")))
     return cases
+
+
+# --------------------------------------------------------------------------------------------------------------
+# The closed-loop runner of <p>_batch.h (issue 19): <p>_sim_run, _sim_run_stream, _sim_batch and the small ones
+
+#: The public functions of ``<p>_batch.h`` the batch harness calls (by suffix); :func:`batch_functions` checks
+#: that the header declares exactly these.
+BATCH_FUNCTIONS = ("sim_settings_default", "sim_run", "sim_run_stream", "sim_batch", "sim_config_gains",
+                   "sim_config_set_gains", "sim_config_set_Ts", "sim_settings_size", "sim_result_size")
+
+
+def batch_functions(c_dir: Path, prefix: str) -> set[str]:
+    """The names of the functions ``<prefix>_batch.h`` declares (a plain scan outside comments)."""
+    text = re.sub(r"/\*.*?\*/", " ", (c_dir / f"{prefix}_batch.h").read_text(encoding="utf-8"), flags=re.S)
+    return set(re.findall(rf"\b({prefix}_\w+)\s*\(", text)) - {f"{prefix}_sim_row_fn"}
+
+
+_BATCH = r"""
+#define NX @P@_NX
+#define NU @P@_NU
+#define NG @P@_SIM_NG
+#define COLS @P@_SIM_TRAJ_COLS
+#define RUN_STEPS 600.0 /* accepted runs are kept below this many steps, samples and rows (the call stays short) */
+typedef @p@_sim_settings_t settings_t;
+typedef @p@_sim_result_t result_t;
+
+static const int laws[] = {@LAWS@};
+#define N_LAWS ((unsigned)(sizeof laws / sizeof laws[0]))
+enum { F_DEFAULT, F_RUN, F_STREAM, F_BATCH, F_GAINS, F_SET_GAINS, F_SET_TS, F_SSIZE, F_RSIZE, N_BFUNCS };
+static const char *const bnames[N_BFUNCS] = {"@p@_sim_settings_default", "@p@_sim_run", "@p@_sim_run_stream",
+  "@p@_sim_batch", "@p@_sim_config_gains", "@p@_sim_config_set_gains", "@p@_sim_config_set_Ts",
+  "@p@_sim_settings_size", "@p@_sim_result_size"};
+static long bcounts[N_BFUNCS];
+static long n_contract, n_status[8], n_rejected_codes[16], n_runs_ok;
+static char contract_first[200];
+
+static void contract(const char *what)
+{
+  if (n_contract++ == 0) snprintf(contract_first, sizeof contract_first, "%s (call %ld)", what, n_calls);
+}
+
+static double v_log(double lo, double hi) { return pow(10.0, lo + (hi - lo) * rnd_unit()); }
+static double v_positive_or_edge(double lo, double hi, unsigned edge_pct)
+{
+  return rnd_below(100) < edge_pct ? (rnd_below(2) ? v_edge() : v_any()) : v_log(lo, hi);
+}
+
+/* A parameter set: the defaults, perturbed; edges in some; the cache updated (stale in a few: STALE_CACHE). */
+static void make_params(@p@_params_t *p)
+{
+  preal *f = (preal *)(void *)p;
+  const int n = (int)(offsetof(@p@_params_t, cache) / sizeof(preal));
+  int i;
+  @p@_params_default(p);
+  if (rnd_below(100) < 50) {
+    for (i = 0; i < n; ++i) f[i] = to_preal(v_param((double)f[i]));
+  }
+  if (rnd_below(100) < 8) f[rnd_below((unsigned)n)] = to_preal(v_param_edge((double)f[rnd_below((unsigned)n)]));
+  if (rnd_below(100) < 95) @p@_params_update_cache(p);
+}
+
+/* A config of the header's variants and laws; Ts and gains changed in some. */
+static void make_config(@p@_ctrl_config_t *c)
+{
+  creal g[NG ? NG : 1];
+  int i;
+  if (@p@_ctrl_config_init(c, (int)rnd_below(@P@_CTRL_NVARIANTS), laws[rnd_below(N_LAWS)]) != 0) {
+    (void)@p@_ctrl_config_init(c, 0, laws[0]);
+  }
+  if (rnd_below(100) < 15) {
+    unsigned r = rnd_below(4);
+    const double ts = r == 0 ? 0.0 : r == 1 ? v_log(-4.0, -1.0) : v_any();
+    @p@_sim_config_set_Ts(c, to_creal(ts)); ++bcounts[F_SET_TS]; ++n_calls;
+  }
+  if (rnd_below(100) < 15) {
+    @p@_sim_config_gains(c, g); ++bcounts[F_GAINS]; ++n_calls;
+    for (i = 0; i < NG; ++i) g[i] = rnd_below(100) < 90 ? to_creal((double)g[i] * (0.8 + 0.4 * rnd_unit()))
+                                                          : to_creal(v_any());
+    @p@_sim_config_set_gains(c, g); ++bcounts[F_SET_GAINS]; ++n_calls;
+  }
+}
+
+/* Settings: the default scenario's, then each field random, edge or extreme; a run that C would accept is kept
+ * short (RUN_STEPS), one that it must refuse (counts past @P@_SIM_MAX_COUNT, tiny traj_dt, NaN) is left as is. */
+static void make_settings(settings_t *s, const @p@_ctrl_config_t *c, long cap)
+{
+  int i;
+  unsigned r;
+  double d, h, ts = (double)c->Ts, steps, dt;
+  @p@_sim_settings_default(s); ++bcounts[F_DEFAULT]; ++n_calls;
+  r = rnd_below(100);
+  s->integrator = r < 45 ? @P@_SIM_RK4 : r < 70 ? @P@_SIM_DOPRI5 : r < 95 ? @P@_SIM_DOP853 : v_int();
+  r = rnd_below(100);
+  s->plant = r < 50 ? @P@_SIM_REDUCED : r < 95 ? @P@_SIM_FULL : v_int();
+  d = v_positive_or_edge(-4.0, -0.5, 8);
+  h = (ts > 0.0 && ts < 1.0 && rnd_below(100) < 80) ? ts / (double)(1 + rnd_below(10))
+                                                     : v_positive_or_edge(-4.5, -2.0, 8);
+  if (rnd_below(100) < 3) { d = 1e7; h = 1e-9; } /* 1e16 steps: TOO_LONG */
+  /* what C must refuse (more steps or samples than it counts, non-finite) stays; the rest is kept short */
+  steps = d / h;
+  if (steps < @P@_SIM_MAX_COUNT && !(ts > 0.0 && d / ts >= @P@_SIM_MAX_COUNT) && d - d == 0.0) {
+    if (steps > RUN_STEPS) d = h * RUN_STEPS * rnd_unit();
+    if (ts > 0.0 && d / ts > RUN_STEPS) d = ts * RUN_STEPS * rnd_unit();
+  }
+  s->duration = to_preal(d);
+  s->h = to_preal(h);
+  s->window = rnd_below(100) < 90 ? to_preal(d * rnd_unit()) : to_preal(v_any());
+  r = rnd_below(100);
+  s->monitor_dt = r < 50 ? s->h : r < 65 ? (preal)0 : r < 80 ? (preal)-1 : r < 92 ? to_preal(d / (1 + rnd_below(20)))
+                                                                               : to_preal(v_edge());
+  if (s->monitor_dt > 0 && (double)s->monitor_dt < 0.2 * h) s->monitor_dt = s->h; /* <= 5 checks per step */
+  if (s->monitor_dt > 0 && d / (double)s->monitor_dt > RUN_STEPS && d / (double)s->monitor_dt < @P@_SIM_MAX_COUNT) {
+    s->monitor_dt = to_preal(d / RUN_STEPS); /* check points kept few (past MAX_COUNT: TOO_LONG) */
+  }
+  r = rnd_below(100);
+  dt = r < 35 ? 0.0 : r < 75 ? d / (double)(1 + rnd_below(40)) : r < 88 ? v_edge() : v_any();
+  if (cap < 0 && dt > 0 && d / dt > RUN_STEPS && d / dt < @P@_SIM_MAX_COUNT) dt = d / RUN_STEPS; /* the stream */
+  s->traj_dt = to_preal(dt);
+  s->rtol = to_preal(v_positive_or_edge(-11.0, -2.0, 8));
+  s->atol = to_preal(v_positive_or_edge(-13.0, -2.0, 8));
+  r = rnd_below(100);
+  s->max_steps = r < 90 ? (long)(1 + rnd_below(600)) : r < 95 ? 0 : r < 98 ? -1 : LONG_MIN;
+  if (s->max_steps <= 0 && !(d < 0.01 && (ts == 0.0 || d / ts < RUN_STEPS))) s->max_steps = 600; /* not 10^7 */
+  s->seed = (unsigned long)rnd64();
+  if (rnd_below(100) < 20) {
+    for (i = 0; i < NX; ++i) s->x0[i] = to_preal((double)s->x0[i] + 0.1 * v_moderate() * 1e-3);
+  }
+  if (rnd_below(100) < 5) fill_preal(s->x0, NX);
+  for (i = 0; i < NU; ++i) s->dist[i] = rnd_below(100) < 80 ? (preal)0 : to_preal(rnd_below(10) ? v_moderate() * 1e-3
+                                                                                               : v_edge());
+  for (i = 0; i < NX; ++i) s->noise_std[i] = (ts > 0.0 && rnd_below(100) < 15) ? to_preal(v_log(-6.0, -3.0)) : (preal)0;
+  if (rnd_below(100) < 3) s->noise_std[rnd_below(NX)] = to_preal(v_edge());
+}
+
+/* What every result must hold, whatever the input. */
+static void check_result(const settings_t *s, const result_t *res, int rc, long cap)
+{
+  if (rc != res->status) contract("return value != res->status");
+  if (res->status < 0 || res->status > 5) contract("status outside 0..5");
+  else ++n_status[res->status];
+  if ((res->status == @P@_SIM_REJECTED) != (res->reject_code != 0)) contract("reject_code inconsistent with status");
+  if (res->status == @P@_SIM_REJECTED) {
+    int k = res->reject_code >= 1000 ? res->reject_code - 1000 + 1 : 0;
+    if (k < 0 || k > 14) contract("unknown reject code");
+    else ++n_rejected_codes[k];
+  }
+  if (res->steps < 0 || res->rejected_steps < 0 || res->rhs_evals < 0 || res->traj_rows < 0) contract("negative count");
+  if (cap >= 0 && res->traj_rows > cap) contract("traj_rows > traj_cap");
+  /* RK4 runs round(duration / h) steps: t_end may pass the duration by h / 2 */
+  if (res->status != @P@_SIM_REJECTED && !((double)res->t_end <= ((double)s->duration + (s->integrator == @P@_SIM_RK4
+      ? 0.5 * (double)s->h : 0.0)) * (1.0 + 1e-6))) {
+    contract("t_end past the duration");
+  }
+  if (res->status == @P@_SIM_OK) ++n_runs_ok;
+}
+
+typedef struct { long rows; double last_t; int disorder; } sink_t;
+static void sink_row(void *ctx, const preal row[COLS])
+{
+  sink_t *k = (sink_t *)ctx;
+  if (k->rows > 0 && (double)row[0] < k->last_t) k->disorder = 1;
+  k->last_t = (double)row[0];
+  ++k->rows;
+}
+
+static void batch_episode(void)
+{
+  unsigned what = rnd_below(100);
+  ++n_episodes;
+  if (what < 40) {          /* <p>_sim_run */
+    @p@_params_t *p = (@p@_params_t *)malloc(sizeof *p);
+    @p@_ctrl_config_t *c = (@p@_ctrl_config_t *)malloc(sizeof *c);
+    settings_t *s = (settings_t *)malloc(sizeof *s);
+    result_t *res = (result_t *)malloc(sizeof *res);
+    const long cap = rnd_below(100) < 20 ? 0 : (long)rnd_below(48);
+    preal *traj = cap > 0 ? (preal *)malloc((size_t)cap * COLS * sizeof *traj) : NULL;
+    int rc;
+    if (p == NULL || c == NULL || s == NULL || res == NULL || (cap > 0 && traj == NULL)) exit(9);
+    make_params(p); make_config(c); make_settings(s, c, cap > 0 ? cap : 0);
+    rc = @p@_sim_run(p, c, s, res, rnd_below(100) < 5 ? NULL : traj, cap); ++bcounts[F_RUN]; ++n_calls;
+    check_result(s, res, rc, cap);
+    free(traj); free(res); free(s); free(c); free(p);
+  } else if (what < 65) {   /* <p>_sim_run_stream */
+    @p@_params_t *p = (@p@_params_t *)malloc(sizeof *p);
+    @p@_ctrl_config_t *c = (@p@_ctrl_config_t *)malloc(sizeof *c);
+    settings_t *s = (settings_t *)malloc(sizeof *s);
+    result_t *res = (result_t *)malloc(sizeof *res);
+    sink_t k;
+    int rc, with_fn = rnd_below(100) < 90;
+    if (p == NULL || c == NULL || s == NULL || res == NULL) exit(9);
+    k.rows = 0; k.last_t = 0.0; k.disorder = 0;
+    make_params(p); make_config(c); make_settings(s, c, -1);
+    rc = @p@_sim_run_stream(p, c, s, res, with_fn ? sink_row : NULL, &k); ++bcounts[F_STREAM]; ++n_calls;
+    check_result(s, res, rc, -1);
+    if (with_fn && res->traj_rows != k.rows) contract("stream: traj_rows != rows delivered");
+    if (k.disorder) contract("stream: rows out of time order");
+    free(res); free(s); free(c); free(p);
+  } else if (what < 85) {   /* <p>_sim_batch */
+    const long n = (long)rnd_below(4), cap = rnd_below(100) < 30 ? 0 : (long)rnd_below(24);
+    @p@_params_t *p = (@p@_params_t *)malloc((size_t)(n ? n : 1) * sizeof *p);
+    @p@_ctrl_config_t *c = (@p@_ctrl_config_t *)malloc((size_t)(n ? n : 1) * sizeof *c);
+    settings_t *s = (settings_t *)malloc((size_t)(n ? n : 1) * sizeof *s);
+    result_t *res = (result_t *)malloc((size_t)(n ? n : 1) * sizeof *res);
+    preal *traj = cap > 0 && n > 0 ? (preal *)malloc((size_t)(n * cap) * COLS * sizeof *traj) : NULL;
+    long i, ok, want = 0;
+    if (p == NULL || c == NULL || s == NULL || res == NULL || (cap > 0 && n > 0 && traj == NULL)) exit(9);
+    for (i = 0; i < n; ++i) { make_params(p + i); make_config(c + i); make_settings(s + i, c + i, cap); }
+    ok = @p@_sim_batch(n, p, c, s, res, traj, cap); ++bcounts[F_BATCH]; ++n_calls;
+    for (i = 0; i < n; ++i) {
+      check_result(s + i, res + i, res[i].status, traj != NULL ? cap : 0);
+      if (res[i].status == @P@_SIM_OK) ++want;
+    }
+    if (ok != want) contract("sim_batch: return value != runs with status OK");
+    free(traj); free(res); free(s); free(c); free(p);
+  } else {                  /* the small ones */
+    @p@_ctrl_config_t *c = (@p@_ctrl_config_t *)malloc(sizeof *c);
+    settings_t *s = (settings_t *)malloc(sizeof *s);
+    creal *g = (creal *)malloc(sizeof(creal) * (NG ? NG : 1));
+    int i;
+    if (c == NULL || s == NULL || g == NULL) exit(9);
+    make_config(c);
+    @p@_sim_settings_default(s); ++bcounts[F_DEFAULT]; ++n_calls;
+    @p@_sim_config_gains(c, g); ++bcounts[F_GAINS]; ++n_calls;
+    for (i = 0; i < NG; ++i) if (rnd_below(4) == 0) g[i] = to_creal(v_any());
+    @p@_sim_config_set_gains(c, g); ++bcounts[F_SET_GAINS]; ++n_calls;
+    @p@_sim_config_set_Ts(c, to_creal(v_any())); ++bcounts[F_SET_TS]; ++n_calls;
+    if (@p@_sim_settings_size() != sizeof(settings_t)) ++n_abi;
+    if (@p@_sim_result_size() != sizeof(result_t)) ++n_abi;
+    bcounts[F_SSIZE] += 1; bcounts[F_RSIZE] += 1; n_calls += 2;
+    free(g); free(s); free(c);
+  }
+}
+
+int main(int argc, char **argv)
+{
+  int i;
+  if (argc != 3) { fprintf(stderr, "usage: %s SEED CALLS\n", argv[0]); return 2; }
+  rng_state = (uint64_t)strtoull(argv[1], NULL, 10);
+  n_budget = strtol(argv[2], NULL, 10);
+  (void)v_time; (void)v_step; (void)fill_creal; (void)start_time; (void)n_refused; (void)n_null; (void)sink_d;
+  (void)sink_l;
+  while (n_calls < n_budget) batch_episode();
+  printf("{\"model\": \"@p@\", \"calls\": %ld, \"episodes\": %ld, \"abi_errors\": %ld, \"contract_errors\": %ld, "
+         "\"contract_first\": \"%s\", \"runs_ok\": %ld, \"real_bytes\": %d, \"status\": [", n_calls, n_episodes,
+         n_abi, n_contract, contract_first, n_runs_ok, (int)sizeof(preal));
+  for (i = 0; i < 6; ++i) printf("%s%ld", i ? ", " : "", n_status[i]);
+  printf("], \"reject_codes\": {");
+  for (i = 0; i < 15; ++i) printf("%s\"%d\": %ld", i ? ", " : "", i ? 999 + i : 0, n_rejected_codes[i]);
+  printf("}, \"functions\": {");
+  for (i = 0; i < N_BFUNCS; ++i) printf("%s\"%s\": %ld", i ? ", " : "", bnames[i], bcounts[i]);
+  printf("}}\n");
+  return 0;
+}
+"""
+
+
+def batch_harness_source(api: Api) -> str:
+    """The C source of the fuzz harness of one model's ``<p>_batch.h`` (``fuzz_batch_<p>.c``); argv: SEED CALLS.
+
+    Every public function of ``<p>_batch.h`` over seeded random, edge and extreme settings (durations, steps,
+    sample times, traj_dt, capacities, tolerances, max_steps, NaN and infinities), parameters and configs, every
+    variant and law of the header: runs that the C must refuse (more steps or rows than it counts, non-finite
+    fields) are kept as drawn, runs that it would accept are kept short. Heap arrays of exactly the size each call
+    may touch (a one-element overrun is an ASan report). The summary adds the contract errors: a status outside
+    the header's, a reject code that disagrees with the status, ``traj_rows`` above the capacity, a stream's row
+    count or order wrong, ``t_end`` past the duration, ``<p>_sim_batch``'s count wrong.
+    """
+    p = api.prefix
+    laws = api.laws or [0]
+    head = (f"/* Fuzz harness of {p}_batch.h, generated by tests/fuzz_harness.py. */\n#include <stddef.h>\n"
+            f'#include "{p}_batch.h"\n')
+    body = _PRELUDE.replace("@P@", p) + _BATCH
+    return head + body.replace("@P@", api.upper).replace("@p@", p).replace("@LAWS@", ", ".join(map(str, laws)))

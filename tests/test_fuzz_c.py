@@ -208,7 +208,7 @@ def _wanted(items: list[pytest.Item]) -> Iterator[tuple[str, ...]]:
         if params is None:
             continue
         p = params.params
-        if item.originalname == "test_fuzz_under_sanitizers":
+        if item.originalname in ("test_fuzz_under_sanitizers", "test_batch_fuzz_under_sanitizers"):
             yield ("san", p["model"], p["cc"], p["build"])
         elif item.originalname == "test_valgrind_memcheck":
             yield ("plain", p["model"], p["build"])
@@ -365,7 +365,7 @@ def _strict_json_line(text: str) -> tuple[int, str]:
 
 def _check_outcome(o: SimOutcome) -> list[str]:
     """What is wrong with one run: a sanitizer report, a hang, an undocumented exit code, stdout not one strict JSON
-    line when it ran (0, 3), more than one line when it refused (1, 2)."""
+    line when it ran (0, 3) or when it refused (1, 2; then with a status that is not ok)."""
     head = f"[{o.build}] {' '.join(o.argv)[:300]}"
     if o.returncode is None:
         return [f"{head}: did not finish within {SIM_TIMEOUT_S} s"]
@@ -382,8 +382,11 @@ def _check_outcome(o: SimOutcome) -> list[str]:
     if o.returncode in (0, 3) and n != 1:
         problems.append(f"{head}: exit {o.returncode} (ran) but {n} non-empty stdout lines, not one:"
                         f" {o.stdout[:500]!r}")
-    if o.returncode in (1, 2) and n > 1:
-        problems.append(f"{head}: exit {o.returncode} with {n} stdout lines: {o.stdout[:500]!r}")
+    if o.returncode in (1, 2) and n != 1:
+        problems.append(f"{head}: exit {o.returncode} (refused) with {n} stdout lines, not its one JSON status object:"
+                        f" {o.stdout[:500]!r}")
+    elif o.returncode in (1, 2) and not bad and json.loads(o.stdout).get("status", "ok") == "ok":
+        problems.append(f"{head}: exit {o.returncode} but its JSON status says ok: {o.stdout[:300]!r}")
     return problems
 
 
@@ -457,3 +460,126 @@ def test_sim_refusals_say_why(model: str, builds: Builds) -> None:
             if o.returncode in (1, 2) and not o.stderr.strip():
                 silent.append(f"[{o.build}] {' '.join(o.argv)[:200]} -> exit {o.returncode}, stdout {o.stdout[:200]!r}")
     assert not silent, f"{len(silent)} refusals of {model}_sim with nothing on stderr:\n" + "\n".join(silent[:20])
+
+
+# --------------------------------------------------------------------------------------------------------------
+# The closed-loop runner <p>_batch.h (issue 19): sim_run, sim_run_stream, sim_batch and the small functions
+
+BATCH_MODELS = [m for m in MODELS if (ROOT / "generated" / m / "c" / f"{m}_batch.h").is_file()]
+BATCH_CALLS = int(os.environ.get("UNDERACT_FUZZ_BATCH_CALLS", "20000"))
+BATCH_VALGRIND_CALLS = 1500
+_batch_lock = threading.Lock()
+_batch_exes: dict[tuple[str, str, str], Path] = {}
+
+
+def _batch_exe(builds: Builds, model: str, cc: str, build: str) -> Path:
+    """The batch harness of ``model`` built with ``cc`` (``plain``: gcc -O1 -g, for valgrind) and the real type;
+    the sanitized ones link the objects of the module's sanitized builds (compiled once for every test here)."""
+    key = (model, cc, build)
+    objs = [] if cc == "plain" else [str(builds.scratch / model / f"san-{cc}-{build}" / f"{n}.o") for n in (
+        f"{model}_plant", f"{model}_ctrl", f"{model}_batch")]
+    if objs:
+        _result(builds.sanitized(model, cc, build))
+    with _batch_lock:
+        if key not in _batch_exes:
+            snap = builds.snapshot(model)
+            src = snap.src
+            harness = src / f"fuzz_batch_{model}.c"
+            if not harness.is_file():
+                harness.write_text(fh.batch_harness_source(fh.load_api(src, model)), encoding="utf-8")
+            exe = builds.scratch / model / f"fuzz-batch-{cc}-{build}"
+            flags = [*WARN, *([f"-D{model.upper()}_FLOAT"] if build == "float" else []), f"-I{src}",
+                     *(("-g", "-O1") if cc == "plain" else SANITIZE)]
+            sources = [str(harness)] + (objs or [str(src / f"{n}.c") for n in (f"{model}_plant", f"{model}_ctrl",
+                                                                                f"{model}_batch")])
+            _run_cc(["gcc" if cc == "plain" else cc, *flags, *sources, "-o", str(exe), "-lm"])
+            _batch_exes[key] = exe
+        return _batch_exes[key]
+
+
+def _check_batch_summary(summary: dict[str, Any], model: str, calls: int, where: str) -> None:
+    assert summary["calls"] >= calls, where
+    assert set(summary["functions"]) == fh.batch_functions(ROOT / "generated" / model / "c", model), \
+        f"<p>_batch.h declares other functions than the harness calls ({where})"
+    never = sorted(f for f, n in summary["functions"].items() if n == 0)
+    assert not never, f"never called ({where}): {never}"
+    assert summary["abi_errors"] == 0, f"a *_size function disagrees with sizeof ({where})"
+    assert summary["contract_errors"] == 0, f"contract broken ({where}): {summary['contract_first']}"
+    ok, rejected = summary["status"][0], summary["status"][3]
+    assert ok > 0 and rejected > 0, f"the fuzz reached no accepted or no refused run ({where}): {summary['status']}"
+    for code in ("1012", "1013"):  # the counts past MAX_COUNT and the rows past the capacity were reached
+        assert summary["reject_codes"][code] > 0, f"reject code {code} never reached ({where})"
+
+
+BATCH_PARAMS = [(m, cc, b) for m in BATCH_MODELS for cc in COMPILERS for b in BUILDS]
+
+
+@pytest.mark.parametrize(("model", "cc", "build"), BATCH_PARAMS, ids=["-".join(p) for p in BATCH_PARAMS])
+def test_batch_fuzz_under_sanitizers(model: str, cc: str, build: str, builds: Builds,
+                                     record_property: Callable[[str, object], None]) -> None:
+    """Every function of <p>_batch.h, BATCH_CALLS calls over random and extreme settings, ASan + UBSan: no report,
+    exit 0, no contract error (status, reject code, traj_rows <= capacity, stream rows, t_end, the batch count)."""
+    why = sanitizer_missing(cc, builds.scratch)
+    if why:
+        pytest.skip(why)
+    try:
+        exe = _batch_exe(builds, model, cc, build)
+    except BuildFailed as e:
+        pytest.fail(f"BuildFailed: {e}", pytrace=False)
+    seed = seed_for(model, "batch", cc, build)
+    where = (f"{model}_batch, {cc}, {build}, seed {seed}, {BATCH_CALLS} calls; reproduce: {exe} {seed} "
+             f"{BATCH_CALLS} with ASAN_OPTIONS/UBSAN_OPTIONS of this file")
+    res = _run([str(exe), str(seed), str(BATCH_CALLS)], timeout=max(120.0, BATCH_CALLS / 200), env=SAN_ENV)
+    report = sanitizer_report(res.stderr)
+    assert not report, f"sanitizer report ({where}):\n" + "\n".join(report)
+    assert res.returncode == 0, f"exit {res.returncode} ({where}); stderr:\n{res.stderr[-3000:]}"
+    summary = json.loads(res.stdout)
+    _check_batch_summary(summary, model, BATCH_CALLS, where)
+    assert summary["real_bytes"] == (4 if build == "float" else 8)
+    record_property("batch_fuzz_calls", summary["calls"])
+    print(f"{model} {cc} {build}: {summary['calls']} calls, {summary['episodes']} episodes, status {summary['status']}")
+
+
+@pytest.mark.parametrize("model", BATCH_MODELS)
+def test_batch_valgrind_memcheck(model: str, builds: Builds) -> None:
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed: `make test` installs it with apt-get (needs root and network)")
+    try:
+        exe = _batch_exe(builds, model, "plain", "double")
+    except BuildFailed as e:
+        pytest.fail(f"BuildFailed: {e}", pytrace=False)
+    seed = seed_for(model, "batch-valgrind")
+    res = _run([*VALGRIND, str(exe), str(seed), str(BATCH_VALGRIND_CALLS)], timeout=600)
+    assert res.returncode == 0, (f"valgrind memcheck ({model}_batch, seed {seed}, {BATCH_VALGRIND_CALLS} calls) "
+                                 f"exit {res.returncode}:\n{res.stderr[-3000:]}")
+    _check_batch_summary(json.loads(res.stdout), model, BATCH_VALGRIND_CALLS, f"{model} valgrind seed {seed}")
+
+
+def test_batch_harness_finds_a_broken_capacity(tmp_path: Path) -> None:
+    """The harness can fail: a <p>_batch.c that stores a row past traj_cap (and does not refuse a traj_dt the
+    capacity cannot hold) is an ASan report, and its traj_rows above the capacity a contract error."""
+    model = BATCH_MODELS[0]
+    src = tmp_path / "src"
+    shutil.copytree(ROOT / "generated" / model / "c", src)
+    batch_c = src / f"{model}_batch.c"
+    text = batch_c.read_text(encoding="utf-8")
+    guard = "  if (b->used >= b->cap) return;\n"
+    assert guard in text
+    check = "  if (code == 0 && s->traj_dt > 0 && row != NULL) code = traj_code(s, cap);\n"
+    assert check in text
+    batch_c.write_text(text.replace(guard, "  if (b->used >= b->cap + 1) return;\n")
+                       .replace(check, "  (void)traj_code;\n")
+                       .replace("  res->traj_rows = b.used; /*", "  res->traj_rows = b.used + (b.cap > 0); /*"),
+                       encoding="utf-8")
+    (src / f"fuzz_batch_{model}.c").write_text(fh.batch_harness_source(fh.load_api(src, model)), encoding="utf-8")
+    exe = tmp_path / "fz"
+    _run_cc(["gcc", *WARN, f"-I{src}", "-g", "-O1", *(str(src / f"{n}.c") for n in (
+        f"{model}_plant", f"{model}_ctrl", f"{model}_batch", f"fuzz_batch_{model}")), "-o", str(exe), "-lm"])
+    res = _run([str(exe), "1", "3000"], timeout=120)
+    # without sanitizers: the contract error, or malloc's own abort on the overrun heap block
+    assert res.returncode != 0 or json.loads(res.stdout)["contract_errors"] > 0
+    if not sanitizer_missing("gcc", tmp_path):
+        _run_cc(["gcc", *WARN, f"-I{src}", *SANITIZE, *(str(src / f"{n}.c") for n in (
+            f"{model}_plant", f"{model}_ctrl", f"{model}_batch", f"fuzz_batch_{model}")), "-o", str(exe), "-lm"])
+        res = _run([str(exe), "1", "3000"], timeout=120, env=SAN_ENV)
+        assert sanitizer_report(res.stderr), "a write past the trajectory went unseen by ASan"

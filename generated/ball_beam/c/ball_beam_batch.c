@@ -471,6 +471,10 @@ static int reject_code(const ball_beam_params_t *p, const ball_beam_ctrl_config_
     return BALL_BEAM_SIM_TOO_LONG;
   }
   if (cfg->Ts > 0 && !(ceil((double)s->duration / (double)cfg->Ts) < MAX_COUNT)) return BALL_BEAM_SIM_TOO_LONG;
+  if (s->integrator != BALL_BEAM_SIM_RK4 && s->monitor_dt > 0
+      && !(ceil((double)s->duration / (double)s->monitor_dt) < MAX_COUNT)) {
+    return BALL_BEAM_SIM_TOO_LONG; /* the adaptive run's check points */
+  }
   return 0;
 }
 

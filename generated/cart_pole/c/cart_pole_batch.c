@@ -471,6 +471,10 @@ static int reject_code(const cart_pole_params_t *p, const cart_pole_ctrl_config_
     return CART_POLE_SIM_TOO_LONG;
   }
   if (cfg->Ts > 0 && !(ceil((double)s->duration / (double)cfg->Ts) < MAX_COUNT)) return CART_POLE_SIM_TOO_LONG;
+  if (s->integrator != CART_POLE_SIM_RK4 && s->monitor_dt > 0
+      && !(ceil((double)s->duration / (double)s->monitor_dt) < MAX_COUNT)) {
+    return CART_POLE_SIM_TOO_LONG; /* the adaptive run's check points */
+  }
   return 0;
 }
 

@@ -471,6 +471,10 @@ static int reject_code(const pivoted_ball_beam_params_t *p, const pivoted_ball_b
     return PIVOTED_BALL_BEAM_SIM_TOO_LONG;
   }
   if (cfg->Ts > 0 && !(ceil((double)s->duration / (double)cfg->Ts) < MAX_COUNT)) return PIVOTED_BALL_BEAM_SIM_TOO_LONG;
+  if (s->integrator != PIVOTED_BALL_BEAM_SIM_RK4 && s->monitor_dt > 0
+      && !(ceil((double)s->duration / (double)s->monitor_dt) < MAX_COUNT)) {
+    return PIVOTED_BALL_BEAM_SIM_TOO_LONG; /* the adaptive run's check points */
+  }
   return 0;
 }
 

@@ -57,7 +57,8 @@ extern "C" {
 #define WHEELED_PENDULUM_SIM_BAD_SAMPLE_TIME 1009 /* cfg.Ts not finite and >= 0, or (RK4) no multiple of h */
 #define WHEELED_PENDULUM_SIM_BAD_CONFIG 1010     /* a gain of cfg is not finite */
 #define WHEELED_PENDULUM_SIM_STALE_CACHE 1011    /* p->cache does not match p (wheeled_pendulum_params_update_cache) */
-#define WHEELED_PENDULUM_SIM_TOO_LONG 1012       /* more RK4 steps (duration / h) or samples (duration / cfg.Ts) than
+#define WHEELED_PENDULUM_SIM_TOO_LONG 1012       /* more RK4 steps (duration / h), samples (duration / cfg.Ts) or
+                                       * adaptive check points (duration / monitor_dt) than
                                        * WHEELED_PENDULUM_SIM_MAX_COUNT: the counters could not count them */
 #define WHEELED_PENDULUM_SIM_BAD_TRAJ_DT 1013    /* traj_dt > 0 asks for more rows (floor(duration / traj_dt) + 1, RK4:
                                        * traj_dt rounded to a multiple of h) than the trajectory holds: traj_cap
