@@ -26,6 +26,7 @@ from codegen.errors import CodegenError
 from firmware import bounds, qemu, toolchain
 from firmware.recording import Recording
 from firmware.targets import ControllerTarget
+from underact import fmt
 
 #: The host double replay must give back the driver's own commands (same source, same compiler): this close.
 SELF_CONSISTENCY_RTOL = 1e-12
@@ -95,7 +96,7 @@ def _host_replay(exe: Path, rec_path: Path, out: Path, n_out: int) -> np.ndarray
         subprocess.run([str(exe), str(rec_path.resolve()), str(out.resolve())], capture_output=True, text=True,
                        check=True, cwd=out.parent)
     except subprocess.CalledProcessError as e:
-        raise CodegenError(f"host replay {exe.name} failed ({e.returncode}): {e.stderr.strip()}") from e
+        raise CodegenError(f"host replay {exe.name} {fmt.exit_status(e.returncode)}: {e.stderr.strip()}") from e
     return np.fromfile(out, dtype="<f8").reshape(-1, n_out)
 
 

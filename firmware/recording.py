@@ -25,6 +25,7 @@ from firmware.kinds import DriverRun, recipe
 from firmware.targets import ControllerTarget, ModelFirmware
 from sim import metrics as sim_metrics
 from sim.run import build_driver
+from underact import fmt
 
 #: Exit status of a driver whose run ended early (diverged, contact lost): its CSV and status line are valid.
 EARLY_END = 3
@@ -57,7 +58,8 @@ def run_driver(exe: Path, argv: list[str], *, cwd: Path) -> dict[str, Any]:
         stdout = res.stdout
     except subprocess.CalledProcessError as e:
         if e.returncode != EARLY_END:
-            raise CodegenError(f"{exe.name} {' '.join(argv)} failed ({e.returncode}): {e.stderr.strip()}") from e
+            raise CodegenError(f"{exe.name} {' '.join(argv)} {fmt.exit_status(e.returncode)}: "
+                               f"{e.stderr.strip()}") from e
         stdout = e.stdout
     status: dict[str, Any] = json.loads(stdout.strip().splitlines()[-1])
     return status
