@@ -10,7 +10,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from codegen import dop853
-from codegen.emit_common import DIVERGE_LIMIT, DIVERGE_RATE_LIMIT, csv_columns, diverge_limits, template
+from codegen.emit_common import (
+    DIVERGE_LIMIT,
+    DIVERGE_RATE_LIMIT,
+    csv_columns,
+    diverge_limits,
+    sim_csv_helpers,
+    template,
+)
 from codegen.kinds import KindContext
 from codegen.printer import real_literal
 from derive import text
@@ -45,7 +52,6 @@ def sim_driver(ctx: KindContext, *, laws: Sequence[tuple[str, int]], integrators
         plant_list="full | reduced" if constrained else "reduced",
         law_list=text.c_comment(" | ".join(n for n, _ in laws)), NLAWS=len(laws),
         law_list_str=text.c_string(" | ".join(n for n, _ in laws)),
-        law_list_fmt=text.c_string(" | ".join(n for n, _ in laws)).replace("%", "%%"),
         law_names=", ".join(f'"{text.c_string(n)}"' for n, _ in laws), law_numbers=", ".join(str(v) for _, v in laws),
         variant_list=text.c_comment(" | ".join(names)), variant_list_str=text.c_string(" | ".join(names)),
         variant_names=", ".join(f'"{text.c_string(n)}"' for n in names),
@@ -58,6 +64,7 @@ def sim_driver(ctx: KindContext, *, laws: Sequence[tuple[str, int]], integrators
         diverge_limit=real_literal(DIVERGE_LIMIT), diverge_rate_limit=real_literal(DIVERGE_RATE_LIMIT),
         diverge_table=_diverge_table(ctx), csv_header=text.c_string(",".join(cols)),
         normal=normal, tangential=1 - normal,
+        csv_helpers=sim_csv_helpers(),
     )
 
 

@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `underact codegen`.
 # Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
 # Input generated/acrobot/model.json sha256 3020f48b844dbb58bfbacb0fda6474935f8a743a8656fa4303dfc52fc4de71d2
-# Input generated/acrobot/design.json sha256 9913ecafcbc5022f9afa55493124d13710e2b46e370c76d85ad4dbe69a3880a3
+# Input generated/acrobot/design.json sha256 92057f66eb852f16be2d5d106b8b171f23263a82c56494e70d502dab19e4c9e5
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 cmake_minimum_required(VERSION 3.10)
 project(acrobot C)
