@@ -250,6 +250,16 @@ def _run(cmd: list[str], timeout: float, env: dict[str, str] | None = None) -> s
 # --------------------------------------------------------------------------------------------------------------
 
 
+
+def _run_sanitized(exe: Path, seed: int, calls: int, timeout: float, where: str) -> dict[str, Any]:
+    """Run a sanitized fuzz executable; its JSON summary, after asserting no sanitizer report and exit 0."""
+    res = _run([str(exe), str(seed), str(calls)], timeout=timeout, env=SAN_ENV)
+    report = sanitizer_report(res.stderr)
+    assert not report, f"sanitizer report ({where}):\n" + "\n".join(report)
+    assert res.returncode == 0, f"exit {res.returncode} ({where}); stderr:\n{res.stderr[-3000:]}"
+    summary: dict[str, Any] = json.loads(res.stdout)
+    return summary
+
 @pytest.mark.parametrize("model", MODELS)
 def test_harness_reads_every_public_function(model: str) -> None:
     """The generator's parse against a plain scan: every <p>_name( outside comments is a function it read."""
@@ -276,11 +286,7 @@ def test_fuzz_under_sanitizers(model: str, cc: str, build: str, builds: Builds) 
     where = (f"{model}, {cc}, {build}, seed {seed}, {CALLS} calls; reproduce: UNDERACT_FUZZ_SEED={SEED} "
              f"UNDERACT_FUZZ_CALLS={CALLS} pytest tests/test_fuzz_c.py -k '{model}-{cc}-{build}' (or {exe} {seed} "
              f"{CALLS} with ASAN_OPTIONS/UBSAN_OPTIONS of this file)")
-    res = _run([str(exe), str(seed), str(CALLS)], timeout=max(120.0, CALLS / 2000), env=SAN_ENV)
-    report = sanitizer_report(res.stderr)
-    assert not report, f"sanitizer report ({where}):\n" + "\n".join(report)
-    assert res.returncode == 0, f"exit {res.returncode} ({where}); stderr:\n{res.stderr[-3000:]}"
-    summary = json.loads(res.stdout)
+    summary = _run_sanitized(exe, seed, CALLS, max(120.0, CALLS / 2000), where)
     api = builds.snapshot(model).api
     assert api is not None
     assert summary["calls"] == CALLS, where
@@ -529,11 +535,7 @@ def test_batch_fuzz_under_sanitizers(model: str, cc: str, build: str, builds: Bu
     seed = seed_for(model, "batch", cc, build)
     where = (f"{model}_batch, {cc}, {build}, seed {seed}, {BATCH_CALLS} calls; reproduce: {exe} {seed} "
              f"{BATCH_CALLS} with ASAN_OPTIONS/UBSAN_OPTIONS of this file")
-    res = _run([str(exe), str(seed), str(BATCH_CALLS)], timeout=max(120.0, BATCH_CALLS / 200), env=SAN_ENV)
-    report = sanitizer_report(res.stderr)
-    assert not report, f"sanitizer report ({where}):\n" + "\n".join(report)
-    assert res.returncode == 0, f"exit {res.returncode} ({where}); stderr:\n{res.stderr[-3000:]}"
-    summary = json.loads(res.stdout)
+    summary = _run_sanitized(exe, seed, BATCH_CALLS, max(120.0, BATCH_CALLS / 200), where)
     _check_batch_summary(summary, model, BATCH_CALLS, where)
     assert summary["real_bytes"] == (4 if build == "float" else 8)
     record_property("batch_fuzz_calls", summary["calls"])
