@@ -392,7 +392,39 @@ static int csv_open(csv_out_t *c, const char *target)
   return c->f != NULL ? 0 : -1;
 }
 
-/* Close, check and rename onto the target: 0, or -1 (the temporary file removed, the target untouched). */
+#if !SIM_POSIX
+/* Copy the complete temporary file onto the target: 0, or -1. For a C library without a working rename (newlib's
+ * semihosting on the emulated MCU): the temporary file is complete and checked before the target is opened. */
+static int csv_copy(const char *from, const char *to)
+{
+  char buf[512];
+  size_t n;
+  int bad = 0;
+  FILE *in = fopen(from, "r");
+  FILE *out;
+  if (in == NULL) return -1;
+  out = fopen(to, "w");
+  if (out == NULL) {
+    (void)fclose(in);
+    return -1;
+  }
+  while ((n = fread(buf, 1, sizeof buf, in)) > 0) {
+    if (fwrite(buf, 1, n, out) != n) {
+      bad = 1;
+      break;
+    }
+  }
+  bad = ferror(in) != 0 || bad;
+  bad = (fclose(in) != 0) || bad;
+  bad = (fflush(out) != 0) || ferror(out) != 0 || bad;
+  bad = (fclose(out) != 0) || bad;
+  return bad ? -1 : 0;
+}
+#endif
+
+/* Close, check and rename onto the target: 0, or -1 (the temporary file removed). On POSIX the rename is atomic
+ * and the target is untouched on failure; elsewhere, where rename may not replace a file or may not exist, the
+ * target is replaced (removed, then renamed) or, failing that, the complete temporary file is copied onto it. */
 static int csv_commit(csv_out_t *c)
 {
   int bad;
@@ -402,8 +434,14 @@ static int csv_commit(csv_out_t *c)
   c->f = NULL;
   if (!bad && rename(c->tmp, c->target) == 0) return 0;
 #if !SIM_POSIX
-  /* rename does not replace an existing file everywhere: replace it (not atomic there) */
-  if (!bad && remove(c->target) == 0 && rename(c->tmp, c->target) == 0) return 0;
+  if (!bad) {
+    (void)remove(c->target);
+    if (rename(c->tmp, c->target) == 0) return 0;
+    if (csv_copy(c->tmp, c->target) == 0) {
+      (void)remove(c->tmp);
+      return 0;
+    }
+  }
 #endif
   (void)remove(c->tmp);
   return -1;
