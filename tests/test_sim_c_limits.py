@@ -83,7 +83,11 @@ def test_oscillator_driver_is_clean_under_sanitizers(settings: list[str], swing:
     res = subprocess.run([str(swing["asan"]), "b_pump", str(tmp_path / "o.csv"), "duration=4", *settings],
                          capture_output=True, text=True, timeout=120)
     assert not REPORT.search(res.stderr), res.stderr[-3000:]
-    assert res.returncode == 0 and _json(res.stdout)["status"] == "ok", res.stdout + res.stderr
+    if settings == ["opt.Omega=1e308"]:  # every sample is rejected: never an "ok" for a loop that never closed
+        assert res.returncode == 3 and _json(res.stdout)["status"] == "no_control", res.stdout + res.stderr
+        assert _json(res.stdout)["rejected"] == _json(res.stdout)["samples"] > 0
+    else:
+        assert res.returncode == 0 and _json(res.stdout)["status"] == "ok", res.stdout + res.stderr
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed (`make test` installs it)")
@@ -91,7 +95,8 @@ def test_oscillator_driver_is_clean_under_sanitizers(settings: list[str], swing:
 def test_oscillator_driver_is_clean_under_valgrind(settings: list[str], swing: dict[str, Path]) -> None:
     res = subprocess.run(["valgrind", "-q", "--error-exitcode=9", str(swing["plain"]), settings[0], "-",
                           "duration=2", *settings[1:]], capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0 and "uninitialised" not in res.stderr, res.stderr[-3000:]
+    expected = 3 if "opt.Omega=1e308" in settings else 0  # no_control: every sample rejected
+    assert res.returncode == expected and "uninitialised" not in res.stderr, res.stderr[-3000:]
 
 
 # --- step counts --------------------------------------------------------------------------------------------------

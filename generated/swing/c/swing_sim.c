@@ -44,12 +44,13 @@
  * each servo set point moving towards the command (rate limit, stroke) and linear over each step. A sample the
  * controller rejects (SWING_CTRL_REJECTED_*: it holds its last accepted command) is counted and the run goes
  * on; SWING_CTRL_SATURATED is a normal sample; any other status but SWING_CTRL_OK ends the run
- * (controller_error). One JSON line on stdout: status (ok, diverged: a non-finite state, controller_error,
+ * (controller_error); a run whose controller rejected every closed-loop sample is no_control, not ok. One JSON
+ * line on stdout: status (ok, diverged: a non-finite state, controller_error, no_control,
  * bad_arguments, bad_parameters: a plant parameter that swing_params_check refuses, too_long: more plant steps
  * than a long counts (duration / step >= 2^31 - 1 where long has 32 bits, 2^53 otherwise), io_error), scenario,
  * t_end, steps (plant steps), samples, rejected (samples the controller rejected), message. Exit status: 0 ok,
- * 3 diverged or controller_error, 2 bad arguments, parameters or too_long (then also one line on stderr saying
- * why), 1 an output file that cannot be written. The CSV is written to a temporary file beside OUT.csv and renamed
+ * 3 diverged, controller_error or no_control, 2 bad arguments, parameters or too_long (then also one line on
+ * stderr saying why), 1 an output file that cannot be written. The CSV is written to a temporary file beside OUT.csv and renamed
  * onto it once complete: OUT.csv is never left half-written (a write that fails, a full disk or a file size limit
  * included, removes the temporary file and reports io_error).
  */
@@ -458,7 +459,7 @@ int main(int argc, char **argv)
   FILE *out = NULL;
   int sc, i, j, variant = 0, default_law, rc;
   double h, hp_d, n_d;
-  long k, n, substeps, steps = 0, rejected = 0;
+  long k, n, substeps, steps = 0, rejected = 0, closed = 0, closed_rejected = 0;
   real x[NX], r[NA], r1[NA], cmd[NA], acc[NA], f_in[NU], hp;
   creal xm[NX], u[NC];
   double meas[NX];
@@ -560,8 +561,10 @@ int main(int argc, char **argv)
     }
     if (s.law != 0) s.cfg.law = s.law;
     rc = swing_ctrl_step(&s.cfg, &st, (creal)t, xm, u);
+    if (s.law != 0) closed += 1;
     if (rc == SWING_CTRL_REJECTED_MEASUREMENT || rc == SWING_CTRL_REJECTED_TIME) {
       rejected += 1; /* u is the last accepted command */
+      if (s.law != 0) closed_rejected += 1;
     } else if (rc != SWING_CTRL_OK && rc != SWING_CTRL_SATURATED) {
       status = "controller_error";
       break;
@@ -590,6 +593,9 @@ int main(int argc, char **argv)
            "a file size limit?); nothing was written");
     return 1;
   }
-  report(status, scenario, (double)k * h, steps, k, rejected, "");
+  /* A closed loop whose controller rejected every one of its samples never controlled anything: not ok. */
+  if (strcmp(status, "ok") == 0 && closed > 0 && closed_rejected == closed) status = "no_control";
+  report(status, scenario, (double)k * h, steps, k, rejected,
+         strcmp(status, "no_control") == 0 ? "the controller rejected every closed-loop sample" : "");
   return strcmp(status, "ok") == 0 ? 0 : 3;
 }
