@@ -323,7 +323,35 @@ int main(int argc, char **argv)
         st = pick(&r, 3) ? fmi2Reset(c) : fmi2Terminate(c);
         t = 0.0;
       } else {
-        st = fmi2CancelStep(c);
+        unsigned w = pick(&r, 16);
+        size_t nv = pick(&r, 3);
+        fmi2ValueReference vr[2] = {real_vr(&r), real_vr(&r)};
+        fmi2Real rv[2] = {value(&r), value(&r)};
+        fmi2Integer iv[2] = {pick_int(&r), pick_int(&r)};
+        fmi2Boolean bv[2] = {fmi2True, fmi2False};
+        fmi2String sv[2] = {"a", "%s%n"};
+        fmi2Status stv;
+        fmi2Integer ist;
+        fmi2FMUstate fs = NULL;
+        size_t sz;
+        fmi2Byte bytes[8] = {0};
+        if (w == 0) st = fmi2CancelStep(c);
+        else if (w == 1) st = fmi2GetBoolean(c, vr, nv, bv);
+        else if (w == 2) st = fmi2SetBoolean(c, vr, nv, bv);
+        else if (w == 3) st = fmi2GetString(c, vr, nv, sv);
+        else if (w == 4) st = fmi2SetString(c, vr, nv, sv);
+        else if (w == 5) st = fmi2GetFMUstate(c, &fs);
+        else if (w == 6) st = fmi2SetFMUstate(c, fs);
+        else if (w == 7) st = fmi2FreeFMUstate(c, &fs);
+        else if (w == 8) st = fmi2SerializedFMUstateSize(c, fs, &sz);
+        else if (w == 9) st = fmi2DeSerializeFMUstate(c, bytes, sizeof bytes, &fs);
+        else if (w == 10) st = fmi2GetDirectionalDerivative(c, vr, nv, vr, nv, rv, rv);
+        else if (w == 11) st = fmi2GetEventIndicators(c, rv, nv);
+        else if (w == 12) st = fmi2GetNominalsOfContinuousStates(c, rv, nv);
+        else if (w == 13) st = fmi2SetRealInputDerivatives(c, vr, nv, iv, rv);
+        else if (w == 14) st = fmi2GetStatus(c, fmi2DoStepStatus, &stv);
+        else st = fmi2GetIntegerStatus(c, fmi2DoStepStatus, &ist);
+        if (strlen(fmi2GetTypesPlatform()) + strlen(fmi2GetVersion()) == 0) return 5;
       }
       count(st);
     }

@@ -3,7 +3,8 @@
 tests/fmu_fuzz.py compiles, per FMU (plant, full plant, closed loop), the wrapper as ``fmu.build`` renders it and
 the model's generated C with a seeded ``main()`` that calls the FMI functions directly. Each run must end with exit
 0, no sanitizer or valgrind report, and the calls made. ``UNDERACT_FMU_FUZZ_CALLS`` raises the sanitizer runs'
-length, ``UNDERACT_FMU_FUZZ_SEED`` changes the seed. Two findings of this fuzzer in the wrapper, fixed in
+length (200,000 calls), ``UNDERACT_FMU_FUZZ_VALGRIND_CALLS`` the valgrind runs' (5,000),
+``UNDERACT_FMU_FUZZ_SEED`` changes the seed. Two findings of this fuzzer in the wrapper, fixed in
 fmu/templates/fmu_wrapper.c.in: fmi2DoStep converted ``t_end / h`` to ``long`` for a communication point far below 0
 (undefined behaviour: -fsanitize=float-cast-overflow), and took any number of solver steps below 10^15 in one call
 (a call that does not return for hours); both are refused now (:func:`test_dostep_regressions`).
@@ -27,8 +28,8 @@ from tests import fmu_fuzz as ff
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGETS = {t.name: t for t in ff.targets(ROOT)}
-CALLS = int(os.environ.get("UNDERACT_FMU_FUZZ_CALLS", "20000"))
-VALGRIND_CALLS = 1000
+CALLS = int(os.environ.get("UNDERACT_FMU_FUZZ_CALLS", "200000"))  # about 0.15 s per FMU under ASan+UBSan
+VALGRIND_CALLS = int(os.environ.get("UNDERACT_FMU_FUZZ_VALGRIND_CALLS", "5000"))  # about 0.8 s per FMU
 SEED = int(os.environ.get("UNDERACT_FMU_FUZZ_SEED", "20261222"))
 TIMEOUT_S = max(60.0, CALLS / 2000)
 SANITIZE = ("-fsanitize=address,undefined,float-cast-overflow", "-fno-sanitize-recover=all", "-g", "-O1",
