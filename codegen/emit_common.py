@@ -12,7 +12,7 @@ import sympy as sp
 from codegen.artefacts import ModelArtefact
 from codegen.printer import MATH_MACROS
 from codegen.spec import CodegenSpec
-from derive import text
+from derive import limits, text
 
 FORMAT_VERSION = 1
 
@@ -21,10 +21,9 @@ C_MATH = {"SIN": "sin", "COS": "cos", "TAN": "tan", "ASIN": "asin", "ACOS": "aco
           "ATAN2": "atan2", "EXP": "exp", "LOG": "log", "SQRT": "sqrt", "FABS": "fabs", "POW": "pow",
           "SINH": "sinh", "COSH": "cosh", "TANH": "tanh"}
 
-#: |x − x0| beyond this counts as divergence in the simulation drivers: for a coordinate (m or rad) ...
-DIVERGE_LIMIT = 10.0
-#: ... and for a rate (m/s or rad/s: a reaction wheel or a drive spins well past 10 rad/s without diverging).
-DIVERGE_RATE_LIMIT = 1000.0
+#: The divergence limits of the simulation drivers (one definition, derive.limits, shared with synth).
+DIVERGE_LIMIT = limits.DIVERGE_LIMIT
+DIVERGE_RATE_LIMIT = limits.DIVERGE_RATE_LIMIT
 
 
 def diverge_limits(n_coordinates: int, n_rates: int, kept: Sequence[int] | None) -> list[float | None]:

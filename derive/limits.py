@@ -13,6 +13,11 @@ import math
 MAX_STEPS = 2**31 - 1
 #: Durations and times are below this many seconds (the drivers refuse a longer run).
 MAX_DURATION = 1e7
+#: |x − x0| beyond this counts as divergence in the simulation drivers: for a coordinate (m or rad) ...
+DIVERGE_LIMIT = 10.0
+#: ... and for a rate (m/s or rad/s: a reaction wheel or a drive spins well past 10 rad/s without diverging).
+#: The drivers (codegen.emit_common) and synth's default outlier bounds (synth.outliers) read these two.
+DIVERGE_RATE_LIMIT = 1000.0
 
 
 def run_problem(duration: object, step: object) -> str | None:

@@ -31,12 +31,13 @@ from decimal import ROUND_CEILING, Decimal
 
 import numpy as np
 
+from derive import limits
 from derive.spec import DEFAULT_PERTURBATION, OUTLIER_RULE, Controller
 from synth.errors import SynthError
 
-#: The simulation's divergence limits (codegen.emit_common, the same numbers; synth does not import codegen).
-DIVERGE_LIMIT = 10.0
-DIVERGE_RATE_LIMIT = 1000.0
+#: The simulation's divergence limits (one definition, derive.limits, which the drivers read too).
+DIVERGE_LIMIT = limits.DIVERGE_LIMIT
+DIVERGE_RATE_LIMIT = limits.DIVERGE_RATE_LIMIT
 #: The multiple of the design scale s_i.
 SCALE_FACTOR = 10.0
 #: A default bound is rounded up to this many significant digits (design.json writes it exactly).

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
  * Input generated/acrobot/model.json sha256 3020f48b844dbb58bfbacb0fda6474935f8a743a8656fa4303dfc52fc4de71d2
- * Input generated/acrobot/design.json sha256 92057f66eb852f16be2d5d106b8b171f23263a82c56494e70d502dab19e4c9e5
+ * Input generated/acrobot/design.json sha256 e01f242c138aa1fc2857dbc00738536f39533b8b35bd2d8dd6101bdd91f67de6
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed-loop simulation driver: plant (full or reduced) + state-feedback controller (continuous or sampled).

@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `underact codegen`.
 # Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
 # Input generated/ball_beam/model.json sha256 2552558ee4456057dc3d471731a7a9f058fc3c5d45718928cbe1bafefad54bfd
-# Input generated/ball_beam/design.json sha256 5af7c7e058c475bef1cb730475197e5466e8ea3ca0c26c6c181e8bfbdfc850ee
+# Input generated/ball_beam/design.json sha256 6509d8baf88aa18d27c945a34ae02177cdbf2d27bef361a91ecb2e959ca7b323
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 cmake_minimum_required(VERSION 3.10)
 project(ball_beam C)

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Cart–pole balanced upright (cart_pole); Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg.
  * Input generated/cart_pole/model.json sha256 60c2929b0b98b44a937bf33fab77fe3a6913e334137ba1c4de8cbb966ebb3e53
- * Input generated/cart_pole/design.json sha256 6f28f812e7f1fcdfcb828b473c85f4b8c48387c01544d4ebcc2d52426bb3f093
+ * Input generated/cart_pole/design.json sha256 a758efb196ba5366885c81fed6bf5fc25df36bd7dd8d3b9d10d09f3244a1888c
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef CART_POLE_BATCH_H

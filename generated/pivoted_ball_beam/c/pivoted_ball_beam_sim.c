@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
  * Input generated/pivoted_ball_beam/model.json sha256 f2e0de6419f3186da4bdc9dc5cf9762f38dc0ec8b333982be8a833dfd11f4511
- * Input generated/pivoted_ball_beam/design.json sha256 c27161823ee4a45ae1f8ad53cbca9db96d92e021095ae8cd1c68de9bab759436
+ * Input generated/pivoted_ball_beam/design.json sha256 d53f75e782b8d7976b2581d1afd5b2dcb7354ebfa46f1787a12bddf028fd758f
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed-loop simulation driver: plant (full or reduced) + state-feedback controller (continuous or sampled).

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Two-wheeled inverted pendulum (wheeled_pendulum); Y. Kim, S. H. Kim, Y. K. Kwak, 'Dynamic Analysis of a Nonholonomic Two-Wheeled Inverted Pendulum Robot', J. Intelligent and Robotic Systems 44:25–46 (2005): the 3-DOF model (forward, yaw, pitch) with rolling constraints; the parameters here are a small hobby robot's, not the paper's.
  * Input generated/wheeled_pendulum/model.json sha256 ee1aa4ba000aad2346f81aa5ac0e5a9a6a67c385151a09905158557be8ceaa11
- * Input generated/wheeled_pendulum/design.json sha256 34911fa01dbc805930824602ed27190e3828fd2880ac53eae50dbce6e6067b53
+ * Input generated/wheeled_pendulum/design.json sha256 0a23bac0e395632458c7ebe6c046d107bdae292f5dc4556f4941ecc46d10737e
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #include "wheeled_pendulum_plant.h"
