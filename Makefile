@@ -7,9 +7,11 @@ VENV := .venv
 PY := $(VENV)/bin/python
 UNDERACT := $(PY) -m underact --project $(CURDIR)
 STAMP := $(VENV)/.installed
-# Models are discovered: every derive/models/<name>.py and every package derive/models/<name>/.
-ALL_MODELS := $(sort $(basename $(notdir $(wildcard derive/models/[a-z]*.py))) \
-	$(patsubst derive/models/%/__init__.py,%,$(wildcard derive/models/[a-z]*/__init__.py)))
+# Models are discovered: every models/<name>.py and every package models/<name>/ (the shipped examples).
+ALL_MODELS := $(sort $(basename $(notdir $(wildcard models/[a-z]*.py))) \
+	$(patsubst models/%/__init__.py,%,$(wildcard models/[a-z]*/__init__.py)))
+# The folders installed as the one package `underact` (pyproject.toml's package-dir): underact.<folder>.
+PACKAGE_DIRS := base derive synth codegen sim sweep firmware bench fmu models
 MODELS ?= $(ALL_MODELS)
 MODEL ?=
 
@@ -112,8 +114,13 @@ check-generated: $(STAMP)
 	$(UNDERACT) synth --check generated $(MODELS)
 	$(UNDERACT) codegen --check $(MODELS)
 
+# mypy reads packages from folders, not from pyproject's package-dir: build/typecheck/underact is the installed
+# layout as links to the sources (underact/* and underact/<folder> -> <folder>), which mypy checks as `underact`.
 lint: $(STAMP)
-	$(PY) -m ruff check derive synth codegen sim sweep firmware bench underact fmu tests
+	$(PY) -m ruff check underact $(PACKAGE_DIRS) tests
+	rm -rf build/typecheck && mkdir -p build/typecheck/underact
+	for f in underact/*.py; do ln -s ../../../$$f build/typecheck/underact/; done
+	for d in $(PACKAGE_DIRS); do ln -s ../../../$$d build/typecheck/underact/$$d; done
 	$(PY) -m mypy
 
 # valgrind is a system tool too: installed here when absent; without root or network its tests skip, and say why.

@@ -1,4 +1,4 @@
-"""``python -m bench [MODEL…]``: issue 7's benchmark of every registered model, stage by stage.
+"""``python -m underact.bench [MODEL…]``: issue 7's benchmark of every registered model, stage by stage.
 
 Generated code, closed loop, derivation, pipeline.
 Models: the ones named, or every model of ``derive.registry.available()`` whose artefacts and generated C are
@@ -24,16 +24,16 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
-from bench import check, closed_loop, derivation, equal_accuracy, kernels, kinds, report, timing
-from bench import sweep as bench_sweep
-from bench.cheader import prototype, read_layout
-from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
-from codegen.build import compiler_version, have_compiler
-from codegen.errors import CodegenError
-from codegen.plant import CNames
-from codegen.spec import spec_of
-from derive import golden, registry
-from underact import cli, fmt, project
+from underact.base import cli, fmt, golden, project
+from underact.bench import check, closed_loop, derivation, equal_accuracy, kernels, kinds, report, timing
+from underact.bench import sweep as bench_sweep
+from underact.bench.cheader import prototype, read_layout
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
+from underact.codegen.build import compiler_version, have_compiler
+from underact.codegen.errors import CodegenError
+from underact.codegen.plant import CNames
+from underact.codegen.spec import spec_of
+from underact.derive import registry
 
 #: Targets of issue 7 for every model (ratio ≤ target, except the speed-up: ≥); None: reported, no target.
 TARGETS: dict[str, float | None] = {
@@ -307,7 +307,8 @@ def main(argv: list[str] | None = None) -> int:
                     lagranges_timeout=args.lagranges_timeout, out=args.out,
                     sweep_runs=(0 if args.tiny else 2000) if args.sweep_runs is None else args.sweep_runs)
         md = report.markdown(doc)
-        golden.write_all_atomic({args.out / "bench.json": json.dumps(doc, indent=2, sort_keys=True, allow_nan=False)
+        golden.write_all_atomic({args.out / "bench.json": json.dumps(doc, indent=2, sort_keys=True,
+                                                                   allow_nan=False)
                                  + "\n", args.out / "bench.md": md})
         sys.stdout.write(md)
         if not doc["models"]:

@@ -18,11 +18,11 @@ import casadi as ca
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from bench.cheader import Layout
-from bench.kernels import Kernel
-from codegen import casadi_backend
-from codegen.functions import CFunction
-from codegen.program import Program
+from underact.bench.cheader import Layout
+from underact.bench.kernels import Kernel
+from underact.codegen import casadi_backend
+from underact.codegen.functions import CFunction
+from underact.codegen.program import Program
 
 
 def _arg_name(decl: str) -> str:

@@ -16,9 +16,9 @@ from itertools import product
 from pathlib import Path
 from typing import Any
 
-from codegen.errors import CodegenError
-from codegen.functions import CFunction
-from codegen.program import Program
+from underact.codegen.errors import CodegenError
+from underact.codegen.functions import CFunction
+from underact.codegen.program import Program
 
 _INTS: dict[str, Any] = {"int": ct.c_int, "long": ct.c_long, "unsigned": ct.c_uint}
 

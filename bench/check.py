@@ -15,13 +15,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from bench import baselines
-from bench.kernels import VARIANTS, Kernel, Kernels, c_name
-from codegen import casadi_backend
-from codegen.errors import CodegenError
+from underact.bench import baselines
+from underact.bench.kernels import VARIANTS, Kernel, Kernels, c_name
+from underact.codegen import casadi_backend
+from underact.codegen.errors import CodegenError
 
 if TYPE_CHECKING:
-    from bench.timing import Built
+    from underact.bench.timing import Built
 
 
 def sample_values(ks: Kernels, *, seed: int, n: int = 1) -> list[dict[str, float]]:

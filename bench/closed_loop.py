@@ -7,7 +7,7 @@ itself (``loop_cpu_s``, by ``clock()``), best of ``repeats`` runs, in two config
 and residuals only at the last step: the same computation as SciPy's) and ``monitored`` (the driver's default,
 which ``underact sim`` runs: every step). The process wall time, start included, is recorded too. SciPy:
 ``solve_ivp`` (RK45, rtol 1e-9, atol 1e-12) on model.json's lambdified explicit reduced ODE (``x_kinematics``,
-``xc_ddot``) with the same continuous law in NumPy (the kind's plug-in, :mod:`bench.kinds`), best of two runs,
+``xc_ddot``) with the same continuous law in NumPy (the kind's plug-in, :mod:`underact.bench.kinds`), best of two runs,
 its lambdification timed apart and left out. A tighter DOP853 run (rtol 1e-12, atol 1e-14) says which of the two
 is nearer the exact solution: fixed-step RK4 and adaptive RK45 at 1e-9 both carry their own truncation error, so
 their final states differ by the larger of the two.
@@ -26,12 +26,12 @@ import numpy as np
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from bench.kinds import ContinuousLaw
-from codegen.artefacts import ModelArtefact
-from codegen.spec import CodegenSpec
-from sim import metrics as sim_metrics
-from sim.kinds.state_feedback import Run, execute
-from sim.run import build_driver
+from underact.bench.kinds import ContinuousLaw
+from underact.codegen.artefacts import ModelArtefact
+from underact.codegen.spec import CodegenSpec
+from underact.sim import metrics as sim_metrics
+from underact.sim.kinds.state_feedback import Run, execute
+from underact.sim.run import build_driver
 
 
 @dataclass(frozen=True)

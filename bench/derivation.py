@@ -1,11 +1,12 @@
 """Derivation and pipeline time (issue 7, items 3 and 4), each command in a fresh interpreter.
 
-Per model, every stage's CLI into a temporary folder (:func:`pipeline`): ``python -m derive --out T m`` (what
-``underact derive`` runs: imports, the derivation with its simplifications, the audit, writing), ``python -m synth
---out T m``, ``python -m codegen --root T m``, the C build of T/m/c (``make all`` through :mod:`codegen.build`)
-and ``python -m sim --generated T --out T/build/m m --no-figures`` (its driver already built by the previous
+Per model, every stage's CLI into a temporary folder (:func:`pipeline`): ``python -m underact.derive --out T m`` (what
+``underact derive`` runs: imports, the derivation with its simplifications, the audit, writing),
+``python -m underact.synth
+--out T m``, ``python -m underact.codegen --root T m``, the C build of T/m/c (``make all`` through :mod:`codegen.build`)
+and ``python -m underact.sim --generated T --out T/build/m m --no-figures`` (its driver already built by the previous
 stage; each model's build in T/build/m). Beside the CLI, the engine call alone (``derive.engine.derive`` on
-the loaded model, :func:`engine_time`) and the peer, :mod:`bench.lagranges` on the same model, under a timeout;
+the loaded model, :func:`engine_time`) and the peer, :mod:`underact.bench.lagranges` on the same model, under a timeout;
 when it does not finish its figure is the timeout, reported as a lower bound.
 """
 
@@ -19,16 +20,16 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from codegen.build import BuildConfig, make
-from underact import project
+from underact.base import project
+from underact.codegen.build import BuildConfig, make
 
 STAGES = ("derive", "synth", "codegen", "build", "sim")
 
 _ENGINE = """
 import json, sys, time
 t0 = time.perf_counter()
-from derive import registry
-from derive.engine import derive
+from underact.derive import registry
+from underact.derive.engine import derive
 t1 = time.perf_counter()
 model = registry.load(sys.argv[1])
 t2 = time.perf_counter()
@@ -56,13 +57,13 @@ def pipeline(name: str, tmp: Path, *, cc: str, opt: str) -> dict[str, float]:
     """Seconds of each stage for one model, run in order into ``tmp`` (see the module docstring)."""
     py = sys.executable
     out: dict[str, float] = {}
-    out["derive"], _ = _wall([py, "-m", "derive", "--out", str(tmp), name])
-    out["synth"], _ = _wall([py, "-m", "synth", "--out", str(tmp), name])
-    out["codegen"], _ = _wall([py, "-m", "codegen", "--root", str(tmp), name])
+    out["derive"], _ = _wall([py, "-m", "underact.derive", "--out", str(tmp), name])
+    out["synth"], _ = _wall([py, "-m", "underact.synth", "--out", str(tmp), name])
+    out["codegen"], _ = _wall([py, "-m", "underact.codegen", "--root", str(tmp), name])
     t0 = time.perf_counter()
     make(tmp / name / "c", tmp / "build" / name / "c", BuildConfig(cc=cc, opt=opt), "all")
     out["build"] = time.perf_counter() - t0
-    out["sim"], _ = _wall([py, "-m", "sim", "--generated", str(tmp), "--out", str(tmp / "build" / name), name,
+    out["sim"], _ = _wall([py, "-m", "underact.sim", "--generated", str(tmp), "--out", str(tmp / "build" / name), name,
                            "--no-figures"])
     return out
 
@@ -93,9 +94,9 @@ class PeerTime:
 
 
 def lagranges_time(name: str, *, timeout: float) -> PeerTime:
-    """Run :mod:`bench.lagranges` on one model in its own interpreter, bounded by ``timeout`` seconds."""
+    """Run :mod:`underact.bench.lagranges` on one model in its own interpreter, bounded by ``timeout`` seconds."""
     try:
-        wall, res = _wall([sys.executable, "-m", "bench.lagranges", name], timeout=timeout)
+        wall, res = _wall([sys.executable, "-m", "underact.bench.lagranges", name], timeout=timeout)
     except subprocess.TimeoutExpired:
         return PeerTime(timeout, False, {})
     doc = json.loads(res.stdout.strip().splitlines()[-1])

@@ -10,7 +10,7 @@ the reference is timed (best of ``repeats``; SciPy's RK45, seconds per run, best
 right-hand-side evaluations are recorded. A method whose ladder never gets there is reported with its best error.
 
 - ``underact_rk4`` / ``underact_dopri5`` / ``underact_dop853``: the generated ``<p>_sim_batch`` (one run,
-  :mod:`sim.batch`), reduced plant, timed as the C call alone; RK4 over steps h, DOPRI5 and DOP853 over rtol
+  :mod:`underact.sim.batch`), reduced plant, timed as the C call alone; RK4 over steps h, DOPRI5 and DOP853 over rtol
   (atol = rtol · 1e-3), all unmonitored (``monitor_dt`` < 0: the state checked at the end only, the same
   computation as the peers'); and ``underact_dopri5_monitored`` / ``underact_dop853_monitored``, the chosen
   setting with check points at every step end (contact force, divergence, residuals and error metrics there,
@@ -45,12 +45,12 @@ import numpy as np
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from bench.closed_loop import reduced_ode
-from bench.kinds import ContinuousLaw, SymbolicLaw
-from codegen.artefacts import ModelArtefact
-from codegen.casadi_backend import to_sx
-from codegen.spec import CodegenSpec
-from sim.batch import BatchSimulator, Integrator, Plant, RunStatus
+from underact.bench.closed_loop import reduced_ode
+from underact.bench.kinds import ContinuousLaw, SymbolicLaw
+from underact.codegen.artefacts import ModelArtefact
+from underact.codegen.casadi_backend import to_sx
+from underact.codegen.spec import CodegenSpec
+from underact.sim.batch import BatchSimulator, Integrator, Plant, RunStatus
 
 TARGET = 1e-10
 #: The generated Makefile's warning flags (codegen/templates), part of every underact row's build.

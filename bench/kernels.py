@@ -7,10 +7,10 @@ Per model (issue 7, item 1), whatever it is:
 - ``full_dynamics``, when the model has a full constrained plant: ``<p>_full_dynamics``, ż = [q̇; q̈] and λ; the
   baselines print eq. 21's explicit λ and q̈ = M⁻¹(g − Aᵀλ) (M diagonal: by division, else SymPy's LUsolve);
 - ``ctrl_step``: ``<p>_ctrl_step``, the uniform API of every controller kind, with the explicit expressions of one
-  sample from the kind's plug-in (:mod:`bench.kinds`).
+  sample from the kind's plug-in (:mod:`underact.bench.kinds`).
 
 Variants (:data:`VARIANTS`): ``underact`` (the generated function, linked as it is); ``sympy_cse``
-(``sympy.cse`` + the stock ``C99CodePrinter``, :mod:`bench.baselines`); ``casadi`` (the same explicit
+(``sympy.cse`` + the stock ``C99CodePrinter``, :mod:`underact.bench.baselines`); ``casadi`` (the same explicit
 expressions as one SX graph through ``Function.generate``); ``casadi_program`` (underact's own program through
 CasADi: the printer comparison, plant kernels only); ``numpy`` (lambdified, called with Python floats). A model
 whose generated C lacks a kernel's function gets that kernel skipped, with the reason.
@@ -23,14 +23,14 @@ from pathlib import Path
 
 import sympy as sp
 
-from bench import cheader, kinds
-from codegen import plant
-from codegen.artefacts import DesignArtefact, ModelArtefact
-from codegen.errors import CodegenError
-from codegen.functions import CFunction, Names, outputs
-from codegen.plant import CNames
-from codegen.program import Invariants
-from codegen.spec import spec_of
+from underact.bench import cheader, kinds
+from underact.codegen import plant
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact
+from underact.codegen.errors import CodegenError
+from underact.codegen.functions import CFunction, Names, outputs
+from underact.codegen.plant import CNames
+from underact.codegen.program import Invariants
+from underact.codegen.spec import spec_of
 
 VARIANTS = ("underact", "sympy_cse", "casadi", "casadi_program", "numpy")
 
@@ -83,7 +83,7 @@ _PLANT: dict[tuple[str, str], tuple[list[CFunction], Invariants]] = {}
 
 
 def _plant(model: ModelArtefact, c: CNames) -> tuple[list[CFunction], Invariants]:
-    """:func:`codegen.plant.plant_program`, computed once per model and process."""
+    """:func:`underact.codegen.plant.plant_program`, computed once per model and process."""
     key = (model.sha256, c.prefix)
     if key not in _PLANT:
         _PLANT[key] = plant.plant_program(model, spec_of(model), c)

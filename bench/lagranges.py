@@ -1,6 +1,6 @@
 """The peer derivation: any registered model through ``sympy.physics.mechanics.LagrangesMethod``.
 
-``python -m bench.lagranges MODEL`` builds the model's declaration (``derive.registry.load``) and hands the peer the
+``python -m underact.bench.lagranges MODEL`` builds the model's declaration (``registry.load``) and hands the peer the
 same system, written once for every model: the Lagrangian L = T(q, q̇) − V(q) with each coordinate replaced by a
 ``dynamicsymbol`` and each velocity by its time derivative; the velocity constraints A(q)q̇ = 0 (or the rows of
 ∂φ/∂q q̇ of holonomic ones, which the engine differentiates the same way) as ``nonhol_coneqs``; and the
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.physics.mechanics import LagrangesMethod, Point, ReferenceFrame, dynamicsymbols
 
-from derive import registry
-from derive.model import MechanicalModel
+from underact.derive import registry
+from underact.derive.model import MechanicalModel
 
 
 @dataclass(frozen=True)
@@ -112,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     """Print the JSON line of one model."""
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 1:
-        print("usage: python -m bench.lagranges MODEL", file=sys.stderr)
+        print("usage: python -m underact.bench.lagranges MODEL", file=sys.stderr)
         return 2
     print(json.dumps(summary(args[0]), sort_keys=True))
     return 0

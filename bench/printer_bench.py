@@ -1,7 +1,7 @@
 """The printer comparison: the same functions through the SymPy printer and through CasADi, op counts and ns/call.
 
-``python -m bench.printer_bench MODEL`` writes ``build/<model>/printer_comparison.{json,md}``. The harness is
-reusable (``underact bench`` adds baselines to it): :func:`bench_sources` emits a C timing loop for any list of
+``python -m underact.bench.printer_bench MODEL`` writes ``build/<model>/printer_comparison.{json,md}``. The harness is
+reusable (``underact bench`` adds baselines to it): :func:`underact.bench_sources` emits a C timing loop for any list of
 functions with our calling convention, :func:`run` compiles and runs it. Timings: median, min and max over
 batches of calls, with inputs cycling through 64 seeded states so nothing is hoisted out of the loop.
 Timings are machine-dependent and never committed; the choice they support is recorded in
@@ -20,16 +20,15 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
-from bench.cheader import read_layout
-from codegen import casadi_backend, plant
-from codegen.artefacts import ModelArtefact, load_model
-from codegen.build import compile_c, compiler_version
-from codegen.functions import CFunction, render
-from codegen.plant import CNames
-from codegen.program import OpCount, count_ops
-from codegen.spec import spec_of
-from derive import golden
-from underact import project
+from underact.base import golden, project
+from underact.bench.cheader import read_layout
+from underact.codegen import casadi_backend, plant
+from underact.codegen.artefacts import ModelArtefact, load_model
+from underact.codegen.build import compile_c, compiler_version
+from underact.codegen.functions import CFunction, render
+from underact.codegen.plant import CNames
+from underact.codegen.program import OpCount, count_ops
+from underact.codegen.spec import spec_of
 
 #: The backend ``underact codegen`` prints with, chosen by this benchmark (gcc 12.2 -O2, shared noisy machine, two
 #: runs, functions interleaved batch by batch), on the first constrained model of the registry. SymPy printer /
@@ -39,7 +38,7 @@ from underact import project
 #: cost. Decisive besides speed: CasADi's C has 16 unused-parameter warnings under -Wall -Wextra and 48
 #: double-promotion/conversion warnings in a float build, where the SymPy path compiles clean. ``underact bench``
 #: reports the same comparison for every model (its ``casadi_program`` rows); re-run
-#: ``python -m bench.printer_bench MODEL`` for the plant functions alone.
+#: ``python -m underact.bench.printer_bench MODEL`` for the plant functions alone.
 DEFAULT_BACKEND = "sympy"
 
 BATCHES = 31
@@ -148,7 +147,7 @@ def bench_sources(fns: list[tuple[str, CFunction]], struct_sizes: dict[str, int]
 
 def run(model: ModelArtefact, src: Path, work: Path, *, cc: str = "gcc", opt: str = "-O2",
         batches: int = BATCHES, calls: int = CALLS) -> list[Result]:
-    """Emit both backends for :func:`bench_functions`, compile against ``src`` (the generated folder), time."""
+    """Emit both backends for :func:`underact.bench_functions`, compile against ``src`` (the generated folder), time."""
     c = CNames(model.name)
     lay = read_layout(src, c.prefix)
     fields, sizes = lay.fields, lay.sizes
@@ -208,7 +207,7 @@ def report(results: list[Result], *, cc: str, opt: str) -> tuple[dict[str, Any],
 
 def main(argv: list[str] | None = None) -> int:
     """Run the comparison for a model and write the report."""
-    ap = argparse.ArgumentParser(prog="python -m bench.printer_bench", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m underact.bench.printer_bench", description=__doc__)
     ap.add_argument("model")
     ap.add_argument("--generated", type=Path, default=None, help="artefact root (default: the project's generated/)")
     ap.add_argument("--src", type=Path, default=None, help="generated C folder (default <generated>/<model>/c)")

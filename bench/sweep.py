@@ -1,6 +1,7 @@
 """Sweep throughput: ``sweep_runs_per_s`` and ``sweep_scaling_2_workers`` into build/bench/bench.json.
 
-``underact bench`` measures it (``--sweep-runs N``, default 2000) beside the other sections; ``python -m bench.sweep
+``underact bench`` measures it (``--sweep-runs N``, default 2000) beside the other sections;
+``python -m underact.bench.sweep
 [--runs N] [MODEL…]`` alone (default: every model that declares a sweep; N = 40) runs the
 model's first declared sweep, its first N runs at their declared length, on a local Dask cluster of one and of
 two worker processes, through the same stage code as ``make sweep``. Throughput is runs per second of compute
@@ -24,12 +25,12 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from codegen.artefacts import load_design_for, load_model
-from codegen.build import BuildConfig, make
-from codegen.spec import spec_of
-from derive import artefact, golden, registry
-from sweep import sample, stage
-from underact import project
+from underact.base import artefact, golden, project
+from underact.codegen.artefacts import load_design_for, load_model
+from underact.codegen.build import BuildConfig, make
+from underact.codegen.spec import spec_of
+from underact.derive import registry
+from underact.sweep import sample, stage
 
 #: Runs per measurement (per worker count).
 DEFAULT_RUNS = 40
@@ -81,7 +82,7 @@ def measure(name: str, *, runs: int, generated: Path, work: Path) -> dict[str, A
 
 def main(argv: list[str] | None = None) -> int:
     """Measure and merge into bench.json (see the module docstring)."""
-    ap = argparse.ArgumentParser(prog="python -m bench.sweep", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m underact.bench.sweep", description=__doc__)
     ap.add_argument("models", nargs="*")
     ap.add_argument("--runs", type=int, default=DEFAULT_RUNS)
     ap.add_argument("--generated", type=Path, default=project.generated())

@@ -1,8 +1,9 @@
 """Which integrator a sweep should use: RK4 (the sweep's loop) against DOPRI5 and DOP853 on the same runs.
 
-``python -m bench.sweep_integrators [--runs N] [--sweep NAME] MODEL`` draws the first N runs (default 60) of the
+``python -m underact.bench.sweep_integrators [--runs N] [--sweep NAME] MODEL`` draws the first N runs (default 60) of
+the
 model's first state-feedback sweep (or the one named), builds them as ``make sweep`` does (the same cases, the
-per-Ts designs, one :class:`sweep.backend.StateFeedbackJob`) and runs them in this process through
+per-Ts designs, one :class:`underact.sweep.backend.StateFeedbackJob`) and runs them in this process through
 :func:`sweep.backend.run`: once with the job's RK4 at the scenario's step, then with each adaptive integrator at
 each tolerance of :data:`TOLERANCES` (atol = rtol · 1e-3), the check points every step by dense output. Per
 setting it prints the time (best of two), whether every run ends with the RK4 run's status, the largest
@@ -25,14 +26,14 @@ from typing import Any
 
 import numpy as np
 
-from codegen.artefacts import load_design_for, load_model
-from codegen.errors import CodegenError
-from codegen.spec import spec_of
-from derive import spec_json
-from sweep import backend, sample, stage
-from sweep.errors import SweepError
+from underact.base import project
+from underact.codegen.artefacts import load_design_for, load_model
+from underact.codegen.errors import CodegenError
+from underact.codegen.spec import spec_of
+from underact.derive import spec_json
+from underact.sweep import backend, sample, stage
+from underact.sweep.errors import SweepError
 
-ROOT = Path(__file__).resolve().parent.parent
 TOLERANCES = (1e-5, 1e-6, 1e-8)
 
 
@@ -99,7 +100,7 @@ def compare(name: str, *, runs: int, only: str | None, generated: Path, work: Pa
 
 def main(argv: list[str] | None = None) -> int:
     """Print the comparison as JSON."""
-    ap = argparse.ArgumentParser(prog="python -m bench.sweep_integrators", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m underact.bench.sweep_integrators", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("model")
     ap.add_argument("--runs", type=int, default=60)
@@ -110,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            doc = compare(args.model, runs=args.runs, only=args.sweep, generated=ROOT / "generated", work=Path(tmp))
+            doc = compare(args.model, runs=args.runs, only=args.sweep, generated=project.generated(), work=Path(tmp))
     except (SweepError, CodegenError, FileNotFoundError) as e:
         print(f"error: bench.sweep_integrators: {e}", file=sys.stderr)
         return 2

@@ -1,9 +1,9 @@
 """Compile, count and time a model's kernel variants: one timing program, interleaved batch by batch.
 
 All C of a model (the generated plant and controller as they are, the SymPy and CasADi baselines and their
-wrappers) goes into one timing program (:func:`bench.printer_bench.bench_sources`), one program for callgrind
+wrappers) goes into one timing program (:func:`underact.bench.printer_bench.bench_sources`), one program for callgrind
 (a fixed number of calls, instruction counts being noise-free) and one shared library for the check. Operations
-are counted from the C text by one rule for all (:func:`codegen.program.count_ops`); the NumPy variant is timed
+are counted from the C text by one rule for all (:func:`underact.codegen.program.count_ops`); the NumPy variant is timed
 with ``timeit`` on the lambdified function.
 """
 
@@ -16,14 +16,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from bench import baselines, printer_bench
-from bench.check import sample_values
-from bench.kernels import VARIANTS, Kernel, Kernels, c_name
-from codegen import casadi_backend
-from codegen.build import compile_c
-from codegen.errors import CodegenError
-from codegen.functions import CFunction
-from codegen.program import OpCount, count_ops
+from underact.bench import baselines, printer_bench
+from underact.bench.check import sample_values
+from underact.bench.kernels import VARIANTS, Kernel, Kernels, c_name
+from underact.codegen import casadi_backend
+from underact.codegen.build import compile_c
+from underact.codegen.errors import CodegenError
+from underact.codegen.functions import CFunction
+from underact.codegen.program import OpCount, count_ops
 
 #: Calls per function in the program run under callgrind.
 CG_CALLS = 1000

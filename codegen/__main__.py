@@ -1,10 +1,10 @@
 """``underact codegen [--check] [--out DIR] MODEL…``: generated/<model>/c/ from model.json and design.json.
 
-Default artefact root: the project's ``generated/`` (:mod:`underact.project`).
+Default artefact root: the project's ``generated/`` (:mod:`underact.base.project`).
 
 Every model's artefacts are read and checked and its files generated before anything is written; a refusal is one
 line (``error: codegen: <cause>; <fix>``, exit 2), ``--debug`` shows the traceback. ``--check`` exits 1 when a
-folder differs from a fresh generation. Exit codes: :mod:`underact.cli`.
+folder differs from a fresh generation. Exit codes: :mod:`underact.base.cli`.
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from codegen import emit
-from underact import cli, project
+from underact.base import cli, project
+from underact.codegen import emit
 
 
 def main(argv: list[str] | None = None) -> int:

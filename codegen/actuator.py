@@ -20,15 +20,15 @@ from typing import Any
 
 import sympy as sp
 
-from codegen.artefacts import ModelArtefact, ParameterInfo
-from codegen.errors import ArtefactError
-from codegen.functions import CFunction, Names
-from codegen.plant import CNames, simplify_pivot
-from codegen.printer import RealCPrinter
-from codegen.program import Builder, Program, cse_program
-from derive import spec_json
-from derive.serialise import load_expr
-from derive.spec import ServoActuator
+from underact.codegen.artefacts import ModelArtefact, ParameterInfo
+from underact.codegen.errors import ArtefactError
+from underact.codegen.functions import CFunction, Names
+from underact.codegen.plant import CNames, simplify_pivot
+from underact.codegen.printer import RealCPrinter
+from underact.codegen.program import Builder, Program, cse_program
+from underact.derive import spec_json
+from underact.derive.serialise import load_expr
+from underact.derive.spec import ServoActuator
 
 
 @dataclass(frozen=True)

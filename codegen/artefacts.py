@@ -15,10 +15,11 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from codegen.errors import ArtefactError
-from derive import artefact, model_check, text
-from derive.safe_expr import ArtefactParseError
-from derive.serialise import load_expr
+from underact.base import artefact, text
+from underact.codegen.errors import ArtefactError
+from underact.derive import model_check
+from underact.derive.safe_expr import ArtefactParseError
+from underact.derive.serialise import load_expr
 
 
 def sha256_bytes(data: bytes) -> str:
@@ -90,7 +91,7 @@ def _outputs(doc: dict[str, Any]) -> tuple[tuple[str, sp.Expr], ...]:
 
 
 def _json(path: Path, raw: bytes, stage: str) -> Any:
-    """The JSON document of an artefact, read strictly (:mod:`derive.artefact`).
+    """The JSON document of an artefact, read strictly (:mod:`underact.base.artefact`).
 
     Text that does not parse (a write cut short, garbage), a duplicate key, NaN or an infinity, nesting too deep or
     a file too large is refused.
@@ -116,8 +117,8 @@ def load_model(path: Path) -> ModelArtefact:
                             "`underact derive`")
     name = doc.get("model", {}).get("name") if isinstance(doc.get("model"), dict) else None
     if isinstance(name, str):
-        from derive.errors import ModelError
-        from derive.spec_check import check_name
+        from underact.derive.errors import ModelError
+        from underact.derive.spec_check import check_name
 
         try:
             check_name(name)  # before the generic text check: the message says what a model name must be

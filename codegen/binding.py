@@ -24,8 +24,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from codegen.artefacts import DesignArtefact, ModelArtefact
-from codegen.errors import BindingError
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact
+from underact.codegen.errors import BindingError
 
 _Arr = np.ndarray
 
@@ -70,7 +70,7 @@ def controller_enums(model: ModelArtefact, design: DesignArtefact) -> tuple[type
     ``Variant.TS0_02`` = ``<P>_CTRL_TS0_02``, ``Law.LAW44`` = ``<P>_LAW44``, ``Law.LAW_LQR``, ``Law.LAW_PUMP`` ….
     The same artefacts give the same classes (so two libraries of one design share them).
     """
-    from codegen import kinds
+    from underact.codegen import kinds
 
     return _enums(model.name, design.sha256, kinds.variants(design), kinds.laws(design))
 
@@ -182,7 +182,7 @@ class Library:
                                    f"not the given one ({self.design.sha256[:12]}...); rebuild the library from this "
                                    "design.json's C (`underact codegen` and `underact build`) or load the matching "
                                    "design.json")
-            from codegen import kinds
+            from underact.codegen import kinds
 
             sizes["ctrl_nvariants"] = len(kinds.variants(self.design))
         for fn, n in sizes.items():
@@ -223,8 +223,8 @@ class Library:
 
     def _feedforward_fields(self, n: int) -> list[tuple[str, Any]]:
         """The config fields of law 46+FF with n harmonics (ff_omega only when its angle is not the reference's)."""
-        from codegen import controller
-        from codegen.spec import spec_of
+        from underact.codegen import controller
+        from underact.codegen.spec import spec_of
 
         omega = [("ff_omega", self._real)] if controller.feedforward_omega_field(self.model, spec_of(self.model)) \
             else []
@@ -237,13 +237,13 @@ class Library:
         return xd.astype(float), uff.astype(float)
 
     def _reference_fields(self) -> list[str]:
-        from codegen.spec import spec_of
+        from underact.codegen.spec import spec_of
 
         return [s.name for s, *_ in spec_of(self.model).reference_parameters]
 
     def _reference_angles(self) -> tuple[Any, ...]:
-        from codegen import controller
-        from codegen.spec import spec_of
+        from underact.codegen import controller
+        from underact.codegen.spec import spec_of
 
         return controller.reference_trig(self.model, spec_of(self.model)).angles
 

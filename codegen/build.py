@@ -11,7 +11,7 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from codegen.errors import CompileError
+from underact.codegen.errors import CompileError
 
 STRICT = ("-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror")
 FLOAT_STRICT = ("-Wdouble-promotion", "-Wconversion")

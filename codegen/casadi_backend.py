@@ -1,4 +1,4 @@
-"""The alternative backend: the same :class:`~codegen.program.Program` through CasADi's SX and code generator.
+"""The alternative backend: the same :class:`~underact.codegen.program.Program` through CasADi's SX and code generator.
 
 Each temporary of the program becomes one SX expression, so CasADi evaluates the same arithmetic as the SymPy
 printer's output (same CSE, same unrolled LDLᵀ); what differs is the printing: CasADi's instruction-per-line C
@@ -16,8 +16,8 @@ from typing import Any
 import casadi as ca
 import sympy as sp
 
-from codegen.errors import UnboundSymbolError, UnsupportedOperationError
-from codegen.functions import CFunction
+from underact.codegen.errors import UnboundSymbolError, UnsupportedOperationError
+from underact.codegen.functions import CFunction
 
 _FUNCS: dict[type, Callable[..., Any]] = {
     sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp, sp.log: ca.log, sp.Abs: ca.fabs,

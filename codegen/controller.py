@@ -14,15 +14,15 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from codegen.artefacts import DesignArtefact, ModelArtefact
-from codegen.errors import ArtefactError
-from codegen.functions import CFunction, Names, outputs
-from codegen.kinds import feedforward
-from codegen.plant import CNames
-from codegen.printer import real_literal
-from codegen.program import cse_program
-from codegen.spec import CodegenSpec
-from derive import text
+from underact.base import text
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact
+from underact.codegen.errors import ArtefactError
+from underact.codegen.functions import CFunction, Names, outputs
+from underact.codegen.kinds import feedforward
+from underact.codegen.plant import CNames
+from underact.codegen.printer import real_literal
+from underact.codegen.program import cse_program
+from underact.codegen.spec import CodegenSpec
 
 
 def reference(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> CFunction:
@@ -253,7 +253,7 @@ def check_design(model: ModelArtefact, design: DesignArtefact) -> None:
     op = model.doc.get("linearisation", {}).get("u_eq")
     if op is None:
         return
-    from derive.serialise import load_expr
+    from underact.derive.serialise import load_expr
 
     u_eq = sp.Matrix(load_expr(op)).subs(model.parameter_values())
     want = [float(v) for v in u_eq]

@@ -2,7 +2,7 @@
 
 :func:`generate` returns ``{file name: text}``: the plant (the same for every model: the reduced model, and the
 full constrained model with its multipliers, residuals and contact forces only when the model has constraints),
-then the controller and simulation driver of the design's kind (:mod:`codegen.kinds`), then the build files.
+then the controller and simulation driver of the design's kind (:mod:`underact.codegen.kinds`), then the build files.
 :func:`write` puts it on disk; :func:`compare` regenerates and diffs against a committed folder (the
 golden-directory check of ``make check-generated``).
 """
@@ -16,14 +16,14 @@ from pathlib import Path
 
 import sympy as sp
 
-from codegen import indices, kinds, plant
-from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
-from codegen.emit_common import math_macros, provenance, template
-from codegen.functions import prototype, render
-from codegen.plant import CNames
-from codegen.printer import RealCPrinter, real_literal
-from codegen.spec import CodegenSpec, spec_of
-from derive import text
+from underact.base import text
+from underact.codegen import indices, kinds, plant
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
+from underact.codegen.emit_common import math_macros, provenance, template
+from underact.codegen.functions import prototype, render
+from underact.codegen.plant import CNames
+from underact.codegen.printer import RealCPrinter, real_literal
+from underact.codegen.spec import CodegenSpec, spec_of
 
 
 @dataclass(frozen=True)
@@ -141,19 +141,21 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> dict[str, str]:
             parts_c += template("plant_contact.c.in").substitute(common)
     return {
         f"{p}_real.h": template("real.h.in").substitute(
-            provenance=prov("codegen.emit", "real.h.in"), prefix=p, PREFIX=P,
+            provenance=prov("underact.codegen.emit", "real.h.in"), prefix=p, PREFIX=P,
             hash_constants=indices.hash_constants(P, m.sha256, inp.design.sha256),
             plant_float_macros=math_macros(c.macro, "f"), plant_double_macros=math_macros(c.macro, ""),
             ctrl_float_macros=math_macros(c.ctrl_macro, "f"), ctrl_double_macros=math_macros(c.ctrl_macro, "")),
         f"{p}_plant.h": template("plant.h.in").substitute(
-            common, provenance=prov("codegen.plant", "plant.h.in"), sizes="\n".join(sizes), param_fields=fields,
+            common, provenance=prov("underact.codegen.plant", "plant.h.in"), sizes="\n".join(sizes),
+            param_fields=fields,
             index_defines="\n\n".join(blocks), identity_decls=identity.declarations(),
             derived_names=", ".join(derived_names) or "none", NCACHE=max(ncache, 1),
             ncache_doc=f"{ncache} parameter-only subexpressions: {p}_params_update_cache", check_doc=check_doc,
             constrained_types=types_h, constrained_decls=parts_h,
             prototypes="\n".join(prototype(f) for f in fns if not f.static)),
         f"{p}_plant.c": template("plant.c.in").substitute(
-            common, provenance=prov("codegen.plant", "plant.c.in"), param_defaults=defaults, param_derived=derived,
+            common, provenance=prov("underact.codegen.plant", "plant.c.in"), param_defaults=defaults,
+            param_derived=derived,
             identity_defs=identity.definitions(),
             functions="\n".join(render(f, macro_prefix=c.macro, real_t=c.real) for f in fns),
             NCACHE=max(ncache, 1), NCACHE_USED=ncache, constrained_defs=parts_c, param_checks=checks,
@@ -178,10 +180,11 @@ def generate(inp: Inputs) -> dict[str, str]:
     headers = " ".join(sorted(f for f in files if f.endswith(".h")))
     lib = " ".join(sorted(f for f in files if f.endswith(".c") and f != f"{p}_sim.c"))
     files["Makefile"] = template("Makefile.in").substitute(
-        prefix=p, PREFIX=P, provenance_make=prov("codegen.emit", "Makefile.in", "make"), headers=headers,
+        prefix=p, PREFIX=P, provenance_make=prov("underact.codegen.emit", "Makefile.in", "make"), headers=headers,
         lib_sources=lib)
     files["CMakeLists.txt"] = template("CMakeLists.txt.in").substitute(
-        prefix=p, PREFIX=P, provenance_make=prov("codegen.emit", "CMakeLists.txt.in", "cmake"), lib_sources=lib)
+        prefix=p, PREFIX=P, provenance_make=prov("underact.codegen.emit", "CMakeLists.txt.in", "cmake"),
+        lib_sources=lib)
     return files
 
 
@@ -193,9 +196,9 @@ def read_inputs(model_path: Path, design_path: Path, *, root: Path | None = None
     sample times > 0, Q ≥ 0, the design made from this model.json), a model name that is not a lower-case C
     identifier or is a C keyword (it prefixes every symbol), and a parameter default that is not finite.
     """
-    from codegen.errors import ArtefactError
-    from derive.errors import ModelError
-    from derive.spec_check import check_name
+    from underact.codegen.errors import ArtefactError
+    from underact.derive.errors import ModelError
+    from underact.derive.spec_check import check_name
 
     m = load_model(model_path)
     try:
@@ -223,10 +226,10 @@ def write(files: dict[str, str], out: Path) -> None:
     """Write the files (only those whose text changed, so make's timestamps stay meaningful), atomically.
 
     Every changed file is staged (written and fsynced beside its target) before the first is replaced
-    (:func:`derive.golden.write_all_atomic`): a failure (a read-only folder, a full disk) leaves the folder as it
+    (:func:`underact.base.golden.write_all_atomic`): a failure (a read-only folder, a full disk) leaves the folder as it
     was. Then the files of an earlier generation that this one no longer has are removed.
     """
-    from derive import golden
+    from underact.base import golden
 
     out.mkdir(parents=True, exist_ok=True)
     changed = {out / name: text for name, text in sorted(files.items())

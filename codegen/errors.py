@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from underact.base.errors import UnderactError
 
-class CodegenError(ValueError):
+
+class CodegenError(UnderactError):
     """An artefact or request that the code generator cannot turn into C."""
 
 

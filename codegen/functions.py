@@ -1,6 +1,6 @@
 """A generated C function: its signature, its documentation, the program it prints and the C names of its inputs.
 
-:func:`render` prints one through :class:`~codegen.printer.RealCPrinter`; :class:`Names` builds the symbol → C
+:func:`render` prints one through :class:`~underact.codegen.printer.RealCPrinter`; :class:`Names` builds the symbol → C
 expression table from the function's arguments (a state vector ``x[i]``, a parameter struct ``p->m_F``, …).
 """
 
@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from codegen.printer import RealCPrinter
-from codegen.program import Program, print_body
+from underact.codegen.printer import RealCPrinter
+from underact.codegen.program import Program, print_body
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,9 @@ import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from codegen.artefacts import ModelArtefact
-from codegen.errors import ArtefactError
-from derive import text
+from underact.base import text
+from underact.codegen.artefacts import ModelArtefact
+from underact.codegen.errors import ArtefactError
 
 _MACRO_SAFE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -31,7 +31,7 @@ class Entry:
     meaning: str
 
     def comment(self) -> str:
-        """``unit: meaning`` for a C comment, escaped (:func:`derive.text.c_comment`; derive refuses a ``*/`` too)."""
+        """``unit: meaning`` for a C comment, escaped (:func:`~underact.base.text.c_comment`; derive refuses ``*/``)."""
         unit = self.unit if self.unit else "unit not declared"
         return text.c_comment(f"{unit}: {self.meaning}" if self.meaning else unit)
 

@@ -11,10 +11,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from codegen.artefacts import DesignArtefact
-from codegen.errors import ArtefactError
-from codegen.plant import CNames
-from codegen.printer import real_literal
+from underact.codegen.artefacts import DesignArtefact
+from underact.codegen.errors import ArtefactError
+from underact.codegen.plant import CNames
+from underact.codegen.printer import real_literal
 
 #: Larger bounds are printed as this (a float build's literal must stay below FLT_MAX; nothing real is larger).
 LARGEST = 1e38
@@ -52,7 +52,7 @@ def doc(state_names: Sequence[str], kept: Sequence[int], values: Sequence[float]
     """A block comment on the default bounds of ``cfg-><field>``: one line per design state, then synth's rule."""
     import textwrap
 
-    from derive.spec import OUTLIER_RULE
+    from underact.derive.spec import OUTLIER_RULE
 
     lines = [f"/* The outlier bounds cfg->{field} from the config's init (design.json outlier_bounds): a sample",
              " * whose entry i has |x_i - x_eq_i| > bound_i is rejected like a NaN one (REJECTED_MEASUREMENT)."]

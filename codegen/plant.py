@@ -20,12 +20,12 @@ from dataclasses import dataclass, replace
 
 import sympy as sp
 
-from codegen.artefacts import ModelArtefact
-from codegen.errors import ArtefactError
-from codegen.functions import CFunction, Names, outputs
-from codegen.program import Builder, Invariants, cse_program, hoist
-from codegen.spec import CodegenSpec
-from derive.trig import canonical
+from underact.codegen.artefacts import ModelArtefact
+from underact.codegen.errors import ArtefactError
+from underact.codegen.functions import CFunction, Names, outputs
+from underact.codegen.program import Builder, Invariants, cse_program, hoist
+from underact.codegen.spec import CodegenSpec
+from underact.derive.trig import canonical
 
 ALPHA = sp.Symbol("baumgarte_alpha", real=True)
 BETA = sp.Symbol("baumgarte_beta", real=True)
@@ -93,7 +93,7 @@ def position_residual(model: ModelArtefact, spec: CodegenSpec) -> sp.Matrix:
 def simplify_pivot(e: sp.Expr) -> sp.Expr:
     """The simplification :meth:`Builder.solve_ldlt` applies to M_c's factorisation.
 
-    The engine's canonical trigonometric form (:func:`derive.trig.canonical`), then cancel.
+    The engine's canonical trigonometric form (:func:`underact.derive.trig.canonical`), then cancel.
     """
     return sp.cancel(canonical(sp.factor_terms(sp.expand(e))))
 
@@ -279,7 +279,7 @@ CACHE_STEM = "cache_"
 
 
 def hoisted(fn: CFunction, inv: Invariants) -> CFunction:
-    """``fn`` with its parameter-only subexpressions read from ``p->cache`` (:func:`codegen.program.hoist`)."""
+    """``fn`` with its parameter-only subexpressions read from ``p->cache`` (:func:`underact.codegen.program.hoist`)."""
     prog = hoist(fn.program, inv)
     names = dict(fn.names) | {k: f"p->cache[{i}]" for i, (k, _) in enumerate(inv.constants)}
     return replace(fn, program=prog, names=tuple(sorted(names.items(), key=lambda kv: kv[1])))
@@ -322,7 +322,7 @@ def plant_program(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> tuple[l
                 full_residuals(model, spec, c)]
         fns += [frame_force(model, c, name) for name, _ in model.constraint_frames]
     if spec.actuators:
-        from codegen import actuator  # the servo-actuated plant (models that declare actuators)
+        from underact.codegen import actuator  # the servo-actuated plant (models that declare actuators)
 
         fns += actuator.functions(model, spec, c)
     inv = Invariants(model.parameter_symbols, stem=CACHE_STEM)

@@ -16,7 +16,7 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.precedence import PRECEDENCE, precedence
 
-from codegen.errors import UnboundSymbolError, UnsupportedOperationError
+from underact.codegen.errors import UnboundSymbolError, UnsupportedOperationError
 
 #: Integer exponents up to this are printed as repeated products (x*x*x), beyond it through the pow macro.
 #: Sums of this many terms or more print as balanced trees (:meth:`RealCPrinter._balanced`).

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from codegen.errors import CodegenError
-from codegen.printer import RealCPrinter
+from underact.codegen.errors import CodegenError
+from underact.codegen.printer import RealCPrinter
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,8 @@ import numpy as np
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from codegen.artefacts import DesignArtefact, Gains, ModelArtefact
-from codegen.spec import CodegenSpec
+from underact.codegen.artefacts import DesignArtefact, Gains, ModelArtefact
+from underact.codegen.spec import CodegenSpec
 
 _Arr = np.ndarray
 

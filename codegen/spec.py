@@ -3,7 +3,7 @@
 The model file declares them (derive/spec.py; derive writes them into model.json): the inverse map x_c(q) of a
 constrained model, the reference r(t), the contact frames with their normal component, the scenarios. What a
 model leaves out takes a stated default: a constant reference at the operating point, one regulation scenario
-from a perturbation of the operating point (:data:`derive.spec.DEFAULT_PERTURBATION` in every position
+from a perturbation of the operating point (:data:`underact.derive.spec.DEFAULT_PERTURBATION` in every position
 coordinate), Baumgarte gains α = β = :data:`BAUMGARTE_PER_STEP` / h.
 """
 
@@ -14,11 +14,11 @@ from typing import Any
 
 import sympy as sp
 
-from codegen.artefacts import ModelArtefact
-from codegen.errors import ArtefactError
-from derive import spec_json
-from derive.serialise import load_expr
-from derive.spec import DEFAULT_DURATION, DEFAULT_PERTURBATION, DEFAULT_STEP
+from underact.codegen.artefacts import ModelArtefact
+from underact.codegen.errors import ArtefactError
+from underact.derive import spec_json
+from underact.derive.serialise import load_expr
+from underact.derive.spec import DEFAULT_DURATION, DEFAULT_PERTURBATION, DEFAULT_STEP
 
 #: α = β = this / h for the full plant's constraint stabilisation (see codegen.plant) unless the model says.
 BAUMGARTE_PER_STEP = 0.1

@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from codegen.artefacts import ModelArtefact
-from derive.serialise import load_expr
+from underact.base import project
+from underact.codegen.artefacts import ModelArtefact
+from underact.derive.serialise import load_expr
 
-ROOT = Path(__file__).resolve().parent.parent
 SEED = 20261213
 
 @dataclass(frozen=True)
@@ -30,7 +30,7 @@ class Sources:
 def sources(model_name: str, scratch: Path | None = None) -> Sources:
     """The committed sources of a model (``scratch`` is unused: kept for the callers' signature)."""
     del scratch
-    folder = ROOT / "generated" / model_name
+    folder = project.generated() / model_name
     if not (folder / "design.json").is_file() or not (folder / "c").is_dir():
         raise FileNotFoundError(f"generated/{model_name}/ has no design.json or c/; run `underact synth {model_name}` "
                                 f"and `underact codegen {model_name}`")

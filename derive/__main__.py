@@ -1,9 +1,9 @@
 """``underact derive [MODEL…]``: regenerate generated/<model>/model.json and equations.md, or check them.
 
-Default folder: the project's ``generated/`` (:mod:`underact.project`); default models: all of them.
+Default folder: the project's ``generated/`` (:mod:`underact.base.project`); default models: all of them.
 
 A bad model is refused before anything is written, in one line (``error: derive: <cause>; <fix>``, exit 2);
-``--debug`` shows the traceback. Exit codes: :mod:`underact.cli`.
+``--debug`` shows the traceback. Exit codes: :mod:`underact.base.cli`.
 """
 
 from __future__ import annotations
@@ -16,16 +16,16 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from underact import cli, fmt, project
+from underact.base import cli, fmt, project
 
 if TYPE_CHECKING:
-    from derive.model import MechanicalModel
+    from underact.derive.model import MechanicalModel
 
 
 def _model(name: str) -> MechanicalModel:
     """The model of ``name``; an exception raised by the model file's own code is a bad model file (exit 2)."""
-    from derive import registry
-    from derive.errors import ModelError
+    from underact.derive import registry
+    from underact.derive.errors import ModelError
 
     try:
         return registry.load(name)
@@ -39,9 +39,10 @@ def _model(name: str) -> MechanicalModel:
 
 def write_model(name: str, out: Path) -> float:
     """Derive one model into ``out/<name>/``; return the seconds it took. Nothing is written unless all succeed."""
-    from derive import audit, golden, registry, report, serialise, spec_check, text  # re-exec'd main() imports no SymPy
-    from derive.engine import derive
-    from derive.errors import ModelError
+    from underact.base import golden, text
+    from underact.derive import audit, registry, report, serialise, spec_check  # re-exec'd main imports no SymPy
+    from underact.derive.engine import derive
+    from underact.derive.errors import ModelError
 
     t0 = time.perf_counter()
     model = _model(name)
@@ -52,7 +53,8 @@ def write_model(name: str, out: Path) -> float:
     inputs = registry.model_files(name)
     doc = serialise.to_json(derived, rows, inputs=inputs)
     text.check_model_json(doc, file="model.json", error=ModelError)  # what every later stage re-checks
-    md = report.render(derived, rows, input_sha256=doc["input_sha256"]["model_file"])
+    md = report.render(derived, rows, input_sha256=doc["input_sha256"]["model_file"],
+                       model_file=registry.shown_path(name))
     folder = out / name
     folder.mkdir(parents=True, exist_ok=True)
     golden.write_all_changed({folder / "model.json": serialise.dumps(doc), folder / "equations.md": md})
@@ -61,7 +63,7 @@ def write_model(name: str, out: Path) -> float:
 
 def check(names: list[str], committed: Path) -> int:
     """Regenerate into a temporary folder and compare with ``committed`` under the contract; 0 when it holds."""
-    from derive import golden
+    from underact.base import golden
 
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
@@ -77,7 +79,7 @@ def _reexec(argv: list[str] | None) -> int:
     derivation. Called as a function, a child runs the derivation, killed if the caller is interrupted or terminated.
     """
     env = {**os.environ, "PYTHONHASHSEED": "0"}
-    args = [sys.executable, "-m", "derive", *(sys.argv[1:] if argv is None else argv)]
+    args = [sys.executable, "-m", "underact.derive", *(sys.argv[1:] if argv is None else argv)]
     if argv is None:
         sys.stdout.flush()
         sys.stderr.flush()
@@ -90,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
     if os.environ.get("PYTHONHASHSEED") != "0":
         return _reexec(argv)
-    from derive import registry
+    from underact.derive import registry
 
     ap = cli.parser("derive", prog="underact derive", description=__doc__)
     ap.add_argument("models", nargs="*", help=f"models to derive (default: all of {', '.join(registry.available())})")

@@ -11,7 +11,7 @@ import functools
 import sympy as sp
 from sympy.matrices import dotprodsimp
 
-from derive.trig import canonical, reduce_poly
+from underact.derive.trig import canonical, reduce_poly
 
 #: Expressions with more operations than this are kept as they are: expanding a large rational expression (λ, or a
 #: product of unsimplified inverses) multiplies its terms and rarely shrinks it; the C printer's CSE handles it.
@@ -35,7 +35,7 @@ def simp(e: sp.Expr) -> sp.Expr:
 
 @functools.lru_cache(maxsize=4096)
 def _simp(e: sp.Expr) -> sp.Expr:
-    """:func:`simp` of a SymPy expression; a pure function, so an entry met twice is simplified once."""
+    """:func:`underact.simp` of a SymPy expression; a pure function, so an entry met twice is simplified once."""
     if sp.count_ops(e) > SIMPLIFY_OPS_LIMIT:
         return e
     if any(p.exp.is_negative for p in e.atoms(sp.Pow)):
@@ -50,7 +50,7 @@ def _simp(e: sp.Expr) -> sp.Expr:
 
 
 def simp_matrix(m: sp.Matrix) -> sp.Matrix:
-    """Apply :func:`simp` to every entry."""
+    """Apply :func:`underact.simp` to every entry."""
     return m.applyfunc(simp)
 
 

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive.engine import DerivedModel
-from derive.errors import AuditError
-from derive.latex import tex
-from derive.model import PaperEquation
-from derive.trig import is_zero
+from underact.derive.engine import DerivedModel
+from underact.derive.errors import AuditError
+from underact.derive.latex import tex
+from underact.derive.model import PaperEquation
+from underact.derive.trig import is_zero
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 Nothing here knows which model it derives. Equation numbers refer to seed 001 (Nakashima), whose notation the
 engine follows: M(q)q̈ + h(q, q̇) + F_g(q) = −Aᵀλ + B u + Q (eq. 20), λ from eq. 21, q̇ = S ẋ_c (eq. 27),
 M_c ẍ_c + C_c ẋ_c + F_gc = B_c u (eq. 30). Nonholonomic constraints (a :class:`~derive.model.NullSpace` instead of
-control variables) reduce the same way with q̇ = S(q)ν (Maggi's form, :mod:`derive.nonholonomic`).
+control variables) reduce the same way with q̇ = S(q)ν (Maggi's form, :mod:`underact.derive.nonholonomic`).
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from derive import nonholonomic
-from derive.algebra import DET_OPS_LIMIT, SIMPLIFY_OPS_LIMIT, simp, simp_matrix, solve_linear
-from derive.errors import (
+from underact.derive import nonholonomic
+from underact.derive.algebra import DET_OPS_LIMIT, SIMPLIFY_OPS_LIMIT, simp, simp_matrix, solve_linear
+from underact.derive.errors import (
     ConstraintNullSpaceError,
     DimensionError,
     ModelError,
@@ -23,8 +23,8 @@ from derive.errors import (
     SingularMassMatrixError,
     UnboundSymbolError,
 )
-from derive.model import MechanicalModel, acceleration_of, velocity_of
-from derive.trig import canonical, is_zero
+from underact.derive.model import MechanicalModel, acceleration_of, velocity_of
+from underact.derive.trig import canonical, is_zero
 
 __all__ = ["DET_OPS_LIMIT", "SIMPLIFY_OPS_LIMIT", "DerivedModel", "Linearisation", "derive", "simp", "simp_matrix",
            "solve_linear"]
@@ -309,7 +309,7 @@ def _linearise(model: MechanicalModel, x: tuple[sp.Symbol, ...], xd: tuple[sp.Sy
 def derive(model: MechanicalModel) -> DerivedModel:
     """Derive the full and reduced equations of motion, multipliers, energy and linearisation of ``model``.
 
-    Raises a :class:`~derive.errors.ModelError` subclass naming the cause when the declaration is inconsistent.
+    Raises a :class:`~underact.derive.errors.ModelError` subclass naming the cause when the declaration is inconsistent.
     """
     _validate(model)
     q, qd, u = model.q, model.qd, model.inputs

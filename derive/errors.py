@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from underact.base.errors import UnderactError
 
-class ModelError(ValueError):
+
+class ModelError(UnderactError):
     """A model declaration that the engine cannot derive."""
 
 

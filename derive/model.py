@@ -12,10 +12,10 @@ from typing import TYPE_CHECKING
 
 import sympy as sp
 
-from derive.spec import Controller, PrintedLinearisation, Quantity, Scenario, ServoActuator, Sweep
+from underact.derive.spec import Controller, PrintedLinearisation, Quantity, Scenario, ServoActuator, Sweep
 
 if TYPE_CHECKING:
-    from derive.engine import DerivedModel
+    from underact.derive.engine import DerivedModel
 
 
 def coordinates(names: str) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...]]:
@@ -149,15 +149,15 @@ class MechanicalModel:
         audit: printed equations of the paper to check against the derivation.
         contact_normals: constraint frame name → index of its normal component (the others are tangential):
             the simulation reports the minimum normal force and the friction coefficient the contact needs.
-        controller: the controller the model asks for (:class:`derive.spec.Controller`); ``None``: defaults.
+        controller: the controller the model asks for (:class:`underact.derive.spec.Controller`); ``None``: defaults.
         scenarios: the closed-loop runs of ``underact sim``; none: one regulation run from a stated perturbation.
         printed_linearisations: a paper's printed linear models, to design on and close around the exact one.
-        actuators: actuators driving coordinates of the reduced state (:class:`derive.spec.ServoActuator`);
+        actuators: actuators driving coordinates of the reduced state (:class:`underact.derive.spec.ServoActuator`);
             a simulation then computes the inputs they supply from the equations of motion.
         quantities: name of a coordinate (of q or x_c), velocity, quasi-velocity, input or output → its unit and
             meaning (:class:`derive.spec.Quantity`), for the generated headers and reports; optional, and what is
             left out is derived where it can be (velocities, outputs that are states) or stated as undeclared.
-        sweeps: robustness sweeps of ``make sweep`` (:class:`derive.spec.Sweep`); none by default.
+        sweeps: robustness sweeps of ``make sweep`` (:class:`underact.derive.spec.Sweep`); none by default.
     """
 
     name: str

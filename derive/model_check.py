@@ -3,8 +3,8 @@
 derive writes model.json; synth, codegen, sim, fmu, firmware and sweep read it back (``codegen.artefacts``,
 ``synth.load``). :func:`check` refuses, in one line naming the file, the JSON path and the fix, every value of a
 wrong type (``"name": null``), a parameter whose number is not finite or is not > 0 for a symbol declared
-positive, a scenario whose duration and step make no run the C can take (:mod:`derive.limits`), an index out of
-bounds, and a key a section of this format version does not have (the rule of :mod:`derive.artefact`).
+positive, a scenario whose duration and step make no run the C can take (:mod:`underact.base.limits`), an index out of
+bounds, and a key a section of this format version does not have (the rule of :mod:`underact.base.artefact`).
 """
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ from typing import Any
 
 import sympy as sp
 
-from derive import limits
-from derive.artefact import At, check_version
-from derive.serialise import FORMAT_VERSION, load_expr
-from derive.spec import DEFAULT_STEP
+from underact.base import limits
+from underact.base.artefact import At, check_version
+from underact.derive.serialise import FORMAT_VERSION, load_expr
+from underact.derive.spec import DEFAULT_STEP
 
 #: Top-level keys of model.json (derive.serialise.to_json and spec_json.to_json).
 TOP = ("A", "AS", "Adot_qdot", "B", "B_c", "C_c", "F_g", "F_gc", "M", "M_c", "Q", "Q_c", "S", "S_dot", "T", "V",

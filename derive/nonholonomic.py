@@ -1,9 +1,9 @@
 """Nonholonomic reduction: speeds ν and a basis S(q) of the null space of A(q), so that q̇ = S(q)ν.
 
 A model whose velocity constraints A(q)q̇ = 0 no map q = q(x_c) integrates (rolling without slipping on a plane)
-declares a :class:`~derive.model.NullSpace`: its speeds ν (n − m of them) and, optionally, the basis S(q). The
+declares a :class:`~underact.derive.model.NullSpace`: its speeds ν (n − m of them) and, optionally, the basis S(q). The
 engine then reduces the dynamics to Maggi's (Kane's) form in (q, ν); this module checks the declaration, chooses S
-when none is given, and proves what the reduction needs: A·S = 0 (in :mod:`derive.engine`, as for control
+when none is given, and proves what the reduction needs: A·S = 0 (in :mod:`underact.derive.engine`, as for control
 variables) and that S has full column rank.
 
 Choice of S (``S=None``): the constraints are solved for m dependent velocities q̇_D in terms of the n − m others,
@@ -20,10 +20,10 @@ import itertools
 
 import sympy as sp
 
-from derive.algebra import adjugate_berkowitz, det_berkowitz, simp
-from derive.errors import DimensionError, ModelError, NullSpaceRankError, UnboundSymbolError
-from derive.model import MechanicalModel, acceleration_of
-from derive.trig import canonical, is_zero
+from underact.derive.algebra import adjugate_berkowitz, det_berkowitz, simp
+from underact.derive.errors import DimensionError, ModelError, NullSpaceRankError, UnboundSymbolError
+from underact.derive.model import MechanicalModel, acceleration_of
+from underact.derive.trig import canonical, is_zero
 
 #: At most this many pivot sets (the smallest minors first) have their S built and compared.
 MAX_CANDIDATES = 64

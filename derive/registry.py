@@ -1,9 +1,12 @@
-"""Model discovery: every module or package ``derive/models/<name>`` with a ``model()`` is a model.
+"""Model discovery: every module ``<folder>/<name>.py`` or package ``<folder>/<name>/`` with a ``model()`` is a model.
 
-A model is one file, ``derive/models/<name>.py``, or a small package ``derive/models/<name>/`` whose
-``__init__.py`` defines ``model()``. The project's ``models/`` folder and the folders named in the environment
-variable ``UNDERACT_MODEL_PATH`` (separated by ``os.pathsep``) are searched too, the same way
-(:func:`underact.project.model_folders`): a user's models need not live in this repository.
+The folders searched, in order (:func:`underact.base.project.model_folders`): the project's ``models/``, the folders
+named in the environment variable ``UNDERACT_MODEL_PATH`` (separated by ``os.pathsep``), and the shipped examples
+(the ``models/`` folder of the repository, installed as ``underact.models``). The repository is a project folder
+like a user's, so there its ``models/`` is both the project's and the shipped one. Every model, whichever folder it
+is in, is found and imported the same way: from its file, as ``underact_models.<name>`` (a package's own modules
+import each other relatively, and :func:`submodule` reaches them). A user's model named like a shipped example is
+refused (rename it); between the user's folders the first wins.
 Optional, with the model: an ``audit`` submodule (or a function ``audit`` in the
 model file) with ``entries(model)`` returning the paper's printed equations to check (``PaperEquation``), and
 plug-ins the later stages call when present (:data:`HOOKS`), looked up in the model module and then in its
@@ -22,11 +25,9 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-import derive.models
-from derive import text
-from derive.errors import ModelError
-from derive.model import MechanicalModel
-from underact import project
+from underact.base import project, text
+from underact.derive.errors import ModelError
+from underact.derive.model import MechanicalModel
 
 #: Plug-ins a model may provide, by name, with what calls them:
 #: ``sim_metrics(run: str, columns: dict[str, ndarray], status: dict, parameters: dict[str, float]) -> dict``
@@ -48,42 +49,54 @@ HOOKS = ("sim_metrics", "sim_figures", "design_studies", "design_studies_markdow
          "sweep_metrics", "sweep_figures")
 
 
-#: The package under which models from UNDERACT_MODEL_PATH folders are imported.
-USER_PACKAGE = "underact_user_models"
+#: The package under which every model is imported (its ``__path__`` is empty: each model is loaded from its file).
+PACKAGE = "underact_models"
+
+
+def _folders() -> list[Path]:
+    """The folders searched, in order, each once: the project's, UNDERACT_MODEL_PATH's, the shipped examples."""
+    folders = list(project.model_folders())
+    shipped = project.shipped_models()
+    return folders + ([shipped] if shipped not in folders else [])
+
+
+def _in(folder: Path) -> dict[str, Path]:
+    """name → source file of the models in one folder."""
+    found: dict[str, Path] = {}
+    for m in pkgutil.iter_modules([str(folder)]):
+        if not m.name.startswith("_"):
+            found[m.name] = folder / m.name / "__init__.py" if m.ispkg else folder / f"{m.name}.py"
+    return found
+
+
+def _found() -> dict[str, Path]:
+    """name → source file of every model, the first folder's where several have one."""
+    found: dict[str, Path] = {}
+    for folder in _folders():
+        for name, path in _in(folder).items():
+            found.setdefault(name, path)
+    return found
 
 
 def builtin() -> list[str]:
-    """Names of the shipped examples (``derive/models``), sorted."""
-    return sorted(m.name for m in pkgutil.iter_modules(derive.models.__path__) if not m.name.startswith("_"))
-
-
-def _user() -> dict[str, Path]:
-    """name → source file of the user's models (the project's models/, then the UNDERACT_MODEL_PATH folders)."""
-    found: dict[str, Path] = {}
-    for folder in project.model_folders():
-        for m in pkgutil.iter_modules([folder]):
-            if m.name.startswith("_"):
-                continue
-            path = Path(folder) / m.name / "__init__.py" if m.ispkg else Path(folder) / f"{m.name}.py"
-            found.setdefault(m.name, path)
-    return found
+    """Names of the shipped examples, sorted."""
+    return sorted(_in(project.shipped_models()))
 
 
 def available() -> list[str]:
     """Names of all models (the shipped ones and the user's), sorted."""
-    return sorted(set(builtin()) | set(_user()))
+    return sorted(_found())
 
 
 def _require(name: str) -> None:
     if name not in available():
-        raise ModelError(f"no model {name!r} under derive/models/, {project.models_dir()}/ or UNDERACT_MODEL_PATH "
-                         f"(available: {', '.join(available())}); write {project.models_dir() / name}.py with a "
-                         "function model()")
-    clash = name in builtin() and name in _user()
-    if clash:
-        raise ModelError(f"model {name!r} is both a shipped example and a user model ({_user()[name]}); "
-                         "rename yours")
-    from derive.spec_check import check_name
+        where = ", ".join(f"{f}/" for f in _folders())
+        raise ModelError(f"no model {name!r} in {where} (available: {', '.join(available())}); write "
+                         f"{project.models_dir() / name}.py with a function model()")
+    path, shipped = _found()[name], _in(project.shipped_models()).get(name)
+    if shipped is not None and path != shipped:
+        raise ModelError(f"model {name!r} is both a shipped example and a user model ({path}); rename yours")
+    from underact.derive.spec_check import check_name
 
     check_name(name)
 
@@ -91,27 +104,30 @@ def _require(name: str) -> None:
 def model_file(name: str) -> Path:
     """The source file of a model (its ``__init__.py`` for a package)."""
     _require(name)
-    if name in _user():
-        return _user()[name]
-    spec = importlib.util.find_spec(f"derive.models.{name}")
-    if spec is None or spec.origin is None:
-        raise ModelError(f"no model {name!r}; available: {', '.join(available())}")
-    return Path(spec.origin)
+    return _found()[name]
 
 
-def _module_name(name: str) -> str:
-    return f"{USER_PACKAGE}.{name}" if name in _user() else f"derive.models.{name}"
+def shown_path(name: str) -> str:
+    """The model's file as a report names it: relative to the project (``models/<name>.py``, ``models/<name>/``
+    for a package), else its path."""
+    path = model_file(name)
+    shown = path.parent if path.name == "__init__.py" else path
+    try:
+        rel = shown.relative_to(project.root()).as_posix()
+    except ValueError:
+        return shown.as_posix() + ("/" if shown.is_dir() else "")
+    return rel + ("/" if shown.is_dir() else "")
 
 
-def _import_user(name: str) -> ModuleType:
-    full = f"{USER_PACKAGE}.{name}"
+def _import(name: str) -> ModuleType:
+    full = f"{PACKAGE}.{name}"
     if full in sys.modules:
         return sys.modules[full]
-    if USER_PACKAGE not in sys.modules:
-        pkg = ModuleType(USER_PACKAGE)
+    if PACKAGE not in sys.modules:
+        pkg = ModuleType(PACKAGE)
         pkg.__path__ = []
-        sys.modules[USER_PACKAGE] = pkg
-    path = _user()[name]
+        sys.modules[PACKAGE] = pkg
+    path = _found()[name]
     locations = [str(path.parent)] if path.name == "__init__.py" else None
     spec = importlib.util.spec_from_file_location(full, path, submodule_search_locations=locations)
     if spec is None or spec.loader is None:
@@ -139,7 +155,7 @@ def module(name: str) -> ModuleType:
     """The model's module, imported; a broken model file is reported in one line with its cause."""
     _require(name)
     try:
-        return _import_user(name) if name in _user() else importlib.import_module(f"derive.models.{name}")
+        return _import(name)
     except SyntaxError as e:
         raise ModelError(f"model file {e.filename}, line {e.lineno}: syntax error ({e.msg}); fix the model file") \
             from e
@@ -147,9 +163,10 @@ def module(name: str) -> ModuleType:
         raise ModelError(f"model {name!r} cannot be imported: {e}; fix the model file's imports") from e
 
 
-def _submodule(name: str, sub: str) -> ModuleType | None:
+def submodule(name: str, sub: str) -> ModuleType | None:
+    """The module ``sub`` of a model that is a package (``audit``, ``paper``, its own helpers), or None."""
     module(name)
-    full = f"{_module_name(name)}.{sub}"
+    full = f"{PACKAGE}.{name}.{sub}"
     try:
         if importlib.util.find_spec(full) is None:
             return None
@@ -165,7 +182,7 @@ def hook(name: str, attr: str) -> Callable[..., Any] | None:
     mod = module(name)
     fn = getattr(mod, attr, None)
     if fn is None:
-        paper = _submodule(name, "paper")
+        paper = submodule(name, "paper")
         fn = getattr(paper, attr, None) if paper is not None else None
     return fn if callable(fn) else None
 
@@ -175,15 +192,18 @@ def load(name: str) -> MechanicalModel:
     mod = module(name)
     make = getattr(mod, "model", None)
     if not callable(make):
-        raise ModelError(f"derive/models/{name}: no function model(); define `def model() -> MechanicalModel`")
+        raise ModelError(f"model {name!r} ({model_file(name)}): no function model(); define "
+                         "`def model() -> MechanicalModel`")
     model = make()
     if not isinstance(model, MechanicalModel):
-        raise ModelError(f"derive/models/{name}: model() returned {type(model).__name__}, not a MechanicalModel; "
+        raise ModelError(f"model {name!r} ({model_file(name)}): model() returned {type(model).__name__}, "
+                         "not a MechanicalModel; "
                          "return MechanicalModel(...)")
     if model.name != name:
         said = text.preview(model.name) if isinstance(model.name, str) else repr(model.name)
-        raise ModelError(f"derive/models/{name}: model() is named {said}; the name must be the file's, {name!r}")
-    audit_mod = _submodule(name, "audit")
+        raise ModelError(f"model {name!r} ({model_file(name)}): model() is named {said}; the name must be the "
+                         f"file's, {name!r}")
+    audit_mod = submodule(name, "audit")
     if audit_mod is not None:
         model = dataclasses.replace(model, audit=tuple(audit_mod.entries(model)))
     return model

@@ -1,6 +1,6 @@
 """model.json's expressions read as data: ``sympy.srepr`` text parsed into whitelisted SymPy nodes, never evaluated.
 
-:func:`parse` is the inverse of :func:`derive.serialise.ex` (STYLE item 21). The text is parsed with
+:func:`parse` is the inverse of :func:`underact.derive.serialise.ex` (STYLE item 21). The text is parsed with
 ``ast.parse(mode="eval")`` and the tree walked here: only calls of the bare names below, with the argument shapes srepr
 writes, build anything, and each is the same constructor call that ``eval`` of the text made, so the result is equal,
 with the same srepr. Everything else raises :class:`ArtefactParseError`, naming the construct and its position.
@@ -14,6 +14,8 @@ import re
 from typing import Any, NoReturn
 
 import sympy as sp
+
+from underact.base.errors import UnderactError
 
 #: Longest text accepted, in characters (the largest committed expression has 2.6 million).
 MAX_TEXT = 8_000_000
@@ -54,7 +56,7 @@ _SYMBOL_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _FLOAT_DIGITS = re.compile(r"-?[0-9]+(\.[0-9]*)?([eE][-+]?[0-9]+)?\Z")
 
 
-class ArtefactParseError(ValueError):
+class ArtefactParseError(UnderactError):
     """Text that is not srepr of whitelisted SymPy nodes: a damaged artefact or one not written by underact."""
 
 

@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import json
 from pathlib import Path
 from typing import Any
 
 import sympy as sp
 
-from derive import safe_expr, spec_json, units
-from derive.audit import AuditRow
-from derive.engine import DerivedModel
+from underact.derive import safe_expr, spec_json, units
+from underact.derive.audit import AuditRow
+from underact.derive.engine import DerivedModel
 
 FORMAT_VERSION = 1
 
@@ -22,16 +23,19 @@ def sha256_file(path: Path) -> str:
 
 
 #: The modules whose code determines model.json and equations.md (not the CLI, discovery or check helpers).
-ENGINE_MODULES = ("algebra.py", "audit.py", "engine.py", "latex.py", "model.py", "nonholonomic.py", "report.py",
-                  "safe_expr.py", "serialise.py", "spec.py", "spec_check.py", "spec_json.py", "text.py", "trig.py",
-                  "units.py")
+ENGINE_MODULES = tuple(f"underact.derive.{m}" for m in (
+    "algebra", "audit", "engine", "latex", "model", "nonholonomic", "report", "safe_expr", "serialise", "spec",
+    "spec_check", "spec_json", "trig", "units")) + ("underact.base.text",)
 
 
 def engine_sha256() -> str:
-    """One hash over the engine's sources (sorted by name), so that a changed engine shows in the artefact."""
+    """One hash over the engine's sources (sorted by module), so that a changed engine shows in the artefact."""
     h = hashlib.sha256()
-    for name in ENGINE_MODULES:
-        h.update(name.encode() + b"\0" + (Path(__file__).parent / name).read_bytes())
+    for name in sorted(ENGINE_MODULES):
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None:
+            raise RuntimeError(f"engine module {name} is not installed; reinstall underact (pip install .)")
+        h.update(name.encode() + b"\0" + Path(spec.origin).read_bytes())
     return h.hexdigest()
 
 

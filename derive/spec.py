@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import sympy as sp
 
 if TYPE_CHECKING:
-    from derive.model import Parameter
+    from underact.derive.model import Parameter
 
 #: Controller kinds synth and codegen implement (``None`` picks one: see :class:`Controller`).
 CONTROLLER_KINDS = ("lq_servo", "lqr", "oscillator")

@@ -13,10 +13,10 @@ from typing import TYPE_CHECKING
 
 import sympy as sp
 
-from derive import limits, text
-from derive.engine import DerivedModel
-from derive.errors import DimensionError, ModelError, UnboundSymbolError
-from derive.spec import (
+from underact.base import limits, text
+from underact.derive.engine import DerivedModel
+from underact.derive.errors import DimensionError, ModelError, UnboundSymbolError
+from underact.derive.spec import (
     CONTROLLER_KINDS,
     DEFAULT_STEP,
     Choice,
@@ -28,10 +28,10 @@ from derive.spec import (
     Sweep,
     Uniform,
 )
-from derive.trig import is_zero
+from underact.derive.trig import is_zero
 
 if TYPE_CHECKING:
-    from derive.model import MechanicalModel, Parameter
+    from underact.derive.model import MechanicalModel, Parameter
 
 #: C keywords (C99 and C11) and names the generated C itself uses as identifiers: a model may not be called so.
 C_RESERVED = frozenset("""
@@ -271,7 +271,7 @@ def _text_fields(m: MechanicalModel) -> Iterator[tuple[str, object, text.FieldCl
 
 
 def check_text(m: MechanicalModel) -> None:
-    """Every text field of ``m`` is fit for the generated files (:mod:`derive.text`).
+    """Every text field of ``m`` is fit for the generated files (:mod:`underact.base.text`).
 
     Length, characters, no comment delimiter, trigraph or line splice; the first field that is not fit is a
     :class:`ModelError` naming it and the fix.

@@ -10,8 +10,8 @@ from typing import TYPE_CHECKING, Any
 
 import sympy as sp
 
-from derive.model import MechanicalModel, Parameter
-from derive.spec import (
+from underact.derive.model import MechanicalModel, Parameter
+from underact.derive.spec import (
     Choice,
     Controller,
     Distribution,
@@ -27,17 +27,17 @@ from derive.spec import (
 )
 
 if TYPE_CHECKING:
-    from derive.engine import DerivedModel
+    from underact.derive.engine import DerivedModel
 
 
 def _ex(e: sp.Basic) -> str:
-    from derive.serialise import ex
+    from underact.derive.serialise import ex
 
     return ex(e)
 
 
 def _load(text: str) -> Any:
-    from derive.serialise import load_expr
+    from underact.derive.serialise import load_expr
 
     return load_expr(text)
 

@@ -26,7 +26,7 @@ from typing import Any
 
 import sympy as sp
 
-from derive.errors import ModelError
+from underact.derive.errors import ModelError
 
 #: Base dimensions (kg, m, s) of the unit symbols the parser knows; rad and 1 are dimensionless.
 BASE: dict[str, tuple[int, int, int]] = {
@@ -386,6 +386,6 @@ def mechanics(doc: Mapping[str, Any]) -> Units:
 
 
 def _load_expr(text: str) -> Any:
-    from derive.serialise import load_expr  # here, not at the top: serialise uses this module
+    from underact.derive.serialise import load_expr  # here, not at the top: serialise uses this module
 
     return load_expr(text)

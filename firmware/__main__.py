@@ -1,14 +1,14 @@
 """``underact firmware [MODEL…]``: build the firmware images, run them under QEMU against the host, report.
 
-Default: every model with generated C (``generated/<model>/c``, :func:`firmware.targets.discover`). Per model:
+Default: every model with generated C (``generated/<model>/c``, :func:`underact.firmware.targets.discover`). Per model:
 record the first scenario on the host, replay it through every law's images (float32 and double), derive the
-error bounds (:mod:`firmware.bounds`), and run the closed loop on the target. A model whose kind has no
+error bounds (:mod:`underact.firmware.bounds`), and run the closed loop on the target. A model whose kind has no
 recording recipe yet, or whose artefacts cannot give a target, is reported as skipped, with the reason; one
 that fails (a compile error, a run under QEMU that faults) as failed, with the others' results beside it.
 Installs the cross toolchain and QEMU with apt-get when they are absent (unless ``--no-install``); writes the
-images and ``report.json`` to the project's ``build/firmware/`` (:mod:`underact.project`) and prints the report.
+images and ``report.json`` to the project's ``build/firmware/`` (:mod:`underact.base.project`) and prints the report.
 Exits non-zero when an image or a closed loop disagrees with the host beyond the tolerances of
-:mod:`firmware.report`, a model fails, or a model named on the command line is skipped.
+:mod:`underact.firmware.report`, a model fails, or a model named on the command line is skipped.
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from codegen.errors import CodegenError
-from codegen.spec import spec_of
-from firmware import closed_loop, harness, kinds, recording, report, targets, toolchain
-from underact import cli, fmt, project
+from underact.base import cli, fmt, project
+from underact.codegen.errors import CodegenError
+from underact.codegen.spec import spec_of
+from underact.firmware import closed_loop, harness, kinds, recording, report, targets, toolchain
 
 LAW_SETS = ("all", "primary")
 
@@ -100,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     """Build, run, report.
 
     Bad artefacts, a missing tool or a path that cannot be written: one line, exit 2; an image or closed loop that
-    disagrees with the host, a failed model, a named model skipped: exit 1 (:mod:`underact.cli`).
+    disagrees with the host, a failed model, a named model skipped: exit 1 (:mod:`underact.base.cli`).
     """
     ap = cli.parser("firmware", prog="underact firmware", description=__doc__,
                     formatter_class=argparse.RawDescriptionHelpFormatter)

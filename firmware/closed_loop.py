@@ -5,7 +5,7 @@ first scenario with the discrete design, and compared with the same driver built
 precisions) and with the all-double host run.
 
 Each run writes its CSV (over semihosting on the target) with one row per controller sample; the figures are
-:func:`sim.metrics.run_metrics`' generic ones (per output: final, RMS and maximum errors, amplitude and phase
+:func:`underact.sim.metrics.run_metrics`' generic ones (per output: final, RMS and maximum errors, amplitude and phase
 against a sinusoidal reference; per run: status, input extremes, minimum normal force, constraint residual),
 flattened to ``name → number``, and compared figure by figure by the relative difference
 ``|target − host| / |host|``. A figure whose magnitude on both sides is below the noise floor, the float32
@@ -24,14 +24,14 @@ from typing import Any
 
 import numpy as np
 
-from codegen.build import STRICT, compile_c
-from codegen.spec import spec_of
-from firmware import qemu, toolchain
-from firmware.bounds import F32_UNIT_ROUNDOFF
-from firmware.kinds import recipe
-from firmware.recording import driver_run, run_driver, samples_per_step
-from firmware.targets import ControllerTarget, ModelFirmware, NoFirmware
-from sim import metrics as sim_metrics
+from underact.codegen.build import STRICT, compile_c
+from underact.codegen.spec import spec_of
+from underact.firmware import qemu, toolchain
+from underact.firmware.bounds import F32_UNIT_ROUNDOFF
+from underact.firmware.kinds import recipe
+from underact.firmware.recording import driver_run, run_driver, samples_per_step
+from underact.firmware.targets import ControllerTarget, ModelFirmware, NoFirmware
+from underact.sim import metrics as sim_metrics
 
 
 @dataclass(frozen=True)

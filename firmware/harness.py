@@ -1,13 +1,13 @@
 """Replay: one controller image against the host builds of the same source on a recorded sequence.
 
-The recording (:mod:`firmware.recording`: the host driver's measurements at each controller sample) goes to the
+The recording (:mod:`underact.firmware.recording`: the host driver's measurements at each controller sample) goes to the
 image as a binary file over semihosting, and the image writes its commands back the same way. File I/O rather
 than a const array compiled into the image: one image replays any recording (no rebuild per recording), and its
 flash figure is the controller's and the harness's, not the recording's. The same replay.c is built for the host
 (double, float32) as the reference; the target's commands are compared with the host double build, record by
 record and input by input, relative to each input's command range over the run
-(``|u_target,ki − u_host,ki| / max_k |u_host,ki|``, :func:`firmware.bounds.scaled_errors`), against the bounds
-:mod:`firmware.bounds` derives from the host builds on the same recording on the same scale. (A relative error
+(``|u_target,ki − u_host,ki| / max_k |u_host,ki|``, :func:`underact.firmware.bounds.scaled_errors`), against the bounds
+:mod:`underact.firmware.bounds` derives from the host builds on the same recording on the same scale. (A relative error
 per record, ``‖Δu_k‖∞ / ‖u_k‖∞``, measured cancellation where a command passes near zero and reached 3.6: no
 bound on it could fail.)
 """
@@ -22,12 +22,12 @@ from typing import Any
 
 import numpy as np
 
-from codegen.build import compile_c
-from codegen.errors import CodegenError
-from firmware import bounds, qemu, toolchain
-from firmware.recording import Recording
-from firmware.targets import ControllerTarget
-from underact import fmt
+from underact.base import fmt
+from underact.codegen.build import compile_c
+from underact.codegen.errors import CodegenError
+from underact.firmware import bounds, qemu, toolchain
+from underact.firmware.recording import Recording
+from underact.firmware.targets import ControllerTarget
 
 #: The host double replay must give back the driver's own commands (same source, same compiler): this close.
 SELF_CONSISTENCY_RTOL = 1e-12

@@ -12,7 +12,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from firmware.targets import NoFirmware
+from underact.firmware.targets import NoFirmware
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
-from codegen.errors import CodegenError
-from firmware.toolchain import QEMU
+from underact.codegen.errors import CodegenError
+from underact.firmware.toolchain import QEMU
 
 MACHINE = "mps2-an386"
 

@@ -3,7 +3,7 @@
 The run is the model's first scenario in the generated simulation driver (double plant, double controller).
 
 The driver (``<model>_sim``, built by :func:`sim.run.build_driver`) is run with one CSV row per controller sample
-(LOG_EVERY = Ts / h, the plant step h of the scenario) through the kind's recipe (:mod:`firmware.kinds`). Each
+(LOG_EVERY = Ts / h, the plant step h of the scenario) through the kind's recipe (:mod:`underact.firmware.kinds`). Each
 row gives ``t``, ``x.<name>`` for every reduced-state entry (model.json's x_c then xd_c: what the controller
 measures) and ``u.<name>`` (the command of the sample at that row, held until the next). The final row (the
 driver logs the last plant step, where no sample is taken) and any row off the sample grid are dropped.
@@ -19,13 +19,13 @@ from typing import Any
 
 import numpy as np
 
-from codegen.errors import CodegenError
-from codegen.spec import spec_of
-from firmware.kinds import DriverRun, recipe
-from firmware.targets import ControllerTarget, ModelFirmware
-from sim import metrics as sim_metrics
-from sim.run import build_driver
-from underact import fmt
+from underact.base import fmt
+from underact.codegen.errors import CodegenError
+from underact.codegen.spec import spec_of
+from underact.firmware.kinds import DriverRun, recipe
+from underact.firmware.targets import ControllerTarget, ModelFirmware
+from underact.sim import metrics as sim_metrics
+from underact.sim.run import build_driver
 
 #: Exit status of a driver whose run ended early (diverged, contact lost): its CSV and status line are valid.
 EARLY_END = 3

@@ -1,7 +1,7 @@
 """``build/firmware/report.json``: sizes, stack, instructions per step, error against the host, closed loop.
 
 Per image (``images``), per model (``models``: kind, design, recording, the derived bounds, the closed loop, or
-why it was skipped); and the tolerances the tests and ``python -m firmware`` hold the results to.
+why it was skipped); and the tolerances the tests and ``python -m underact.firmware`` hold the results to.
 
 Methods (recorded in the report under ``methods``):
 
@@ -16,8 +16,8 @@ Methods (recorded in the report under ``methods``):
   same loop calling an empty function, over all records, scaled by a calibration loop of 200 000 known
   instructions (1 SysTick tick = 40 instructions at mps2-an386's 25 MHz, resolution 0.04 instruction per step).
 - ``max_err_vs_host`` against ``max_err_bound``: per input, relative to the input's command range over the run
-  (:mod:`firmware.harness`, bounds by :mod:`firmware.bounds`).
-- closed loop: :mod:`firmware.closed_loop`; every figure within :data:`CLOSED_LOOP_RTOL` of the host's.
+  (:mod:`underact.firmware.harness`, bounds by :mod:`underact.firmware.bounds`).
+- closed loop: :mod:`underact.firmware.closed_loop`; every figure within :data:`CLOSED_LOOP_RTOL` of the host's.
 """
 
 from __future__ import annotations
@@ -27,12 +27,12 @@ import math
 from pathlib import Path
 from typing import Any
 
-from firmware import bounds, toolchain
-from firmware.closed_loop import ClosedLoopResult, agrees, below_floor, rel_diff
-from firmware.harness import Replay, ReplayResult
+from underact.firmware import bounds, toolchain
+from underact.firmware.closed_loop import ClosedLoopResult, agrees, below_floor, rel_diff
+from underact.firmware.harness import Replay, ReplayResult
 
 #: Closed-loop figures on the target against the host build with the same precisions (double plant, float32
-#: controller): relative difference per figure, plus the run's noise floor (see :mod:`firmware.closed_loop`).
+#: controller): relative difference per figure, plus the run's noise floor (see :mod:`underact.firmware.closed_loop`).
 CLOSED_LOOP_RTOL = 0.01
 
 METHODS = {
@@ -125,7 +125,7 @@ def check(doc: dict[str, Any]) -> list[str]:
 
 def write(doc: dict[str, Any], path: Path) -> None:
     """Sorted JSON (strict: no NaN or infinity), one trailing newline, written atomically (temp file, fsync, rename)."""
-    from derive import golden
+    from underact.base import golden
 
     path.parent.mkdir(parents=True, exist_ok=True)
     golden.write_atomic(path, json.dumps(doc, indent=2, sort_keys=True, allow_nan=False) + "\n")

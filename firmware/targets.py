@@ -1,7 +1,7 @@
 """Which generated controllers become firmware images, and the adapter header through which the harness calls one.
 
 Nothing here names a model. A model has firmware when ``generated/<model>/c`` exists; its target is built from
-the C API every controller kind implements (:mod:`codegen.kinds`): ``<P>_CTRL_NX``, ``<P>_CTRL_NU``,
+the C API every controller kind implements (:mod:`underact.codegen.kinds`): ``<P>_CTRL_NX``, ``<P>_CTRL_NU``,
 ``<P>_CTRL_NVARIANTS``, ``<p>_ctrl_config_t``, ``<p>_ctrl_state_t``, ``<p>_ctrl_config_init(cfg, variant, law)``,
 ``<p>_ctrl_init(cfg, st)``, ``<p>_ctrl_step(cfg, st, t, x, u)`` (returning a ``<p>_ctrl_status_t``: ``<P>_CTRL_OK``,
 ``<P>_CTRL_SATURATED``, … the same names and values in every kind), real type ``<p>_ctrl_real_t`` (float under
@@ -20,11 +20,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from codegen import kinds as codegen_kinds
-from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
-from codegen.errors import CodegenError
-from derive import artefact, registry
-from derive.errors import ModelError
+from underact.base import artefact
+from underact.codegen import kinds as codegen_kinds
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
+from underact.codegen.errors import CodegenError
+from underact.derive import registry
+from underact.derive.errors import ModelError
 
 PRECISIONS = ("f32", "f64")
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from codegen.build import FLOAT_STRICT, STRICT
-from codegen.errors import CodegenError, CompileError
+from underact.codegen.build import FLOAT_STRICT, STRICT
+from underact.codegen.errors import CodegenError, CompileError
 
 CC = "arm-none-eabi-gcc"
 SIZE = "arm-none-eabi-size"
@@ -36,7 +36,7 @@ class ToolchainMissing(CodegenError):
 
 def firmware_file(name: str) -> Path:
     """A C or linker file shipped in ``firmware``."""
-    return Path(str(resources.files("firmware").joinpath(name)))
+    return Path(str(resources.files("underact.firmware").joinpath(name)))
 
 
 def missing_tools() -> list[str]:

@@ -5,7 +5,7 @@ Model Exchange and Co-Simulation), ``<model>_plant_full.fmu`` (constrained model
 stabilisation, both interfaces) and ``<model>_closed_loop.fmu`` (state-feedback kinds: plant and generated
 controller, Co-Simulation), written to ``<out>/<model>/fmu/``. Without ``--role`` every role the model has is
 built; a role it cannot have is refused. Every model is read, checked and compiled before anything is written; a
-refusal is one line (``error: fmu: <cause>; <fix>``, exit 2). Exit codes: :mod:`underact.cli`.
+refusal is one line (``error: fmu: <cause>; <fix>``, exit 2). Exit codes: :mod:`underact.base.cli`.
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from fmu import export
-from fmu.spec import ROLES
-from underact import cli, project
+from underact.base import cli, project
+from underact.fmu import export
+from underact.fmu.spec import ROLES
 
 
 def main(argv: list[str] | None = None) -> int:

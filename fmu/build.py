@@ -18,10 +18,10 @@ from importlib import resources
 from importlib.metadata import version
 from pathlib import Path
 
-from codegen.errors import CompileError
-from derive import text
-from fmu.description import model_description
-from fmu.spec import CLOSED_LOOP_KINDS, INTEGRATOR_KINDS, FmuSpec, servo_rows
+from underact.base import text
+from underact.codegen.errors import CompileError
+from underact.fmu.description import model_description
+from underact.fmu.spec import CLOSED_LOOP_KINDS, INTEGRATOR_KINDS, FmuSpec, servo_rows
 
 #: gcc flags of the FMU binary: the project's strict C99 set, position-independent, no debug information.
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2", "-fPIC", "-shared", "-g0")
@@ -83,7 +83,7 @@ def render(spec: FmuSpec, *, guid: str) -> str:
         f" * {text.c_comment(f'Model: {m.title} ({m.name}); model.json sha256 {m.sha256}')}",
         f" * design.json sha256 {spec.design.sha256}",
         " */"])
-    wrapper = resources.files("fmu").joinpath("templates", "fmu_wrapper.c.in").read_text(encoding="utf-8")
+    wrapper = resources.files("underact.fmu").joinpath("templates", "fmu_wrapper.c.in").read_text(encoding="utf-8")
     return string.Template(wrapper).substitute(
         provenance=provenance, prefix=p, PREFIX=P, what=text.c_comment(spec.description),
         ctrl_include=f'#include "{p}_ctrl.h"' if closed else "", feature_defines="\n".join(fixed),

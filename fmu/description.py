@@ -1,4 +1,4 @@
-"""modelDescription.xml (FMI 2.0) of an :class:`fmu.spec.FmuSpec`: deterministic text, no timestamp.
+"""modelDescription.xml (FMI 2.0) of an :class:`underact.fmu.spec.FmuSpec`: deterministic text, no timestamp.
 
 The GUID comes from the inputs' hashes (:meth:`FmuSpec.guid`); units are the model's parameter units, each
 declared once under UnitDefinitions (sorted); ModelStructure lists every output, every state derivative and the
@@ -7,8 +7,8 @@ initial unknowns FMI 2.0 requires (outputs and derivatives that are calculated, 
 
 from __future__ import annotations
 
-from derive import text
-from fmu.spec import FmuSpec, Variable
+from underact.base import text
+from underact.fmu.spec import FmuSpec, Variable
 
 
 def _attrs(pairs: list[tuple[str, str | None]]) -> str:

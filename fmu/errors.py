@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from codegen.errors import CodegenError
+from underact.codegen.errors import CodegenError
 
 
 class FmuError(CodegenError):
     """An FMU that cannot be built from the artefacts given (unknown model, missing or stale C, unsupported kind).
 
-    A :class:`codegen.errors.CodegenError`, so every stage's command line reports it as bad input (exit 2).
+    A :class:`underact.codegen.errors.CodegenError`, so every stage's command line reports it as bad input (exit 2).
     """

@@ -1,4 +1,4 @@
-"""What ``python -m fmu`` does: find a model's artefacts, check them, plan its FMUs, build and write them atomically."""
+"""What ``underact fmu`` does: find a model's artefacts, check them, plan its FMUs, build and write them atomically."""
 
 from __future__ import annotations
 
@@ -6,18 +6,18 @@ import os
 import tempfile
 from pathlib import Path
 
-from codegen.artefacts import DesignArtefact, load_design_for, load_model
-from codegen.spec import spec_of
-from fmu.build import build, c_sources
-from fmu.errors import FmuError
-from fmu.spec import CLOSED_LOOP_KINDS, FmuSpec, build_spec, roles_for
+from underact.codegen.artefacts import DesignArtefact, load_design_for, load_model
+from underact.codegen.spec import spec_of
+from underact.fmu.build import build, c_sources
+from underact.fmu.errors import FmuError
+from underact.fmu.spec import CLOSED_LOOP_KINDS, FmuSpec, build_spec, roles_for
 
 
 def _laws(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
     """The feedback laws (name, C number) of the design's kind, as codegen emits them (none for other kinds)."""
     if design.kind not in CLOSED_LOOP_KINDS:
         return ()
-    from codegen import kinds
+    from underact.codegen import kinds
 
     mod = kinds.module(design.kind)
     return tuple(mod.laws(design.doc)) if hasattr(mod, "laws") else tuple(mod.LAWS)

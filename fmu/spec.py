@@ -19,10 +19,10 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass, field, replace
 
-from codegen.artefacts import DesignArtefact, ModelArtefact
-from codegen.spec import CodegenSpec
-from derive import units
-from fmu.errors import FmuError
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact
+from underact.codegen.spec import CodegenSpec
+from underact.derive import units
+from underact.fmu.errors import FmuError
 
 #: Controller kinds a closed-loop FMU is built for, keyed by kind: how its loop runs. ``state_feedback``: the
 #: controller reads the plant state, its command is the plant input (``_ctrl_law``, and with integrators

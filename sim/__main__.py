@@ -1,7 +1,7 @@
-"""``python -m sim MODEL``: see :mod:`sim.run`."""
+"""``python -m underact.sim MODEL``: see :mod:`underact.sim.run`."""
 
 import sys
 
-from sim.run import main
+from underact.sim.run import main
 
 sys.exit(main())

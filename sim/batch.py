@@ -39,11 +39,10 @@ from typing import Any
 
 import numpy as np
 
-from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
-from codegen.errors import CodegenError
-from codegen.spec import CodegenSpec, spec_of
-
-ROOT = Path(__file__).resolve().parent.parent
+from underact.base import project
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
+from underact.codegen.errors import CodegenError
+from underact.codegen.spec import CodegenSpec, spec_of
 
 _Arr = np.ndarray
 
@@ -254,7 +253,7 @@ class BatchSimulator:
 
     def __init__(self, lib_path: Path, model: ModelArtefact, design: DesignArtefact) -> None:
         """Bind ``lib_path`` (a ``lib<model>.so`` built from the generated C of ``model`` and ``design``)."""
-        from codegen import kinds
+        from underact.codegen import kinds
 
         if design.kind not in ("lq_servo", "lqr"):
             raise BatchInputError(f"model {model.name!r} has a {design.kind!r} controller; batched closed loops "
@@ -318,21 +317,23 @@ class BatchSimulator:
         return f
 
     @classmethod
-    def load(cls, name: str, *, generated: Path = ROOT / "generated", build: Path | None = None,
+    def load(cls, name: str, *, generated: Path | None = None, build: Path | None = None,
              src: Path | None = None, cc: str = "gcc", opt: str = "-O2") -> BatchSimulator:
         """Build (make, double) ``generated/<name>/c`` into ``build`` (default build/<name>/batch) and bind it.
 
+        ``generated`` and ``build`` default to the project folder's (:mod:`underact.base.project`).
+
         ``cc`` and ``opt`` are the generated Makefile's ``CC`` and ``OPT`` (its default -O2 is what ``make`` gives).
         """
-        from codegen.build import BuildConfig, make
+        from underact.codegen.build import BuildConfig, make
 
-        folder = generated / name
+        folder = (generated or project.generated()) / name
         model = load_model(folder / "model.json")
         design = load_design_for(folder / "design.json", model)
         src = src or folder / "c"
         if not (src / "Makefile").is_file():
             raise CodegenError(f"{src} has no generated sources; run `make codegen` first")
-        bdir = (build or ROOT / "build" / name / "batch").resolve()
+        bdir = (build or project.build() / name / "batch").resolve()
         lib = bdir / f"lib{name}.so"
         make(src, bdir, BuildConfig(cc=cc, opt=opt), str(lib))
         return cls(lib, model, design)

@@ -4,7 +4,7 @@ Per run: the generalised coordinates (constrained models), the reduced state wit
 inputs, and the contact force of a model that declares a contact frame. Across runs: each output against its
 reference. A model's paper figures are its own plug-in (derive.registry.hook ``sim_figures``).
 
-Every axis names its quantity and unit (the units synth infers, :mod:`derive.units`); legends sit outside the
+Every axis names its quantity and unit (the units synth infers, :mod:`underact.derive.units`); legends sit outside the
 axes; runs that differ only in the design variant (and may lie on top of each other) share the law's colour but
 differ in line style and in markers placed at staggered times (:func:`run_styles`).
 """
@@ -20,7 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from derive import golden
+from underact.base import golden
 
 Cols = Mapping[str, np.ndarray]
 

@@ -1,10 +1,10 @@
 """``underact sim MODEL``: build the generated simulation driver, run the model's closed loops, write the results.
 
-Reads generated/<model>/model.json, design.json and c/ of the project (:mod:`underact.project`), builds the
+Reads generated/<model>/model.json, design.json and c/ of the project (:mod:`underact.base.project`), builds the
 driver (gcc, double) into build/<model>/c/,
 runs every scenario the model declares (or the default regulation run) with every law and design of its
-controller kind (:mod:`sim.kinds`), and writes to ``build/<model>/``: one CSV per run, the generic figures and
-the model's own, and ``metrics.json`` (:mod:`sim.metrics`). Everything is computed by the compiled C; Python
+controller kind (:mod:`underact.sim.kinds`), and writes to ``build/<model>/``: one CSV per run, the generic figures and
+the model's own, and ``metrics.json`` (:mod:`underact.sim.metrics`). Everything is computed by the compiled C; Python
 only reads and draws.
 """
 
@@ -17,13 +17,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from codegen.artefacts import load_design_for, load_model
-from codegen.build import BuildConfig, make
-from codegen.errors import CodegenError
-from codegen.spec import spec_of
-from derive import golden
-from sim import kinds
-from underact import cli, fmt, project
+from underact.base import cli, fmt, golden, project
+from underact.codegen.artefacts import load_design_for, load_model
+from underact.codegen.build import BuildConfig, make
+from underact.codegen.errors import CodegenError
+from underact.codegen.spec import spec_of
+from underact.sim import kinds
 
 
 def build_driver(model_name: str, build_root: Path, *, src: Path | None = None, cc: str = "gcc") -> Path:
@@ -71,7 +70,7 @@ def simulate(name: str, *, out: Path, generated: Path, plant: str = "full", log_
 def main(argv: list[str] | None = None) -> int:
     """Run the closed loops of each named model and write CSV, figures and metrics.
 
-    Bad artefacts or paths: one line, exit 2; a driver that fails: one line, exit 1 (:mod:`underact.cli`).
+    Bad artefacts or paths: one line, exit 2; a driver that fails: one line, exit 1 (:mod:`underact.base.cli`).
     """
     ap = cli.parser("sim", prog="underact sim", description=__doc__)
     ap.add_argument("models", nargs="+")

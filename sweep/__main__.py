@@ -13,8 +13,8 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from sweep.stage import Settings, run_sweep, sweeps_to_run
-from underact import cli, project
+from underact.base import cli, project
+from underact.sweep.stage import Settings, run_sweep, sweeps_to_run
 
 
 def _progress(enabled: bool) -> Callable[[int, int], Callable[[int], None]] | None:
@@ -65,11 +65,11 @@ def main(argv: list[str] | None = None) -> int:
 
     def body() -> int:
         if args.workers is not None:  # before any build: a worker count the machine cannot hold is refused at once
-            from sweep import cluster
+            from underact.sweep import cluster
 
             cluster.check_workers(args.workers)
         if args.scheduler is not None:  # before any build or design: an unreachable scheduler is refused at once
-            from sweep import cluster
+            from underact.sweep import cluster
 
             cluster.connect(args.scheduler).close()
         for name in args.models:

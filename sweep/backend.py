@@ -2,7 +2,7 @@
 
 This is the one place the sweep touches a simulation backend for the state-feedback kinds (``lq_servo``,
 ``lqr``). :func:`run` takes a :class:`StateFeedbackJob` (everything the runs share) and a list of cases
-(:mod:`sweep.sample`: ``param.<name>`` for every plant parameter, all of them resolved, ``Ts``,
+(:mod:`underact.sweep.sample`: ``param.<name>`` for every plant parameter, all of them resolved, ``Ts``,
 ``noise.<state>``, ``x0.<state>``, ``seed``) and returns per case an :class:`Outcome`: the status the generated
 driver reports (``ok``, ``diverged``, ``contact_lost``; ``t_end``, ``fn_min``, ``mu_required``), per output
 y the final error and the max and RMS of |y − r| over the last :data:`TAIL_FRACTION` of the run, and, when the
@@ -19,7 +19,7 @@ Two backends, chosen when the module is imported:
 
 * **batch** (``sim.batch``: the generated ``<p>_sim_batch``, every run of a chunk in one C call, errors
   accumulated online at every step) when that module exists;
-* **interim** (:mod:`codegen.binding`: one ctypes call per plant step and quantity, driven from Python; the
+* **interim** (:mod:`underact.codegen.binding`: one ctypes call per plant step and quantity, driven from Python; the
   noise from NumPy's generator; errors on rows every ``log_every`` steps) otherwise.
 
 Both follow the same loop; their noise streams differ (so do noisy runs), noise-free runs agree to rounding.
@@ -38,18 +38,18 @@ from typing import Any
 
 import numpy as np
 
-from codegen.artefacts import ModelArtefact, load_model
-from codegen.binding import CtrlStatus, Library
-from codegen.emit_common import DIVERGE_LIMIT
-from sim import metrics as sim_metrics
+from underact.codegen.artefacts import ModelArtefact, load_model
+from underact.codegen.binding import CtrlStatus, Library
+from underact.codegen.emit_common import DIVERGE_LIMIT
+from underact.sim import metrics as sim_metrics
 
 
 def _load_batch() -> Any:
     """sim.batch (the batched closed loops), or None when this checkout has no such module."""
     try:
-        return importlib.import_module("sim.batch")
+        return importlib.import_module("underact.sim.batch")
     except ModuleNotFoundError as e:
-        if e.name != "sim.batch":
+        if e.name != "underact.sim.batch":
             raise
         return None
 
@@ -108,7 +108,7 @@ class Outcome:
     columns: dict[str, np.ndarray] | None = None
 
 
-#: The error window: the last tenth of the run (:data:`sim.metrics.TAIL_FRACTION`).
+#: The error window: the last tenth of the run (:data:`underact.sim.metrics.TAIL_FRACTION`).
 TAIL_FRACTION = sim_metrics.TAIL_FRACTION
 ERROR_KEYS = ("final_error", "max_error_last_10pct", "rms_error_last_10pct")
 
@@ -262,7 +262,7 @@ def _one(job: StateFeedbackJob, lib: Library, model: ModelArtefact, case: dict[s
 
 @functools.lru_cache(maxsize=8)
 def _simulator(path: str, model_json: str) -> Any:
-    from codegen.artefacts import load_design_for
+    from underact.codegen.artefacts import load_design_for
 
     model = load_model(Path(model_json))
     design = load_design_for(Path(model_json).with_name("design.json"), model)

@@ -14,8 +14,8 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from sweep.errors import SweepError
-from sweep.runners import Chunk, prepare, run_chunk
+from underact.sweep.errors import SweepError
+from underact.sweep.runners import Chunk, prepare, run_chunk
 
 #: Seconds to wait for a scheduler given with --scheduler.
 CONNECT_TIMEOUT_S = 3.0

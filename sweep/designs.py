@@ -1,6 +1,6 @@
 """The controller at each distinct sample time of a sweep: synth's discrete design at that Ts, made once per Ts.
 
-For ``lq_servo`` the discrete LQ servo of :func:`synth.discrete.servo` (exact ZOH, exactly sampled cost), for
+For ``lq_servo`` the discrete LQ servo of :func:`underact.synth.discrete.servo` (exact ZOH, exactly sampled cost), for
 ``lqr`` :func:`synth.state_feedback.discrete_lqr`, both on the nominal linearisation that ``underact synth`` designs
 on: the controller never knows the drawn plant. The gains are returned over the whole reduced state (excluded
 coordinates get zero columns), the layout of the generated controller's configuration. A sample time that
@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from synth import discrete, state_feedback
-from synth.design import design
-from synth.load import load
+from underact.synth import discrete, state_feedback
+from underact.synth.design import design
+from underact.synth.load import load
 
 
 @dataclass(frozen=True, eq=False)

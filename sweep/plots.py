@@ -14,8 +14,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import NullFormatter  # noqa: E402
 
-from derive import golden
-from sweep.report import Swept  # noqa: E402
+from underact.base import golden
+from underact.sweep.report import Swept  # noqa: E402
 
 
 def outcomes(name: str, doc: Mapping[str, Any], swept: Sequence[Swept], out: Path) -> Path | None:

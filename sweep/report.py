@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from derive import text
+from underact.base import text
 
 #: Equal-width bins of a continuously drawn quantity.
 BINS = 4

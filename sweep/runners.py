@@ -2,7 +2,7 @@
 
 A :class:`Chunk` is plain data (it travels to the workers). Per controller kind:
 
-* ``lq_servo``, ``lqr``: :func:`sweep.backend.run` (the adapter: status, contact extremes, output errors);
+* ``lq_servo``, ``lqr``: :func:`underact.sweep.backend.run` (the adapter: status, contact extremes, output errors);
 * ``oscillator``: the compiled driver ``<p>_sim SCENARIO - KEY=VALUE…`` with the case as overrides
   (``param.``, ``opt.``, ``x0.``, ``noise.``, ``seed``, ``law``), then :func:`sim.kinds.oscillator.run_metrics`.
 
@@ -25,11 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
-from derive import registry
-from sim import metrics as sim_metrics
-from sweep import backend
-from underact import fmt
+from underact.base import fmt
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
+from underact.derive import registry
+from underact.sim import metrics as sim_metrics
+from underact.sweep import backend
 
 
 @dataclass(frozen=True)
@@ -99,7 +99,7 @@ def _state_feedback(chunk: Chunk) -> list[dict[str, Any]]:
 
 
 def _oscillator(chunk: Chunk) -> list[dict[str, Any]]:
-    from sim.kinds import oscillator
+    from underact.sim.kinds import oscillator
 
     m, d = _artefacts(chunk.model_json, chunk.design_json)
     rows = []
@@ -125,7 +125,7 @@ def _oscillator(chunk: Chunk) -> list[dict[str, Any]]:
 def prepare(chunk: Chunk) -> None:
     """Load what every chunk of this sweep uses (modules, artefacts, the shared library) into a worker's caches.
 
-    The stage runs it once on every worker before it starts the clock (:func:`sweep.cluster.run`): a worker's
+    The stage runs it once on every worker before it starts the clock (:func:`underact.sweep.cluster.run`): a worker's
     first import of SymPy, the artefacts and the library would otherwise be timed as compute.
     """
     _artefacts(chunk.model_json, chunk.design_json)

@@ -18,11 +18,11 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from codegen.artefacts import ModelArtefact
-from codegen.errors import ArtefactError
-from derive import spec_json
-from derive.spec import Choice, Distribution, Normal, Sweep, Uniform
-from derive.spec_check import NORMAL_TRUNCATION
+from underact.codegen.artefacts import ModelArtefact
+from underact.codegen.errors import ArtefactError
+from underact.derive import spec_json
+from underact.derive.spec import Choice, Distribution, Normal, Sweep, Uniform
+from underact.derive.spec_check import NORMAL_TRUNCATION
 
 Case = dict[str, float]
 

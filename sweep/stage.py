@@ -11,15 +11,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
-from codegen.build import BuildConfig, make
-from codegen.errors import CodegenError
-from codegen.spec import CodegenSpec, spec_of
-from derive import golden, registry, spec_json
-from derive.spec import Choice, Sweep
-from sweep import backend, cluster, designs, plots, report, results, sample
-from sweep.errors import SweepError
-from sweep.runners import Chunk
+from underact.base import golden
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
+from underact.codegen.build import BuildConfig, make
+from underact.codegen.errors import CodegenError
+from underact.codegen.spec import CodegenSpec, spec_of
+from underact.derive import registry, spec_json
+from underact.derive.spec import Choice, Sweep
+from underact.sweep import backend, cluster, designs, plots, report, results, sample
+from underact.sweep.errors import SweepError
+from underact.sweep.runners import Chunk
 
 #: The law argument of ``<p>_ctrl_config_init`` for each driver law name of the state-feedback kinds.
 LAW_NUMBERS = {"lq_servo": {"44": 44, "46": 46}, "lqr": {"lqr": 0}}

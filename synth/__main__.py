@@ -1,9 +1,9 @@
 """``underact synth MODEL…``: write generated/<model>/design.json and design.md from model.json, or check them.
 
-Default folder: the project's ``generated/`` (:mod:`underact.project`).
+Default folder: the project's ``generated/`` (:mod:`underact.base.project`).
 
 A model.json that cannot be read or a design that cannot be made is refused before anything is written, in one
-line (``error: synth: <cause>; <fix>``, exit 2); ``--debug`` shows the traceback. Exit codes: :mod:`underact.cli`.
+line (``error: synth: <cause>; <fix>``, exit 2); ``--debug`` shows the traceback. Exit codes: :mod:`underact.base.cli`.
 """
 
 from __future__ import annotations
@@ -14,14 +14,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from derive import golden
-from derive.artefact import ArtefactFormatError
-from derive.errors import ModelError
-from derive.safe_expr import ArtefactParseError
-from synth import kinds, serialise
-from synth.errors import ModelFileError, SynthError
-from synth.load import PlantModel, load
-from underact import cli, fmt, project
+from underact.base import cli, fmt, golden, project
+from underact.base.artefact import ArtefactFormatError
+from underact.derive.errors import ModelError
+from underact.derive.safe_expr import ArtefactParseError
+from underact.synth import kinds, serialise
+from underact.synth.errors import ModelFileError, SynthError
+from underact.synth.load import PlantModel, load
 
 FILES = ("design.json", "design.md")
 
@@ -45,7 +44,7 @@ def read_model(path: Path, name: str) -> PlantModel:
 def write_design(name: str, source: Path, out: Path) -> float:
     """Design ``name`` from ``source/<name>/model.json`` into ``out/<name>/``; return the seconds it took.
 
-    A file that already holds the same artefact under the regeneration contract (:mod:`derive.golden`: numbers
+    A file that already holds the same artefact under the regeneration contract (:mod:`underact.base.golden`: numbers
     within a relative 1e-9, the rest exact) is left as it is, so its hash, and the C generated from it, stay.
     """
     t0 = time.perf_counter()

@@ -11,7 +11,7 @@ from collections.abc import Callable, Mapping
 import casadi as ca
 import sympy as sp
 
-from synth.errors import ModelFileError
+from underact.synth.errors import ModelFileError
 
 Leaf = ca.SX | float
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from synth.errors import (
+from underact.synth.errors import (
     DimensionError,
     NotAnEquilibriumError,
     ServoRankError,

@@ -6,8 +6,8 @@ linearisation (CasADi, cross-checked against SymPy) → the design state (exclud
 weights → equilibrium → for ``lq_servo`` (seed 001 §3.3–3.4): servo rank condition (eq. 41), controllability
 of the extended system (eq. 40), continuous LQ servo (eqs 42–43), the laws of eqs 44 and 46, discrete redesign
 and sampled continuous gains at each sample time, and, when the model's controller asks for it (option
-``feedforward``), the periodic stable inversion of its reference for law 46+FF (:mod:`synth.inversion`); for
-``lqr``: controllability, continuous and discrete state feedback (:mod:`synth.state_feedback`) → any printed
+``feedforward``), the periodic stable inversion of its reference for law 46+FF (:mod:`underact.synth.inversion`); for
+``lqr``: controllability, continuous and discrete state feedback (:mod:`underact.synth.state_feedback`) → any printed
 linearisation the model declares, designed and closed around the exact plant. Each precondition refuses the
 design with a named exception (synth.errors).
 """
@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from derive.units import Units
-from synth import discrete, inversion, laws, lqr, outliers, paper, state_feedback
-from synth.checks import (
+from underact.derive.units import Units
+from underact.synth import discrete, inversion, laws, lqr, outliers, paper, state_feedback
+from underact.synth.checks import (
     ControllabilityCheck,
     RankCheck,
     check_equilibrium,
@@ -29,19 +29,19 @@ from synth.checks import (
     controllability,
     servo_rank,
 )
-from synth.discrete import DiscreteServo, SampledGains
-from synth.errors import SynthError
-from synth.inversion import Inversion
-from synth.laws import LawAnalysis
-from synth.linearise import LinearModel, linearise
-from synth.load import PlantModel
-from synth.lqr import ContinuousServo
-from synth.outliers import OutlierBounds
-from synth.paper import PrintedModelDesign
-from synth.params import DesignParameters, declared
-from synth.state_feedback import StateFeedback
+from underact.synth.discrete import DiscreteServo, SampledGains
+from underact.synth.errors import SynthError
+from underact.synth.inversion import Inversion
+from underact.synth.laws import LawAnalysis
+from underact.synth.linearise import LinearModel, linearise
+from underact.synth.load import PlantModel
+from underact.synth.lqr import ContinuousServo
+from underact.synth.outliers import OutlierBounds
+from underact.synth.paper import PrintedModelDesign
+from underact.synth.params import DesignParameters, declared
+from underact.synth.state_feedback import StateFeedback
 
-#: The controller kinds synth designs (the oscillator kind has its own module, :mod:`synth.oscillator`).
+#: The controller kinds synth designs (the oscillator kind has its own module, :mod:`underact.synth.oscillator`).
 KINDS = ("lq_servo", "lqr")
 
 
@@ -90,11 +90,11 @@ class Design:
     linear: LinearModel
     synthesis: Synthesis | StateFeedback
     paper: tuple[PrintedModelDesign, ...]
-    #: Units of the state, inputs, outputs and coordinates (:mod:`derive.units`), when known.
+    #: Units of the state, inputs, outputs and coordinates (:mod:`underact.derive.units`), when known.
     units: Units | None = None
     #: The periodic stable inversion (law 46+FF), when the model's lq_servo controller asks for it.
     feedforward: Inversion | None = None
-    #: The outlier bound of each design state (:mod:`synth.outliers`).
+    #: The outlier bound of each design state (:mod:`underact.synth.outliers`).
     outliers: OutlierBounds | None = None
 
 

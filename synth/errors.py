@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from underact.base.errors import UnderactError
+
 
 def _fmt(v: float) -> str:
     return f"{v:.6g}"
@@ -16,7 +18,7 @@ def _direction(values: Sequence[float], names: Sequence[str]) -> str:
     return "{" + ", ".join(kept) + "}"
 
 
-class SynthError(ValueError):
+class SynthError(UnderactError):
     """A design that cannot be built from the given model and design parameters."""
 
 

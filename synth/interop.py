@@ -1,6 +1,6 @@
 """python-control objects of a design: the linear plant and every closed loop as named ``control.StateSpace``.
 
-Built from synth's in-memory :class:`synth.design.Design` (:func:`from_design`) or from the artefacts alone
+Built from synth's in-memory :class:`underact.synth.design.Design` (:func:`from_design`) or from the artefacts alone
 (:func:`from_files`: design.json, and model.json for the oscillator kind, whose design.json holds no linear
 model). Signals carry the artefacts' names: states ``p_Ox, …`` (design.json ``names.state``) and the integrators
 ``w_<output>``, inputs ``f_Fx, …``, outputs ``alpha_F, …``. Everything is in deviations from the operating point
@@ -12,7 +12,7 @@ Closed loops, one per law × design variant, named like the simulation's runs (`
 * ``lq_servo`` (seed 001 eqs 40–46), state [x; w]: inputs the references ``r_<output>`` (law 46 also their rates
   ``r_dot_<output>``, since x_d = E_p r + E_v ṙ), outputs y and the command δu. Continuous: ẇ = r − y; discrete
   at Ts: the zero-order-hold plant and the controller's integrator w[k+1] = w[k] + Ts (r[k] − y[k]), the loop the
-  generated controller closes (:func:`synth.discrete.implemented_plant`).
+  generated controller closes (:func:`underact.synth.discrete.implemented_plant`).
 * ``lqr``: δu = −K δx + d, inputs the input disturbances ``d_<input>``, outputs y and δu.
 * ``oscillator``: only the plant. Its controller is nonlinear (the van der Pol observer of seed 000 eq. 18 and the
   bilinear command u = u₀ − s γ x ẋ, whose gradient at rest is zero): a linear closed loop would be the open plant
@@ -32,11 +32,11 @@ from typing import Any
 import control
 import numpy as np
 
-from derive import artefact
-from synth import discrete, laws, lqr
-from synth.design import Design, Synthesis
-from synth.errors import SynthError
-from synth.state_feedback import StateFeedback
+from underact.base import artefact
+from underact.synth import discrete, laws, lqr
+from underact.synth.design import Design, Synthesis
+from underact.synth.errors import SynthError
+from underact.synth.state_feedback import StateFeedback
 
 
 class InteropError(SynthError):
@@ -166,7 +166,7 @@ def from_files(design_json: Path, model_json: Path | None = None) -> LinearDesig
 def _oscillator(doc: dict[str, Any], design_json: Path, model_json: Path | None, state: tuple[str, ...],
                 inputs: tuple[str, ...], outputs: tuple[str, ...]) -> LinearDesign:
     """The oscillator kind's plant: design.json has no linear model, model.json's exact one is evaluated."""
-    from synth.load import load  # the exact linearisation with the parameter values, as synth evaluates it
+    from underact.synth.load import load  # the exact linearisation with the parameter values, as synth evaluates it
 
     path = model_json or design_json.parent / "model.json"
     plant = load(path, str(doc["model"]))

@@ -34,10 +34,10 @@ import numpy as np
 import scipy.linalg
 import sympy as sp
 
-from synth.casadi_bridge import Translator
-from synth.errors import SynthError
-from synth.linearise import LinearModel, nonlinear_rhs
-from synth.load import PlantModel
+from underact.synth.casadi_bridge import Translator
+from underact.synth.errors import SynthError
+from underact.synth.linearise import LinearModel, nonlinear_rhs
+from underact.synth.load import PlantModel
 
 #: Controller options of the lq_servo kind that this module reads (name → default); ``feedforward`` opts in.
 OPTIONS = {"feedforward": 0.0, "feedforward_max_harmonics": 24.0, "feedforward_tolerance": 1e-9}

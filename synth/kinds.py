@@ -10,15 +10,15 @@ import importlib
 from collections.abc import Callable
 from typing import Any
 
-from synth.errors import SynthError
-from synth.load import PlantModel
-from synth.params import choose_kind
+from underact.synth.errors import SynthError
+from underact.synth.load import PlantModel
+from underact.synth.params import choose_kind
 
 #: kind → "module:function"; the function maps a PlantModel to (design.json document, design.md text).
 KINDS: dict[str, str] = {
-    "lq_servo": "synth.kinds_lq:document",
-    "lqr": "synth.kinds_lq:document",
-    "oscillator": "synth.oscillator.kind:document",
+    "lq_servo": "underact.synth.kinds_lq:document",
+    "lqr": "underact.synth.kinds_lq:document",
+    "oscillator": "underact.synth.oscillator.kind:document",
 }
 
 

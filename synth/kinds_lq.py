@@ -1,12 +1,12 @@
-"""The ``lq_servo`` and ``lqr`` kinds: :func:`synth.design.design`, serialised and rendered."""
+"""The ``lq_servo`` and ``lqr`` kinds: :func:`underact.synth.design.design`, serialised and rendered."""
 
 from __future__ import annotations
 
 from typing import Any
 
-from synth import report, serialise
-from synth.design import design
-from synth.load import PlantModel
+from underact.synth import report, serialise
+from underact.synth.design import design
+from underact.synth.load import PlantModel
 
 
 def document(plant: PlantModel) -> tuple[dict[str, Any], str]:

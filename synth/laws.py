@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from synth.errors import SynthError
-from synth.lqr import ContinuousServo
+from underact.synth.errors import SynthError
+from underact.synth.lqr import ContinuousServo
 
 
 @dataclass(frozen=True, eq=False)

@@ -21,8 +21,8 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from synth.casadi_bridge import Translator
-from synth.load import PlantModel
+from underact.synth.casadi_bridge import Translator
+from underact.synth.load import PlantModel
 
 
 @dataclass(frozen=True, eq=False)

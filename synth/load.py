@@ -11,11 +11,12 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from derive import artefact, model_check, spec_json, text
-from derive.serialise import load_expr
-from derive.spec import Controller, PrintedLinearisation, ServoActuator
-from derive.units import Units, infer
-from synth.errors import DimensionError, ModelFileError
+from underact.base import artefact, text
+from underact.derive import model_check, spec_json
+from underact.derive.serialise import load_expr
+from underact.derive.spec import Controller, PrintedLinearisation, ServoActuator
+from underact.derive.units import Units, infer
+from underact.synth.errors import DimensionError, ModelFileError
 
 _REQUIRED = ("parameters", "x_c", "xd_c", "u", "xc_ddot", "linearisation")
 _REQUIRED_LIN = ("state", "inputs", "outputs", "x_eq", "u_eq", "A", "B", "C", "D")
@@ -51,7 +52,7 @@ class PlantModel:
     #: The model's actuators (derive.spec.ServoActuator) and the energy E(x_c, ẋ_c) (model.json energy_c).
     actuators: tuple[ServoActuator, ...] = ()
     energy: sp.Expr | None = None
-    #: Units of the state, inputs, outputs and coordinates, inferred from the mechanics (:mod:`derive.units`).
+    #: Units of the state, inputs, outputs and coordinates, inferred from the mechanics (:mod:`underact.derive.units`).
     units: Units | None = None
     #: The outputs y(x_c, ẋ_c) as expressions (model.json outputs), in ``output_names`` order.
     output_exprs: tuple[sp.Expr, ...] = ()
@@ -99,7 +100,8 @@ def _matrix(text: str, what: str, shape: tuple[int, int]) -> sp.Matrix:
 def load(path: Path, name: str) -> PlantModel:
     """Read ``path`` (generated/<name>/model.json) into a :class:`PlantModel`."""
     if not path.is_file():
-        raise ModelFileError(f"no model file {path}; write it with `underact derive` (python -m derive --out ...)")
+        raise ModelFileError(f"no model file {path}; write it with `underact derive` "
+                             "(python -m underact.derive --out ...)")
     raw = path.read_bytes()
     where = str(path)
     try:

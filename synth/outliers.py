@@ -6,18 +6,18 @@ rejects it exactly like a NaN sample (REJECTED_MEASUREMENT, the last command hel
 absurd finite sample cannot wind an integrator up for good.
 
 A model declares bounds with ``Controller(outlier_bounds={state: bound})``; every design state it does not list
-gets the default (:data:`derive.spec.OUTLIER_RULE`)::
+gets the default (:data:`underact.derive.spec.OUTLIER_RULE`)::
 
     bound_i = max(10 s_i, D_i) + e_i
 
 - ``s_i = 1 / sqrt(Q_ii)``: the excursion of state i that the design's weight prices like one unit of cost
   (Bryson's rule read backwards; a zero weight gives no finite s_i and the term drops out), so ten times the
   excursion the designer accepted;
-- ``D_i``: the simulation's divergence limit (:data:`codegen.emit_common.DIVERGE_LIMIT` = 10 for a coordinate,
-  :data:`~codegen.emit_common.DIVERGE_RATE_LIMIT` = 1000 for a rate, in the state's unit): a run is declared
+- ``D_i``: the simulation's divergence limit (:data:`underact.codegen.emit_common.DIVERGE_LIMIT` = 10 for a coordinate,
+  :data:`~underact.codegen.emit_common.DIVERGE_RATE_LIMIT` = 1000 for a rate, in the state's unit): a run is declared
   diverged there anyway, so the bound never rejects a sample of a run the simulation still counts as alive;
 - ``e_i``: the largest ``|x0_i − x_eq,i|`` over the model's scenarios (the default regulation run's
-  :data:`derive.spec.DEFAULT_PERTURBATION` when it declares none), since the divergence limit counts from x0.
+  :data:`underact.derive.spec.DEFAULT_PERTURBATION` when it declares none), since the divergence limit counts from x0.
 
 A default bound is rounded up to :data:`SIGNIFICANT_DIGITS` significant digits (never tighter than the rule).
 """
@@ -31,9 +31,9 @@ from decimal import ROUND_CEILING, Decimal
 
 import numpy as np
 
-from derive import limits
-from derive.spec import DEFAULT_PERTURBATION, OUTLIER_RULE, Controller
-from synth.errors import SynthError
+from underact.base import limits
+from underact.derive.spec import DEFAULT_PERTURBATION, OUTLIER_RULE, Controller
+from underact.synth.errors import SynthError
 
 #: The simulation's divergence limits (one definition, derive.limits, which the drivers read too).
 DIVERGE_LIMIT = limits.DIVERGE_LIMIT

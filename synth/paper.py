@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from derive.spec import PrintedLinearisation
-from synth import lqr
-from synth.checks import RankCheck, servo_rank
+from underact.derive.spec import PrintedLinearisation
+from underact.synth import lqr
+from underact.synth.checks import RankCheck, servo_rank
 
 
 @dataclass(frozen=True, eq=False)

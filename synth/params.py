@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from derive.spec import DEFAULT_SAMPLE_TIME, Controller
-from synth.errors import DimensionError, SynthError
+from underact.derive.spec import DEFAULT_SAMPLE_TIME, Controller
+from underact.synth.errors import DimensionError, SynthError
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from derive import text
-from derive import units as un
+from underact.base import text
+from underact.derive import units as un
 
 DIGITS = 6
 

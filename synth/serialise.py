@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from synth import inversion, laws, state_feedback
-from synth.design import Design, Synthesis
-from synth.discrete import DiscreteServo
-from synth.state_feedback import StateFeedback
+from underact.synth import inversion, laws, state_feedback
+from underact.synth.design import Design, Synthesis
+from underact.synth.discrete import DiscreteServo
+from underact.synth.state_feedback import StateFeedback
 
 FORMAT_VERSION = 1
 

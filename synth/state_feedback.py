@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from synth import discrete, lqr
-from synth.checks import ControllabilityCheck, check_equilibrium, check_weight, controllability
-from synth.discrete import SampledGains
-from synth.params import DesignParameters
+from underact.synth import discrete, lqr
+from underact.synth.checks import ControllabilityCheck, check_equilibrium, check_weight, controllability
+from underact.synth.discrete import SampledGains
+from underact.synth.params import DesignParameters
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,7 +79,7 @@ def synthesise(A: np.ndarray, B: np.ndarray, residual: np.ndarray, *, state_name
 
 
 def to_json(s: StateFeedback, w: Any) -> dict[str, Any]:
-    """The kind's part of design.json (``w`` is :class:`synth.serialise.Writer`)."""
+    """The kind's part of design.json (``w`` is :class:`underact.synth.serialise.Writer`)."""
     ct = s.controllability
     return {
         "checks": {

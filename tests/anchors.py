@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive.model import ControlVariables, MechanicalModel, OperatingPoint, coordinates, parameter
+from underact.derive.model import ControlVariables, MechanicalModel, OperatingPoint, coordinates, parameter
 
 
 def pendulum(theta0: float | sp.Expr = 0) -> MechanicalModel:

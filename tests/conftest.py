@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from derive import audit, registry
-from derive.engine import DerivedModel, derive
+from underact.derive import audit, registry
+from underact.derive.engine import DerivedModel, derive
 
 
 @pytest.fixture(scope="session")

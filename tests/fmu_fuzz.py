@@ -28,9 +28,9 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from fmu import build as fmu_build
-from fmu.export import plan
-from fmu.spec import FmuSpec
+from underact.fmu import build as fmu_build
+from underact.fmu.export import plan
+from underact.fmu.spec import FmuSpec
 
 
 @dataclass(frozen=True)

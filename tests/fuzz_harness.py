@@ -2,7 +2,7 @@
 
 Nothing here knows a model. :func:`parse_header` reads the prototypes, macros and structs of ``<p>_plant.h`` and
 ``<p>_ctrl.h`` as they are on disk; :func:`harness_source` turns them into one C file that calls every public
-function of the model over a seeded stream of random and edge inputs; :func:`sim_cases` reads the simulation
+function of the model over a seeded stream of random and edge inputs; :func:`underact.sim_cases` reads the simulation
 driver's header comment and lists bad command lines for it. tests/test_fuzz_c.py builds and runs them under
 AddressSanitizer and UndefinedBehaviorSanitizer (gcc and clang, double and float) and under valgrind.
 

@@ -16,16 +16,19 @@ Every test runs both adaptive integrators (DOPRI5 and DOP853):
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from codegen.binding import Library
-from codegen.build import BuildConfig, make
-from codegen.reference import SymbolicModel, closed_loop_reference
-from sim.batch import ROOT, BatchSimulator, Integrator, RunStatus
+from underact.codegen.binding import Library
+from underact.codegen.build import BuildConfig, make
+from underact.codegen.reference import SymbolicModel, closed_loop_reference
+from underact.sim.batch import BatchSimulator, Integrator, RunStatus
+
+ROOT = Path(__file__).resolve().parent.parent
 
 DIST = (0.0, -10.0, 0.0)  # a downward push on the beam that breaks the contact in the first 20 ms
 ADAPTIVE = ["dopri5", "dop853"]
@@ -51,7 +54,7 @@ def test_dop853_tableau_is_hairers() -> None:
     """codegen/dop853.py holds SciPy's dop853 coefficients exactly, and they are a consistent tableau."""
     from scipy.integrate._ivp import dop853_coefficients as ref
 
-    from codegen import dop853
+    from underact.codegen import dop853
 
     assert np.array_equal(np.array(dop853.C), ref.C)
     for s, row in enumerate(dop853.A):

@@ -63,7 +63,7 @@ def test_readme_model_goes_through_the_pipeline(tmp_path: Path) -> None:
     (lambda s: s.replace("def model()", "def modelx()"), "no function model()"),
     (lambda s: s.replace("return MechanicalModel(", "return (MechanicalModel("), "syntax error"),
     (lambda s: s.replace('outputs={"theta": th},', 'outputs={"theta": th}, controller=Controller(kind="pid"),')
-     .replace("import sympy as sp\n", "import sympy as sp\n\nfrom derive.spec import Controller\n"),
+     .replace("import sympy as sp\n", "import sympy as sp\n\nfrom underact import Controller\n"),
      "controller kind 'pid' is unknown"),
 ])
 def test_bad_model_files_are_refused_in_one_line(edit: object, message: str, tmp_path: Path) -> None:
@@ -71,7 +71,7 @@ def test_bad_model_files_are_refused_in_one_line(edit: object, message: str, tmp
     models = tmp_path / "models"
     models.mkdir()
     (models / f"{name}.py").write_text(edit(source), encoding="utf-8")  # type: ignore[operator]
-    r = _run(["-m", "derive", "--out", str(tmp_path / "gen"), name], models)
+    r = _run(["-m", "underact.derive", "--out", str(tmp_path / "gen"), name], models)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: derive:"), r.stderr
@@ -85,7 +85,7 @@ def test_an_uncontrollable_design_names_the_mode(tmp_path: Path) -> None:
     models.mkdir()
     # the motor acts on nothing: B = 0 (still the right shape), so the linearisation cannot be stabilised
     (models / f"{name}.py").write_text(source.replace("B=sp.Matrix([[1]])", "B=sp.Matrix([[0]])"), encoding="utf-8")
-    assert _run(["-m", "derive", "--out", str(tmp_path), name], models).returncode == 0
-    r = _run(["-m", "synth", "--out", str(tmp_path), name], models)
+    assert _run(["-m", "underact.derive", "--out", str(tmp_path), name], models).returncode == 0
+    r = _run(["-m", "underact.synth", "--out", str(tmp_path), name], models)
     assert r.returncode == 2 and r.stderr.startswith("error: synth:"), r.stderr
     assert "uncontrollable" in r.stderr.lower() or "rank" in r.stderr.lower(), r.stderr

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive.engine import derive, solve_linear
-from derive.trig import canonical, is_zero, reduce_poly
 from tests.anchors import cart_pole, pendulum, rolling_disk
+from underact.derive.engine import derive, solve_linear
+from underact.derive.trig import canonical, is_zero, reduce_poly
 
 
 def _zero(m: sp.Matrix) -> bool:

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from derive import artefact, limits
-from derive.artefact import ArtefactFormatError, At
+from underact.base import artefact, limits
+from underact.base.artefact import ArtefactFormatError, At
 
 
 @pytest.mark.parametrize(("text", "pattern"), [

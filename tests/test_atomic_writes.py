@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
-from derive import golden  # noqa: E402
+from underact.base import golden  # noqa: E402
 
 
 def test_a_figure_is_written_whole_and_leaves_no_temporary(tmp_path: Path) -> None:

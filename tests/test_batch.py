@@ -18,12 +18,14 @@ from typing import Any
 import numpy as np
 import pytest
 
-from codegen.binding import Library
-from derive import registry
-from sim import metrics as sim_metrics
-from sim import run as sim_run
-from sim.batch import ROOT, BatchInputError, BatchSimulator, Integrator, RunStatus
-from sim.kinds.state_feedback import Run, execute
+from underact.codegen.binding import Library
+from underact.derive import registry
+from underact.sim import metrics as sim_metrics
+from underact.sim import run as sim_run
+from underact.sim.batch import BatchInputError, BatchSimulator, Integrator, RunStatus
+from underact.sim.kinds.state_feedback import Run, execute
+
+ROOT = Path(__file__).resolve().parent.parent
 
 MODELS = [m for m in registry.available() if (ROOT / "generated" / m / "c" / f"{m}_batch.h").is_file()]
 
@@ -240,7 +242,7 @@ def test_shape_mismatch_is_refused(built: _Built) -> None:
 
 def test_c_refuses_what_python_would(built: _Built) -> None:
     """Handed to C unchecked, each bad row comes back REJECTED with the code that names it (no NaN run)."""
-    from sim.batch import REJECT_REASONS
+    from underact.sim.batch import REJECT_REASONS
 
     sim, _ = built["ball_beam"]
     runs = sim.defaults(6).replace(duration=0.1)

@@ -19,12 +19,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bench import check, derivation, kernels, lagranges, timing
-from bench.baselines import numpy_function
-from codegen.artefacts import load_design_for, load_model
-from codegen.build import have_compiler
-from codegen.errors import CodegenError
-from codegen.program import count_ops
+from underact.bench import check, derivation, kernels, lagranges, timing
+from underact.bench.baselines import numpy_function
+from underact.codegen.artefacts import load_design_for, load_model
+from underact.codegen.build import have_compiler
+from underact.codegen.errors import CodegenError
+from underact.codegen.program import count_ops
 
 ROOT = Path(__file__).resolve().parent.parent
 pytestmark = pytest.mark.skipif(not have_compiler("gcc"), reason="gcc is not installed")
@@ -48,14 +48,14 @@ def _stages(gen: Path, name: str) -> None:
     synth is skipped when the committed design.json was designed from the very model.json derive just wrote
     (its input hash says so; derive is byte-reproducible): some kinds' synth runs studies that take seconds.
     """
-    _cli("-m", "derive", "--out", str(gen), name)
+    _cli("-m", "underact.derive", "--out", str(gen), name)
     committed = ROOT / "generated" / name / "design.json"
     try:
         load_design_for(committed, load_model(gen / name / "model.json"))
         shutil.copyfile(committed, gen / name / "design.json")
     except CodegenError:
-        _cli("-m", "synth", "--out", str(gen), name)
-    _cli("-m", "codegen", "--root", str(gen), name)
+        _cli("-m", "underact.synth", "--out", str(gen), name)
+    _cli("-m", "underact.codegen", "--root", str(gen), name)
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +76,7 @@ def generated(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str,
 @pytest.fixture(scope="module")
 def tiny(generated: tuple[Path, dict[str, float]], tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("bench")
-    _cli("-m", "bench", "--tiny", "--generated", str(generated[0]), "--out", str(out), *KINDS)
+    _cli("-m", "underact.bench", "--tiny", "--generated", str(generated[0]), "--out", str(out), *KINDS)
     return out, json.loads((out / "bench.json").read_text(encoding="utf-8"))
 
 
@@ -200,7 +200,8 @@ def test_lagranges_method_derives_the_same_system(name: str, generated: tuple[Pa
 
 
 def test_lagranges_cli_prints_its_phases() -> None:
-    res = subprocess.run([sys.executable, "-m", "bench.lagranges", LQR], cwd=ROOT, capture_output=True, text=True,
+    res = subprocess.run([sys.executable, "-m", "underact.bench.lagranges", LQR], cwd=ROOT, capture_output=True,
+                         text=True,
                          check=True, timeout=120)
     doc = json.loads(res.stdout)
     assert doc["rows"] == 4 and set(doc) >= {"setup_s", "form_s", "solve_s", "total_s"}  # q', q'', no multiplier

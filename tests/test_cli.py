@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 from tests.test_adding_a_model import readme_model
-from underact import commands, fmt, pipeline, project
+from underact import commands, pipeline
+from underact.base import fmt, project
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -161,3 +162,23 @@ def test_sigterm_ends_the_pipeline_and_its_stage(tmp_path: Path) -> None:
         if str(tmp_path / "generated") in cmd:
             alive.append(cmd)
     assert not alive, f"stage processes left running: {alive}"
+
+
+#: The top-level names the stages had before they were one package (issue 20): a project folder may hold any.
+OLD_NAMES = ("derive", "synth", "codegen", "sim", "sweep", "firmware", "bench", "fmu", "base")
+
+
+def test_a_users_files_named_like_the_stages_change_nothing(tmp_path: Path) -> None:
+    """``python -m underact`` puts the project folder first on sys.path: no stage may import a generic name from it."""
+    name, source = readme_model()
+    (tmp_path / "models").mkdir()
+    (tmp_path / "models" / f"{name}.py").write_text(source, encoding="utf-8")
+    hijack = "raise SystemExit('hijacked: a stage imported {} from the project folder')\n"
+    for i, old in enumerate(OLD_NAMES):  # some as modules, some as packages
+        path = tmp_path / (f"{old}/__init__.py" if i % 2 else f"{old}.py")
+        path.parent.mkdir(exist_ok=True)
+        path.write_text(hijack.format(old), encoding="utf-8")
+    for stage in ("derive", "synth", "codegen"):
+        r = _underact(stage, name, cwd=tmp_path)
+        assert r.returncode == 0 and "hijacked" not in r.stdout + r.stderr, (stage, r.stdout[-2000:], r.stderr[-2000:])
+    assert (tmp_path / "generated" / name / "c" / "Makefile").is_file()

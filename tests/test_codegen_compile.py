@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from codegen import testing
-from codegen.build import FLOAT_STRICT, STRICT, BuildConfig, compile_c, have_compiler, make
+from underact.codegen import testing
+from underact.codegen.build import FLOAT_STRICT, STRICT, BuildConfig, compile_c, have_compiler, make
 
 CONFIGS = [BuildConfig(cc, fl, opt) for cc in ("gcc", "clang") for fl in (False, True) for opt in ("-O0", "-O2")]
 

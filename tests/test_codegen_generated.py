@@ -11,12 +11,12 @@ from pathlib import Path
 
 import pytest
 
-from codegen import emit, testing
-from codegen.artefacts import load_design, load_model
-from codegen.build import BuildConfig, make
-from codegen.errors import ArtefactError
+from underact.codegen import emit, testing
+from underact.codegen.artefacts import load_design, load_model
+from underact.codegen.build import BuildConfig, make
+from underact.codegen.errors import ArtefactError
 
-ROOT = testing.ROOT
+ROOT = Path(__file__).resolve().parent.parent
 FOLDER = ROOT / "generated" / "ball_beam"
 HAVE_DESIGN = (FOLDER / "design.json").is_file()
 
@@ -38,7 +38,7 @@ def test_generation_does_not_depend_on_the_hash_seed(src: testing.Sources, tmp_p
     for seed in ("0", "4242"):
         out = tmp_path / seed
         env = dict(os.environ, PYTHONHASHSEED=seed)
-        subprocess.run([sys.executable, "-m", "codegen", "ball_beam", "--design", str(src.design_path),
+        subprocess.run([sys.executable, "-m", "underact.codegen", "ball_beam", "--design", str(src.design_path),
                         "--out", str(out)], cwd=ROOT, env=env, check=True, capture_output=True)
         outs.append({p.name: p.read_bytes() for p in sorted(out.iterdir())})
     assert outs[0] == outs[1]

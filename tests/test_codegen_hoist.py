@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import sympy as sp
 
-from codegen import plant
-from codegen.artefacts import load_model
-from codegen.errors import ArtefactError
-from codegen.plant import CNames
-from codegen.program import Builder, Invariants, Program, count_ops, hoist
-from codegen.spec import spec_of
-from codegen.testing import ROOT
+from underact.codegen import plant
+from underact.codegen.artefacts import load_model
+from underact.codegen.errors import ArtefactError
+from underact.codegen.plant import CNames
+from underact.codegen.program import Builder, Invariants, Program, count_ops, hoist
+from underact.codegen.spec import spec_of
+
+ROOT = Path(__file__).resolve().parent.parent
+
 
 m, J, g, x, y = sp.symbols("m J g x y", real=True)
 

@@ -14,12 +14,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from codegen import testing
-from codegen.artefacts import load_design, load_model
-from codegen.binding import Library
-from codegen.build import BuildConfig, make
-from codegen.reference import SymbolicModel, control_law
-from codegen.spec import spec_of
+from underact.codegen import testing
+from underact.codegen.artefacts import load_design, load_model
+from underact.codegen.binding import Library
+from underact.codegen.build import BuildConfig, make
+from underact.codegen.reference import SymbolicModel, control_law
+from underact.codegen.spec import spec_of
 
 N = 1000
 DOUBLE_TOL = 1e-12

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from codegen import casadi_backend
-from codegen.errors import UnboundSymbolError, UnsupportedOperationError
-from codegen.functions import CFunction, Names
-from codegen.printer import RealCPrinter, real_literal
-from codegen.program import Builder, count_ops, cse_program
+from underact.codegen import casadi_backend
+from underact.codegen.errors import UnboundSymbolError, UnsupportedOperationError
+from underact.codegen.functions import CFunction, Names
+from underact.codegen.printer import RealCPrinter, real_literal
+from underact.codegen.program import Builder, count_ops, cse_program
 
 x, y, z = sp.symbols("x y z", real=True)
 NAMES = {x: "x[0]", y: "x[1]", z: "p->z"}
@@ -148,7 +148,7 @@ def test_casadi_backend_computes_the_same_program() -> None:
 def test_cse_on_and_off_agree_on_the_reduced_dynamics() -> None:
     from pathlib import Path
 
-    from codegen.artefacts import load_model
+    from underact.codegen.artefacts import load_model
 
     m = load_model(Path(__file__).resolve().parent.parent / "generated" / "ball_beam" / "model.json")
     e = list(m.matrix("xc_ddot"))

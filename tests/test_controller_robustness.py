@@ -35,12 +35,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from bench.cheader import structs
-from codegen import kinds, testing
-from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
-from codegen.binding import CtrlStatus, Library
-from codegen.build import BuildConfig, have_compiler, make
-from derive import registry
+from underact.bench.cheader import structs
+from underact.codegen import kinds, testing
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
+from underact.codegen.binding import CtrlStatus, Library
+from underact.codegen.build import BuildConfig, have_compiler, make
+from underact.derive import registry
 
 ROOT = Path(__file__).resolve().parent.parent
 KINDS = ("lq_servo", "lqr", "oscillator")

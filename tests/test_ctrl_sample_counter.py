@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from derive import registry
+from underact.derive import registry
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The first feedback law of each kind, as the suffix of its header macro.

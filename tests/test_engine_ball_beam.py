@@ -7,8 +7,8 @@ import pytest
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from derive.engine import DerivedModel
-from derive.trig import canonical, is_zero
+from underact.derive.engine import DerivedModel
+from underact.derive.trig import canonical, is_zero
 
 RNG_SEED = 20261213
 

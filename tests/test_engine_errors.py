@@ -7,8 +7,9 @@ import dataclasses
 import pytest
 import sympy as sp
 
-from derive.engine import derive
-from derive.errors import (
+from tests.anchors import cart_pole, pendulum, rolling_disk
+from underact.derive.engine import derive
+from underact.derive.errors import (
     ConstraintNullSpaceError,
     DimensionError,
     ModelError,
@@ -16,8 +17,7 @@ from derive.errors import (
     SingularMassMatrixError,
     UnboundSymbolError,
 )
-from derive.model import ControlVariables, OperatingPoint
-from tests.anchors import cart_pole, pendulum, rolling_disk
+from underact.derive.model import ControlVariables, OperatingPoint
 
 
 def test_control_map_outside_the_constraint_null_space_names_the_entries() -> None:

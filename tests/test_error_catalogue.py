@@ -55,8 +55,8 @@ def base(tmp_path_factory: pytest.TempPathFactory) -> Base:
     (models := tmp / "models").mkdir()
     (models / f"{NAME}.py").write_text(SOURCE, encoding="utf-8")
     gen = tmp / "generated"
-    for args in (["-m", "derive", "--out", str(gen), NAME], ["-m", "synth", "--out", str(gen), NAME],
-                 ["-m", "codegen", "--root", str(gen), NAME]):
+    for args in (["-m", "underact.derive", "--out", str(gen), NAME], ["-m", "underact.synth", "--out", str(gen), NAME],
+                 ["-m", "underact.codegen", "--root", str(gen), NAME]):
         assert (r := _run(args, models)).returncode == 0, r.stderr
     build = tmp / "build dir with spaces"  # the generated Makefile quotes its paths
     r = subprocess.run(["make", "--no-print-directory", "-C", str(gen / NAME / "c"), f"BUILD={build}"],
@@ -104,7 +104,7 @@ def model_file(*edits: tuple[str, str], name: str = NAME, text: str = SOURCE) ->
             src = _edit(src, old, new)
         (models := tmp / "models").mkdir()
         (models / f"{name}.py").write_text(src, encoding="utf-8")
-        return ["-m", "derive", "--out", str(tmp / "gen"), name], tmp / "gen"
+        return ["-m", "underact.derive", "--out", str(tmp / "gen"), name], tmp / "gen"
 
     return setup
 
@@ -116,15 +116,16 @@ def then_synth(*edits: tuple[str, str]) -> Setup:
     def setup(tmp: Path, b: Base) -> tuple[list[str], Path]:
         args, out = derive(tmp, b)
         assert (r := _run(args, tmp / "models")).returncode == 0, r.stderr
-        return ["-m", "synth", "--out", str(out), NAME], out / NAME
+        return ["-m", "underact.synth", "--out", str(out), NAME], out / NAME
 
     return setup
 
 
 COMMANDS: dict[str, Callable[[Path, Path], tuple[list[str], Path]]] = {
-    "synth": lambda gen, tmp: (["-m", "synth", "--out", str(gen), NAME], gen / NAME),
-    "codegen": lambda gen, tmp: (["-m", "codegen", "--root", str(gen), NAME], gen / NAME),
-    "sim": lambda gen, tmp: (["-m", "sim", "--generated", str(gen), "--out", str(tmp / "sim"), "--no-figures", NAME],
+    "synth": lambda gen, tmp: (["-m", "underact.synth", "--out", str(gen), NAME], gen / NAME),
+    "codegen": lambda gen, tmp: (["-m", "underact.codegen", "--root", str(gen), NAME], gen / NAME),
+    "sim": lambda gen, tmp: (["-m", "underact.sim", "--generated", str(gen), "--out", str(tmp / "sim"), "--no-figures",
+                              NAME],
                              tmp / "sim"),
 }
 
@@ -176,19 +177,19 @@ def _rekey(key: str, ts: float) -> Callable[[dict[str, Any], Path], None]:
     return lambda d, t: d.__setitem__("discrete", {key: next(iter(d["discrete"].values())) | {"Ts": ts}})
 
 
-BALL_BEAM = (ROOT / "derive" / "models" / "ball_beam" / "__init__.py").read_text(encoding="utf-8")
+BALL_BEAM = (ROOT / "models" / "ball_beam" / "__init__.py").read_text(encoding="utf-8")
 SYNTAX = ("def model() -> MechanicalModel:", "def model() -> MechanicalModel")
 
 
 def declaring(field: str) -> tuple[tuple[str, str], tuple[str, str]]:
     """Edits that add ``field`` (a ``controller=`` or ``scenarios=`` argument) to the README model."""
-    return (("import sympy as sp\n", "import sympy as sp\n\nfrom derive.spec import Controller, Scenario\n"),
+    return (("import sympy as sp\n", "import sympy as sp\n\nfrom underact import Controller, Scenario\n"),
             ('outputs={"theta": th},', f'outputs={{"theta": th}}, {field},'))
 
 
 def declaring_quantities(field: str) -> tuple[tuple[str, str], tuple[str, str]]:
     """Edits that add ``quantities=`` (units and meanings) to the README model."""
-    return (("import sympy as sp\n", "import sympy as sp\n\nfrom derive.spec import Quantity\n"),
+    return (("import sympy as sp\n", "import sympy as sp\n\nfrom underact import Quantity\n"),
             ('outputs={"theta": th},', f'outputs={{"theta": th}}, quantities={field},'))
 
 
@@ -394,16 +395,17 @@ CASES: list[tuple[str, str, str, Setup]] = [
     ("model.json seed out of range", "codegen", r"\['seed'\] is -3, outside 0\.\.", artefact(
         "model.json", "codegen", _scenario(seed=-3))),
     # command lines and paths
-    ("unknown model", "derive", r"no model 'no_such_model' under derive/models/, .*models/ or UNDERACT_MODEL_PATH",
-     lambda tmp, b: (["-m", "derive", "--out", str(tmp / "gen"), "no_such_model"], tmp / "gen")),
+    ("unknown model", "derive", r"no model 'no_such_model' in .*models/",
+     lambda tmp, b: (["-m", "underact.derive", "--out", str(tmp / "gen"), "no_such_model"], tmp / "gen")),
     ("unknown option", "synth", r"unrecognized arguments: --bogus; see `underact synth --help`",
-     lambda tmp, b: (["-m", "synth", "--bogus", "--out", str(b.gen), NAME], b.gen / NAME)),
+     lambda tmp, b: (["-m", "underact.synth", "--bogus", "--out", str(b.gen), NAME], b.gen / NAME)),
     ("derive --out is a file", "derive", r"part of this path is a file, not a folder .*; give a folder",
-     out_is_a_file(lambda f, b: ["-m", "derive", "--out", str(f), NAME])),
+     out_is_a_file(lambda f, b: ["-m", "underact.derive", "--out", str(f), NAME])),
     ("codegen --out is a file", "codegen", r"is a file where a folder is needed .*; remove it or give another",
-     out_is_a_file(lambda f, b: ["-m", "codegen", "--root", str(b.gen), "--out", str(f), NAME])),
+     out_is_a_file(lambda f, b: ["-m", "underact.codegen", "--root", str(b.gen), "--out", str(f), NAME])),
     ("sim --out is a file", "sim", r"is a file where a folder is needed|part of this path is a file",
-     out_is_a_file(lambda f, b: ["-m", "sim", "--generated", str(b.gen), "--out", str(f), "--no-figures", NAME])),
+     out_is_a_file(lambda f, b: ["-m", "underact.sim", "--generated", str(b.gen), "--out", str(f), "--no-figures",
+                                 NAME])),
     ("pipeline reports the failing stage", "pipeline", r"^inverted_pendulum: derive: model file .*line \d+: syntax "
      r"error .*; fix the model file", _pipeline),
 ]
@@ -432,10 +434,10 @@ def test_a_read_only_output_folder_is_refused(base: Base, tmp_path: Path) -> Non
     try:
         if os.access(out, os.W_OK):
             pytest.skip("chmod has no effect here (running as root): the folder stays writable")
-        r = _run(["-m", "codegen", "--root", str(gen), NAME], base.models)
+        r = _run(["-m", "underact.codegen", "--root", str(gen), NAME], base.models)
         one_line(r, "codegen", r"no permission for .*Permission denied.*; make the folder writable")
         assert not any(out.iterdir())
-        r = _run(["-m", "derive", "--out", str(gen / NAME / "c"), NAME], base.models)
+        r = _run(["-m", "underact.derive", "--out", str(gen / NAME / "c"), NAME], base.models)
         one_line(r, "derive", r"no permission for .*Permission denied")
         assert not any(out.iterdir())
     finally:
@@ -473,7 +475,7 @@ def test_a_write_cut_short_leaves_the_previous_file(base: Base, tmp_path: Path) 
     shutil.copytree(base.gen, gen := tmp_path / "generated")
     (folder := gen / NAME).joinpath("model.json").write_text("{}\n", encoding="utf-8")  # differs from a fresh one
     before = snapshot(folder)  # below: 2 kB files at most, and model.json has about 5 kB
-    r = _run(["-m", "derive", "--out", str(gen), NAME], base.models,
+    r = _run(["-m", "underact.derive", "--out", str(gen), NAME], base.models,
              preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (2048, 2048)))
     one_line(r, "derive", r"cannot write .*File too large.*ulimit -f")
     assert snapshot(folder) == before, "a file was replaced or a temporary file was left"
@@ -489,7 +491,7 @@ def test_sigterm_ends_derive_and_leaves_no_process(tmp_path: Path) -> None:
     out = tmp_path / "gen"
     env = {**os.environ, "UNDERACT_MODEL_PATH": str(models)}
     env.pop("PYTHONHASHSEED", None)  # derive re-executes itself with PYTHONHASHSEED=0
-    p = subprocess.Popen([sys.executable, "-m", "derive", "--out", str(out), NAME], cwd=ROOT, env=env,
+    p = subprocess.Popen([sys.executable, "-m", "underact.derive", "--out", str(out), NAME], cwd=ROOT, env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 60
@@ -517,8 +519,8 @@ def _cmdline(proc: Path) -> str:
 
 
 def test_an_internal_error_says_it_is_a_bug() -> None:
-    from derive.errors import ModelError
-    from underact import cli
+    from underact.base import cli
+    from underact.derive.errors import ModelError
 
     code, line = cli.classify(ZeroDivisionError("division by zero"))
     assert code == 1 and line.startswith("internal error: ZeroDivisionError") and "--debug" in line

@@ -19,19 +19,19 @@ from typing import Any
 import numpy as np
 import pytest
 
-from codegen import testing
-from codegen.artefacts import load_design_for, load_model
-from codegen.binding import Library
-from codegen.build import BuildConfig, have_compiler, make
-from codegen.reference import SymbolicModel
-from codegen.spec import spec_of
-from derive import registry
-from sim.run import simulate
+from underact.codegen import testing
+from underact.codegen.artefacts import load_design_for, load_model
+from underact.codegen.binding import Library
+from underact.codegen.build import BuildConfig, have_compiler, make
+from underact.codegen.reference import SymbolicModel
+from underact.codegen.spec import spec_of
+from underact.derive import registry
+from underact.sim.run import simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = registry.available()
 #: Folders of stage code: no file in them may name a model (the models folder is the only place).
-STAGES = ("derive", "synth", "codegen", "sim", "sweep", "firmware", "bench", "underact", "fmu")
+STAGES = ("base", "derive", "synth", "codegen", "sim", "sweep", "firmware", "bench", "underact", "fmu")
 SUFFIXES = (".py", ".in", ".c", ".h", ".ld", ".txt")
 
 
@@ -150,4 +150,4 @@ def test_stage_code_names_no_model() -> None:
             for k, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
                 if pattern.search(line):
                     hits.append(f"{rel}:{k}: {line.strip()[:100]}")
-    assert not hits, "stage code names a model (move it into derive/models/<model>):\n" + "\n".join(hits[:40])
+    assert not hits, "stage code names a model (move it into models/<model>):\n" + "\n".join(hits[:40])

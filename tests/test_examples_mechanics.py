@@ -26,8 +26,8 @@ from sympy.physics.mechanics import (
     inertia,
 )
 
-from derive import registry
-from derive.engine import DerivedModel, derive
+from underact.derive import registry
+from underact.derive.engine import DerivedModel, derive
 
 RNG_SEED = 20260611
 N_STATES = 20

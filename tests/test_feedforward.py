@@ -21,17 +21,17 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from codegen import testing
-from codegen.artefacts import load_design_for, load_model
-from codegen.binding import Library
-from codegen.build import BuildConfig, make
-from derive.serialise import load_expr
-from sim import metrics as sim_metrics
-from sim import run as sim
-from sim.kinds.state_feedback import Run, execute
-from synth import inversion
-from synth.linearise import LinearModel
-from synth.serialise import hold_coefficients
+from underact.codegen import testing
+from underact.codegen.artefacts import load_design_for, load_model
+from underact.codegen.binding import Library
+from underact.codegen.build import BuildConfig, make
+from underact.derive.serialise import load_expr
+from underact.sim import metrics as sim_metrics
+from underact.sim import run as sim
+from underact.sim.kinds.state_feedback import Run, execute
+from underact.synth import inversion
+from underact.synth.linearise import LinearModel
+from underact.synth.serialise import hold_coefficients
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ("ball_beam", "pivoted_ball_beam")
@@ -162,8 +162,8 @@ def test_fundamental_of_references() -> None:
 PENDULUM = '''
 import sympy as sp
 
-from derive.model import MechanicalModel, OperatingPoint, coordinates, parameter
-from derive.spec import Controller, Reference
+from underact.derive.model import MechanicalModel, OperatingPoint, coordinates, parameter
+from underact.derive.spec import Controller, Reference
 
 
 def model() -> MechanicalModel:
@@ -206,9 +206,9 @@ def test_bad_feedforward_is_refused_in_one_line(case: str, tmp_path: Path) -> No
         return subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True, text=True,
                               check=False, timeout=300)
 
-    d = run("-m", "derive", "--out", str(gen), "ffpend")
+    d = run("-m", "underact.derive", "--out", str(gen), "ffpend")
     assert d.returncode == 0, d.stderr
-    s = run("-m", "synth", "--out", str(gen), "ffpend")
+    s = run("-m", "underact.synth", "--out", str(gen), "ffpend")
     lines = s.stderr.strip().splitlines()
     assert s.returncode == 2 and len(lines) == 1, s.stderr
     assert re.match(r"^error: synth: ", lines[0]) and re.search(pattern, lines[0]), lines[0]
@@ -219,8 +219,8 @@ def test_bad_feedforward_is_refused_in_one_line(case: str, tmp_path: Path) -> No
 SPRING = '''
 import sympy as sp
 
-from derive.model import MechanicalModel, OperatingPoint, coordinates, parameter
-from derive.spec import Controller, Reference
+from underact.derive.model import MechanicalModel, OperatingPoint, coordinates, parameter
+from underact.derive.spec import Controller, Reference
 
 
 def model() -> MechanicalModel:
@@ -252,8 +252,8 @@ def test_resonant_internal_dynamics_are_refused_by_synth(tmp_path: Path) -> None
         return subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True, text=True,
                               check=False, timeout=300)
 
-    assert run("-m", "derive", "--out", str(gen), "ffspring").returncode == 0
-    s = run("-m", "synth", "--out", str(gen), "ffspring")
+    assert run("-m", "underact.derive", "--out", str(gen), "ffspring").returncode == 0
+    s = run("-m", "underact.synth", "--out", str(gen), "ffspring")
     lines = s.stderr.strip().splitlines()
     assert s.returncode == 2 and len(lines) == 1, s.stderr
     assert re.search(r"^error: synth: .*eigenvalue on the imaginary axis at harmonic 1 of the reference", lines[0])
@@ -266,7 +266,7 @@ def test_feedforward_option_is_checked_by_derive(tmp_path: Path) -> None:
     (models / "ffpend.py").write_text(PENDULUM.replace("REFERENCE", "0.1 * sp.sin(t)")
                                       .replace("OPTIONS", '{"feedforward": 2}'))
     env = {**os.environ, "UNDERACT_MODEL_PATH": str(models)}
-    d = subprocess.run([sys.executable, "-m", "derive", "--out", str(gen), "ffpend"], cwd=ROOT, env=env,
+    d = subprocess.run([sys.executable, "-m", "underact.derive", "--out", str(gen), "ffpend"], cwd=ROOT, env=env,
                        capture_output=True, text=True, check=False, timeout=300)
     assert d.returncode == 2 and "controller option feedforward = 2" in d.stderr, d.stderr
     assert not (gen / "ffpend").exists()

@@ -19,10 +19,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from codegen.artefacts import DesignArtefact, Gains
-from codegen.errors import CodegenError
-from firmware import __main__ as cli
-from firmware import bounds, closed_loop, kinds, report, targets, toolchain
+from underact.codegen.artefacts import DesignArtefact, Gains
+from underact.codegen.errors import CodegenError
+from underact.firmware import __main__ as cli
+from underact.firmware import bounds, closed_loop, kinds, report, targets, toolchain
 
 GENERATED = Path(__file__).resolve().parent.parent / "generated"
 MODELS = targets.discover(GENERATED)
@@ -184,7 +184,7 @@ def test_adapter_is_written_from_the_common_api() -> None:
 
 
 def test_laws_come_from_the_codegen_kinds() -> None:
-    from codegen.kinds import lq_servo, lqr
+    from underact.codegen.kinds import lq_servo, lqr
 
     assert targets.laws_of("lq_servo") == lq_servo.LAWS and targets.laws_of("lqr") == lqr.LAWS
     for kind, rc in kinds.RECIPES.items():

@@ -23,12 +23,12 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from codegen.artefacts import load_design_for, load_model
-from codegen.binding import Library
-from codegen.build import BuildConfig, make
-from codegen.spec import spec_of
-from fmu.__main__ import main
-from fmu.spec import CLOSED_LOOP_KINDS
+from underact.codegen.artefacts import load_design_for, load_model
+from underact.codegen.binding import Library
+from underact.codegen.build import BuildConfig, make
+from underact.codegen.spec import spec_of
+from underact.fmu.__main__ import main
+from underact.fmu.spec import CLOSED_LOOP_KINDS
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "generated"
@@ -122,7 +122,7 @@ def _closed_loops() -> list[tuple[str, str, str, int, str]]:
     """(model, plant, law name for the driver, law number, variant): every state-feedback model, each law, the
     continuous design and the one with the largest sample time, on its full plant when it has one; and ball_beam's
     reduced plant at 1 ms."""
-    from codegen import kinds
+    from underact.codegen import kinds
 
     cases = [("ball_beam", "reduced", "44", 44, "Ts0.001")]
     for model in STATE_FEEDBACK:

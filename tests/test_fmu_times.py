@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from fmu.__main__ import main
+from underact.fmu.__main__ import main
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = "cart_pole"

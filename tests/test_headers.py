@@ -22,13 +22,13 @@ from typing import Any
 import pytest
 import sympy as sp
 
-from codegen import testing
-from codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
-from codegen.binding import Library, controller_enums
-from codegen.build import BuildConfig, compile_c, have_compiler, make
-from codegen.errors import BindingError
-from codegen.spec import spec_of
-from derive import registry
+from underact.codegen import testing
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
+from underact.codegen.binding import Library, controller_enums
+from underact.codegen.build import BuildConfig, compile_c, have_compiler, make
+from underact.codegen.errors import BindingError
+from underact.codegen.spec import spec_of
+from underact.derive import registry
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = registry.available()
@@ -303,7 +303,7 @@ def _readme_model(quantities: str = "") -> Any:
 
     _, text = readme_model()
     if quantities:
-        text = text.replace("import sympy as sp\n", "import sympy as sp\n\nfrom derive.spec import Quantity\n")
+        text = text.replace("import sympy as sp\n", "import sympy as sp\n\nfrom underact import Quantity\n")
         text = text.replace('outputs={"theta": th},', f'outputs={{"theta": th}}, quantities={quantities},')
     scope: dict[str, Any] = {}
     exec(compile(text, "readme_model.py", "exec"), scope)  # noqa: S102 - the README's own example, a test input
@@ -311,9 +311,9 @@ def _readme_model(quantities: str = "") -> Any:
 
 
 def test_units_are_derived_where_the_model_declares_them_and_stated_missing_otherwise() -> None:
-    from codegen.indices import Entry
-    from derive import spec_check, spec_json
-    from derive.engine import derive
+    from underact.codegen.indices import Entry
+    from underact.derive import spec_check, spec_json
+    from underact.derive.engine import derive
 
     bare = derive(_readme_model())
     spec_check.check(bare)
@@ -334,8 +334,8 @@ def test_codegen_refuses_comment_text_that_would_end_a_c_comment() -> None:
     """model.json is data: a unit or meaning with ``*/`` (which would put its rest into the C) is refused."""
     import copy
 
-    from codegen import emit
-    from codegen.errors import ArtefactError
+    from underact.codegen import emit
+    from underact.codegen.errors import ArtefactError
 
     model = "cart_pole" if "cart_pole" in MODELS else MODELS[0]
     m, d = _artefacts(model)

@@ -7,12 +7,14 @@ packages. Its dependencies (SymPy, CasADi, …, pinned in pyproject.toml) are th
 line names this environment's site-packages folder. That saves the minute a full ``pip install`` of them takes
 and is honest about underact: a path line in a ``.pth`` file adds the folder to ``sys.path`` but does not run the
 ``.pth`` files inside it, so the editable install there (a finder registered by its own ``.pth``) stays inert,
-and the fresh environment's own site-packages, where the wheel went, comes first. The test checks that each
-stage package is imported from there.
+and the fresh environment's own site-packages, where the wheel went, comes first. The test checks that the wheel
+installs one top-level import package, ``underact`` (the card's folders as ``underact.derive``, …, the shipped
+models as ``underact.models``), and that each stage is imported from there.
 
 Then a user's project folder outside the repository, with only ``models/<name>.py`` (the README's model), goes
 through ``underact pipeline --no-firmware`` from that folder: the outputs must be under its ``generated/`` and
-``build/``, and nothing may be added to or changed in the fresh site-packages.
+``build/``, and nothing may be added to or changed in the fresh site-packages. The folder also holds a ``sim.py``, a
+``synth.py`` and a ``derive/`` package of the user's that would stop the tool if any stage imported them.
 """
 
 from __future__ import annotations
@@ -29,7 +31,10 @@ import pytest
 from tests.test_adding_a_model import readme_model
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("derive", "synth", "codegen", "sim", "firmware", "bench", "underact")
+#: The source folders of the wheel (pyproject.toml's package-dir) and the modules the test imports from it.
+FOLDERS = ("underact", "base", "derive", "synth", "codegen", "sim", "sweep", "firmware", "bench", "fmu", "models")
+PACKAGES = ("underact", "underact.base", "underact.derive", "underact.synth", "underact.codegen", "underact.sim",
+            "underact.sweep", "underact.firmware", "underact.bench", "underact.fmu", "underact.models")
 
 pytestmark = pytest.mark.slow
 
@@ -55,7 +60,7 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     src.mkdir()
     for name in ("pyproject.toml", "README.md"):
         shutil.copy2(ROOT / name, src / name)
-    for pkg in PACKAGES:
+    for pkg in FOLDERS:
         shutil.copytree(ROOT / pkg, src / pkg, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     dist = tmp / "dist"
     r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", str(dist), str(src)],
@@ -90,8 +95,25 @@ def test_the_stages_are_imported_from_the_installed_wheel(installed: Path, tmp_p
     site = _site(installed)
     for pkg, path in zip(PACKAGES, r.stdout.split(), strict=True):
         assert Path(path).is_relative_to(site), f"{pkg} imported from {path}, not the installed wheel in {site}"
-    assert (site / "codegen" / "templates").is_dir() and list((site / "firmware").glob("*.c")), \
-        "the wheel lacks its package data (codegen templates, firmware sources)"
+    assert (site / "underact" / "codegen" / "templates").is_dir(), "the wheel lacks the codegen templates"
+    assert list((site / "underact" / "firmware").glob("*.c")), "the wheel lacks the firmware sources"
+    assert (site / "underact" / "models" / "cart_pole.py").is_file(), "the wheel lacks the shipped example models"
+    top = sorted({Path(line.split(",")[0]).parts[0] for dist in site.glob("underact-*.dist-info")
+                  for line in (dist / "RECORD").read_text(encoding="utf-8").splitlines()})
+    assert [t for t in top if not t.endswith(".dist-info") and t != "bin"] == ["underact"], \
+        f"the wheel installs other top-level names than underact: {top}"
+
+
+def test_every_subpackage_is_in_the_wheel() -> None:
+    """pyproject.toml lists the packages (package-dir maps folders): a folder with __init__.py must be among them."""
+    import tomllib
+
+    conf = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]["setuptools"]
+    dirs = {v: k for k, v in conf["package-dir"].items()}
+    found = sorted(".".join([dirs[init.relative_to(ROOT).parts[0]], *init.relative_to(ROOT).parts[1:-1]])
+                   for folder in dirs for init in (ROOT / folder).rglob("__init__.py")
+                   if "__pycache__" not in init.parts)
+    assert sorted(conf["packages"]) == found
 
 
 def test_underact_pipeline_on_a_user_folder_outside_the_repository(installed: Path, tmp_path: Path) -> None:
@@ -99,6 +121,10 @@ def test_underact_pipeline_on_a_user_folder_outside_the_repository(installed: Pa
     project = tmp_path / "my project"  # a space: every path is quoted
     (project / "models").mkdir(parents=True)
     (project / "models" / f"{name}.py").write_text(source, encoding="utf-8")
+    hijack = "raise SystemExit('a stage imported the user\\'s {} from the project folder')\n"
+    for shadow in ("sim.py", "synth.py", "derive/__init__.py"):
+        (project / shadow).parent.mkdir(exist_ok=True)
+        (project / shadow).write_text(hijack.format(shadow), encoding="utf-8")
     site = _site(installed)
     before = _snapshot(site)
     exe = installed / "bin" / "underact"
@@ -106,7 +132,8 @@ def test_underact_pipeline_on_a_user_folder_outside_the_repository(installed: Pa
 
     listed = subprocess.run([str(exe), "models", "--names"], cwd=project, capture_output=True, text=True,
                             check=False, env=_env(), timeout=120)
-    assert listed.returncode == 0 and name in listed.stdout.split(), listed.stdout + listed.stderr
+    assert listed.returncode == 0, listed.stdout + listed.stderr
+    assert {name, "cart_pole", "swing", "ball_beam"} <= set(listed.stdout.split()), listed.stdout
 
     r = subprocess.run([str(exe), "pipeline", "--no-firmware", name], cwd=project, capture_output=True, text=True,
                        check=False, env=_env(), timeout=900)
@@ -117,7 +144,7 @@ def test_underact_pipeline_on_a_user_folder_outside_the_repository(installed: Pa
     for f in ("pipeline.json", "metrics.json", "outputs.png", "c-gcc-f64-O2", "c-clang-f32-O2"):
         assert (build / f).exists(), f"{build / f} was not written"
     assert "`underact codegen`" in (gen / "c" / f"{name}_plant.h").read_text(encoding="utf-8")
-    assert sorted(p.name for p in project.iterdir()) == ["build", "generated", "models"]
+    assert sorted(p.name for p in project.iterdir()) == ["build", "derive", "generated", "models", "sim.py", "synth.py"]
     assert _snapshot(site) == before, "the pipeline wrote into the installed package"
     assert not (site / "generated").exists() and not (site / "build").exists()
 

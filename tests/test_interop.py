@@ -14,11 +14,11 @@ import control
 import numpy as np
 import pytest
 
-from derive import registry, units
-from synth import discrete, interop
-from synth.design import Design, Synthesis, design
-from synth.load import load
-from synth.state_feedback import StateFeedback
+from underact.derive import registry, units
+from underact.synth import discrete, interop
+from underact.synth.design import Design, Synthesis, design
+from underact.synth.load import load
+from underact.synth.state_feedback import StateFeedback
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = registry.available()

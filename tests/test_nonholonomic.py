@@ -11,18 +11,18 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from sympy.physics import mechanics as me
 
-from derive import nonholonomic, registry
-from derive.engine import DerivedModel, derive
-from derive.errors import (
+from tests.anchors import rolling_disk
+from underact.derive import nonholonomic, registry
+from underact.derive.engine import DerivedModel, derive
+from underact.derive.errors import (
     ConstraintNullSpaceError,
     DimensionError,
     ModelError,
     NotAnEquilibriumError,
     NullSpaceRankError,
 )
-from derive.model import MechanicalModel, NullSpace, OperatingPoint, coordinates, parameter
-from derive.trig import is_zero
-from tests.anchors import rolling_disk
+from underact.derive.model import MechanicalModel, NullSpace, OperatingPoint, coordinates, parameter
+from underact.derive.trig import is_zero
 
 
 @pytest.fixture(scope="module")

@@ -25,20 +25,20 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from codegen import emit_common
-from codegen import outliers as c_outliers
-from codegen.artefacts import load_design_for, load_model
-from codegen.binding import CtrlStatus, Library
-from codegen.build import BuildConfig, have_compiler, make
-from codegen.errors import ArtefactError
-from codegen.plant import CNames
-from derive import registry, spec_check, spec_json
-from derive.errors import ModelError
-from derive.spec import DEFAULT_PERTURBATION, Controller
-from synth import outliers
-from synth.design import design
-from synth.load import load
-from synth.serialise import to_json
+from underact.codegen import emit_common
+from underact.codegen import outliers as c_outliers
+from underact.codegen.artefacts import load_design_for, load_model
+from underact.codegen.binding import CtrlStatus, Library
+from underact.codegen.build import BuildConfig, have_compiler, make
+from underact.codegen.errors import ArtefactError
+from underact.codegen.plant import CNames
+from underact.derive import registry, spec_check, spec_json
+from underact.derive.errors import ModelError
+from underact.derive.spec import DEFAULT_PERTURBATION, Controller
+from underact.synth import outliers
+from underact.synth.design import design
+from underact.synth.load import load
+from underact.synth.serialise import to_json
 
 ROOT = Path(__file__).resolve().parent.parent
 

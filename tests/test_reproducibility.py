@@ -14,9 +14,9 @@ from typing import Any
 
 import pytest
 
-from derive import golden
-from synth import serialise
-from synth.__main__ import check, write_design
+from underact.base import golden
+from underact.synth import serialise
+from underact.synth.__main__ import check, write_design
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = "cart_pole"  # the fastest design of the shipped models

@@ -13,9 +13,9 @@ from typing import Any
 import pytest
 import sympy as sp
 
-from derive import safe_expr
-from derive.safe_expr import CONSTANTS, MAX_DEPTH, MAX_TEXT, WHITELIST, ArtefactParseError, parse
-from derive.serialise import ex, load_expr
+from underact.derive import safe_expr
+from underact.derive.safe_expr import CONSTANTS, MAX_DEPTH, MAX_TEXT, WHITELIST, ArtefactParseError, parse
+from underact.derive.serialise import ex, load_expr
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = sorted(ROOT.glob("generated/*/model.json"))

@@ -14,13 +14,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from codegen import testing
-from codegen.artefacts import load_design_for, load_model
-from codegen.reference import SymbolicModel, closed_loop_reference
-from codegen.spec import spec_of
-from sim import metrics as sim_metrics
-from sim import run as sim
-from sim.kinds.state_feedback import Run, execute
+from underact.codegen import testing
+from underact.codegen.artefacts import load_design_for, load_model
+from underact.codegen.reference import SymbolicModel, closed_loop_reference
+from underact.codegen.spec import spec_of
+from underact.sim import metrics as sim_metrics
+from underact.sim import run as sim
+from underact.sim.kinds.state_feedback import Run, execute
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@
   (``<P>_SIM_TOO_LONG``) by ``<p>_sim_run`` / ``_sim_batch`` and refused (status ``too_long``, exit 2) by both
   drivers, never reported ok with t_end 0; a ``traj_dt`` whose rows exceed the trajectory's capacity is REJECTED
   (``<P>_SIM_BAD_TRAJ_DT``) at once, by ``<p>_sim_run_stream`` too, and ``traj_rows`` never exceeds the capacity;
-  :class:`sim.batch.BatchSimulator` refuses both in one line;
+  :class:`underact.sim.batch.BatchSimulator` refuses both in one line;
 - the drivers' CSV is written atomically: under ``ulimit -f 64`` the run reports io_error and leaves neither a cut
   CSV nor a temporary file, and an older CSV stays as it was;
 - a child process killed by a signal is named (``killed by SIGXFSZ: file size limit exceeded``);
@@ -26,10 +26,10 @@ from pathlib import Path
 
 import pytest
 
-from sim.batch import MAX_COUNT, REJECT_REASONS, BatchInputError, BatchSimulator, RunStatus
-from sim.kinds import oscillator as osc_kind
-from sim.kinds import state_feedback as sf_kind
-from underact import fmt
+from underact.base import fmt
+from underact.sim.batch import MAX_COUNT, REJECT_REASONS, BatchInputError, BatchSimulator, RunStatus
+from underact.sim.kinds import oscillator as osc_kind
+from underact.sim.kinds import state_feedback as sf_kind
 
 ROOT = Path(__file__).resolve().parent.parent
 SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g", "-O0", "-fno-omit-frame-pointer"]

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from codegen import testing
-from codegen.artefacts import load_design
-from derive import registry
-from sim import metrics as sim_metrics
-from sim import plots as sim_plots
-from sim import run as sim
+from underact.codegen import testing
+from underact.codegen.artefacts import load_design
+from underact.derive import registry
+from underact.sim import metrics as sim_metrics
+from underact.sim import plots as sim_plots
+from underact.sim import run as sim
 
 STATUS_OK = {"status": "ok", "fn_min": 1.0, "mu_required": 0.1, "u_min": [0, 1, 2], "u_max": [1, 2, 3],
              "residual_max": 1e-12}

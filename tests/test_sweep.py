@@ -16,15 +16,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from codegen.artefacts import load_design_for, load_model
-from codegen.build import BuildConfig, make
-from codegen.spec import spec_of
-from derive import registry, spec_check, spec_json
-from derive.engine import derive
-from derive.errors import ModelError
-from derive.spec import Choice, Normal, Sweep, Uniform
-from sim import metrics as sim_metrics
-from sweep import backend, designs, results, sample, stage
+from underact.codegen.artefacts import load_design_for, load_model
+from underact.codegen.build import BuildConfig, make
+from underact.codegen.spec import spec_of
+from underact.derive import registry, spec_check, spec_json
+from underact.derive.engine import derive
+from underact.derive.errors import ModelError
+from underact.derive.spec import Choice, Normal, Sweep, Uniform
+from underact.sim import metrics as sim_metrics
+from underact.sweep import backend, designs, results, sample, stage
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "generated"
@@ -232,7 +232,7 @@ def _free_port() -> int:
 
 def test_unreachable_scheduler_is_refused_in_one_line(tmp_path: Path) -> None:
     address = f"tcp://127.0.0.1:{_free_port()}"
-    res = subprocess.run([sys.executable, "-m", "sweep", "--scheduler", address, "--runs", "2", "--out",
+    res = subprocess.run([sys.executable, "-m", "underact.sweep", "--scheduler", address, "--runs", "2", "--out",
                           str(tmp_path), "--no-progress", "ball_beam"], capture_output=True, text=True, cwd=ROOT,
                          check=False, timeout=120)
     assert res.returncode == 2, res.stderr
@@ -243,7 +243,8 @@ def test_unreachable_scheduler_is_refused_in_one_line(tmp_path: Path) -> None:
 
 
 def test_unknown_sweep_is_refused_in_one_line(tmp_path: Path) -> None:
-    res = subprocess.run([sys.executable, "-m", "sweep", "--sweep", "nosuch", "--out", str(tmp_path), "ball_beam"],
+    res = subprocess.run([sys.executable, "-m", "underact.sweep", "--sweep", "nosuch", "--out", str(tmp_path),
+                          "ball_beam"],
                          capture_output=True, text=True, cwd=ROOT, check=False, timeout=120)
     assert res.returncode == 2
     assert res.stderr.strip() == ("error: sweep: model 'ball_beam' declares no sweep 'nosuch' (its sweeps: "

@@ -4,7 +4,7 @@ A Dask scheduler and two worker processes on the loopback address (no nanny: the
 short cart-pole sweep against ``--scheduler``; one worker killed (SIGKILL, by its PID) as soon as the first chunk
 has come back. The sweep must complete with every run exactly once in the Parquet result, and equal to the same
 sweep on a local cluster without a fault. Bounded in time (every wait has a deadline); every process started is
-ended in ``finally``. :func:`sweep.cluster.collect` is shown refusing a run that comes back different and the
+ended in ``finally``. :func:`underact.sweep.cluster.collect` is shown refusing a run that comes back different and the
 run collection refusing a lost run.
 """
 
@@ -22,9 +22,9 @@ from pathlib import Path
 
 import pytest
 
-from codegen.artefacts import load_model
-from derive.spec import Sweep, Uniform
-from sweep import cluster, results, stage
+from underact.codegen.artefacts import load_model
+from underact.derive.spec import Sweep, Uniform
+from underact.sweep import cluster, results, stage
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "generated"
@@ -191,7 +191,7 @@ def test_a_lost_run_is_an_error_not_a_short_table(monkeypatch: pytest.MonkeyPatc
 
 @pytest.mark.parametrize("workers", [0, cluster.max_workers() + 1, 100000])
 def test_workers_beyond_the_machine_are_refused_in_one_line(workers: int, tmp_path: Path) -> None:
-    r = subprocess.run([sys.executable, "-m", "sweep", "--workers", str(workers), "--out", str(tmp_path),
+    r = subprocess.run([sys.executable, "-m", "underact.sweep", "--workers", str(workers), "--out", str(tmp_path),
                         "--no-progress", "cart_pole"], capture_output=True, text=True, cwd=ROOT, check=False,
                        timeout=120)
     lines = r.stderr.strip().splitlines()

@@ -9,12 +9,16 @@ from pathlib import Path
 
 import pytest
 
-from derive.models.swing import entrainment, eq15
-from derive.models.swing.plant import SwingPlant, swing_plant
-from derive.spec import Controller
-from synth.errors import SynthError
-from synth.load import PlantModel, load
-from synth.oscillator import harmonic, kind
+from underact.derive import registry
+from underact.derive.spec import Controller
+from underact.synth.errors import SynthError
+from underact.synth.load import PlantModel, load
+from underact.synth.oscillator import harmonic, kind
+
+entrainment = registry.submodule("swing", "entrainment")
+eq15 = registry.submodule("swing", "eq15")
+_plant = registry.submodule("swing", "plant")
+SwingPlant, swing_plant = _plant.SwingPlant, _plant.swing_plant  # type: ignore[union-attr]
 
 ROOT = Path(__file__).resolve().parent.parent
 OSC = harmonic.Oscillator(K=8.0, eps=1.3, Omega=9.9)

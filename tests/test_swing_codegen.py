@@ -24,13 +24,15 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from codegen import testing
-from codegen.artefacts import ModelArtefact, load_model
-from codegen.binding import CtrlStatus, Library
-from codegen.build import BuildConfig, make
-from derive.models import swing
-from sim.metrics import load_csv
-from synth.oscillator import harmonic
+from underact.codegen import testing
+from underact.codegen.artefacts import ModelArtefact, load_model
+from underact.codegen.binding import CtrlStatus, Library
+from underact.codegen.build import BuildConfig, make
+from underact.derive import registry
+from underact.sim.metrics import load_csv
+from underact.synth.oscillator import harmonic
+
+swing = registry.module("swing")
 
 ROOT = Path(__file__).resolve().parent.parent
 MASK64 = (1 << 64) - 1

@@ -11,13 +11,14 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from scipy.special import ellipj, ellipk, ellipkm1
 
-from derive import audit, registry, spec_check, spec_json
-from derive.engine import DerivedModel, derive
-from derive.errors import ModelError
-from derive.model import MechanicalModel, PaperEquation, acceleration_of, parameter
-from derive.models.swing import audit as swing_audit
-from derive.serialise import to_json
-from derive.spec import Impulse
+from underact.derive import audit, registry, spec_check, spec_json
+from underact.derive.engine import DerivedModel, derive
+from underact.derive.errors import ModelError
+from underact.derive.model import MechanicalModel, PaperEquation, acceleration_of, parameter
+from underact.derive.serialise import to_json
+from underact.derive.spec import Impulse
+
+swing_audit = registry.submodule("swing", "audit")
 
 
 @pytest.fixture(scope="module")

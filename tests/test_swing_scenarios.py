@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from sim.run import simulate
+from underact.sim.run import simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 

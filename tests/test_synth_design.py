@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from synth import discrete, params, report, serialise
-from synth.design import Design, design
-from synth.load import load
+from underact.synth import discrete, params, report, serialise
+from underact.synth.design import Design, design
+from underact.synth.load import load
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -183,7 +183,7 @@ def test_design_md_parameter_table_has_the_declared_units(name: str) -> None:
 
 
 def test_committed_design_regenerates_within_the_contract() -> None:
-    run = subprocess.run([sys.executable, "-m", "synth", "--check", "generated", "ball_beam"], cwd=ROOT,
+    run = subprocess.run([sys.executable, "-m", "underact.synth", "--check", "generated", "ball_beam"], cwd=ROOT,
                          capture_output=True, text=True, check=False)
     assert run.returncode == 0, ("generated/ball_beam/design.json or design.md is stale; regenerate it with "
                                  f"`underact synth` and commit generated/.\n{run.stdout}\n{run.stderr}")

@@ -9,17 +9,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from synth import checks, params
-from synth.design import Names, design, synthesise
-from synth.errors import (
+from underact.synth import checks, params
+from underact.synth.design import Names, design, synthesise
+from underact.synth.errors import (
     DimensionError,
     NotAnEquilibriumError,
     ServoRankError,
     UncontrollableError,
     WeightError,
 )
-from synth.linearise import LinearModel, linearise
-from synth.load import PlantModel, load
+from underact.synth.linearise import LinearModel, linearise
+from underact.synth.load import PlantModel, load
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from synth.casadi_bridge import Translator
-from synth.errors import ModelFileError
-from synth.linearise import LinearModel, linearise, nonlinear_rhs
-from synth.load import PlantModel, load
+from underact.synth.casadi_bridge import Translator
+from underact.synth.errors import ModelFileError
+from underact.synth.linearise import LinearModel, linearise, nonlinear_rhs
+from underact.synth.load import PlantModel, load
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "generated" / "ball_beam" / "model.json"

@@ -8,7 +8,7 @@ import pytest
 import scipy.integrate
 import scipy.linalg as sla
 
-from synth import discrete, lqr
+from underact.synth import discrete, lqr
 
 
 def _random_system(seed: int, n: int = 4, m: int = 2) -> tuple[np.ndarray, np.ndarray]:

@@ -5,7 +5,7 @@ entry and array entry, down to the leaves) is replaced, one at a time, by each v
 another type, null, a negative, an infinity-sized number, a deep or empty container), and the JSON text by each
 of :data:`TEXTS` (duplicate keys, NaN, Infinity, 1e400, deep nesting). Each tampered pair goes through what the
 stages read (synth's loader, codegen's loaders and its C generation, ``spec_of``), in this process; an exception
-is classified as :mod:`underact.cli` classifies it. The figure: 0 internal errors; the count of each outcome is
+is classified as :mod:`underact.base.cli` classifies it. The figure: 0 internal errors; the count of each outcome is
 printed (``pytest -s``). The mutation corpus is generated here, not committed.
 """
 
@@ -63,10 +63,10 @@ def base(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (models / f"{NAME}.py").write_text(SOURCE.replace(
         'outputs={"theta": th},', 'outputs={"theta": th}, scenarios=(Scenario(name="kick", initial={th: 0.1}, '
         'duration=1.0, parameter_overrides={m.symbol: 0.6}, measurement_noise={th: 0.01}),),').replace(
-        "import sympy as sp\n", "import sympy as sp\n\nfrom derive.spec import Scenario\n"), encoding="utf-8")
+        "import sympy as sp\n", "import sympy as sp\n\nfrom underact import Scenario\n"), encoding="utf-8")
     gen = tmp / "generated"
     env = {**os.environ, "UNDERACT_MODEL_PATH": str(models)}
-    for args in (["-m", "derive", "--out", str(gen), NAME], ["-m", "synth", "--out", str(gen), NAME]):
+    for args in (["-m", "underact.derive", "--out", str(gen), NAME], ["-m", "underact.synth", "--out", str(gen), NAME]):
         r = subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True, text=True, check=False,
                            timeout=300)
         assert r.returncode == 0, r.stderr
@@ -75,9 +75,9 @@ def base(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def _stages(folder: Path) -> None:
     """What synth and codegen read of ``folder`` (model.json, design.json), C generation included."""
-    from codegen import emit
-    from codegen.spec import spec_of
-    from synth.__main__ import read_model
+    from underact.codegen import emit
+    from underact.codegen.spec import spec_of
+    from underact.synth.__main__ import read_model
 
     read_model(folder / "model.json", NAME)
     inp = emit.read_inputs(folder / "model.json", folder / "design.json", root=folder.parent)
@@ -86,7 +86,7 @@ def _stages(folder: Path) -> None:
 
 
 def _outcome(folder: Path) -> tuple[int, str]:
-    from underact import cli
+    from underact.base import cli
 
     try:
         _stages(folder)

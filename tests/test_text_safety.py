@@ -4,7 +4,7 @@ A corpus of payloads (make ``$(shell)``/``$(eval)``, shell backticks and ``$(...
 splices, trigraphs, preprocessor lines, quotes, NUL, CR, LF, bidirectional controls, XML and Markdown/HTML markup,
 a 50 MB title, long names, text that is not UTF-8) is applied
 
-(a) to each escaper of :mod:`derive.text`: the escaped text, compiled into C with ``-trigraphs -Werror`` and run,
+(a) to each escaper of :mod:`underact.base.text`: the escaped text, compiled into C with ``-trigraphs -Werror`` and run,
     read by ``make -n`` and ``cmake -P``, parsed as XML, round-trips or is inert (and no marker file appears);
 (b) to every text field of a model file: derive refuses each payload that the validation refuses, in one line,
     exit 2, writing nothing; the printable ones a free-text field accepts go through the whole pipeline
@@ -31,11 +31,11 @@ from typing import Any
 
 import pytest
 
-from codegen.artefacts import load_design, load_model
-from codegen.errors import ArtefactError
-from derive import text
-from synth.errors import SynthError
-from synth.load import load as synth_load
+from underact.base import text
+from underact.codegen.artefacts import load_design, load_model
+from underact.codegen.errors import ArtefactError
+from underact.synth.errors import SynthError
+from underact.synth.load import load as synth_load
 
 ROOT = Path(__file__).resolve().parent.parent
 LINE = re.compile(r"^error: (?P<stage>[a-z]+): (?P<cause>.+)$")
@@ -270,8 +270,8 @@ from pathlib import Path
 
 import sympy as sp
 
-from derive.model import MechanicalModel, OperatingPoint, PaperEquation, coordinates, parameter
-from derive.spec import Controller, PrintedLinearisation, Quantity, Scenario, Sweep, Uniform
+from underact.derive.model import MechanicalModel, OperatingPoint, PaperEquation, coordinates, parameter
+from underact.derive.spec import Controller, PrintedLinearisation, Quantity, Scenario, Sweep, Uniform
 
 
 def model() -> MechanicalModel:
@@ -334,7 +334,7 @@ def _case(models: Path, field: str | None, value: str) -> None:
 
 def _derive_in_process(models: Path, out: Path, monkeypatch: pytest.MonkeyPatch,
                        capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
-    from derive.__main__ import main
+    from underact.derive.__main__ import main
 
     monkeypatch.setenv("PYTHONHASHSEED", "0")
     monkeypatch.setenv("UNDERACT_MODEL_PATH", str(models))

@@ -12,9 +12,9 @@ import sys
 import time
 from pathlib import Path
 
-from codegen.build import BuildConfig, have_compiler, make
-from codegen.errors import CompileError
-from underact import cli, fmt, project
+from underact.base import cli, fmt, project
+from underact.codegen.build import BuildConfig, have_compiler, make
+from underact.codegen.errors import CompileError
 
 COMPILERS = ("gcc", "clang")
 PRECISIONS = ("f64", "f32")
@@ -48,7 +48,7 @@ def build_model(name: str, *, generated: Path, build: Path, builds: list[BuildCo
 
 def main(argv: list[str] | None = None) -> int:
     """Compile the generated C of each model."""
-    from derive import registry
+    from underact.derive import registry
 
     ap = cli.parser("build", prog="underact build", description=__doc__)
     ap.add_argument("models", nargs="*", help="models (default: every model with generated/<model>/c)")

@@ -1,9 +1,9 @@
 """``underact <command> [MODEL…]``: the toolchain's one command line, on a project folder.
 
 ``underact [--project DIR] <command> [options] [MODEL…]`` runs one stage on the project folder (default: the
-working directory; :mod:`underact.project`): models from its ``models/`` folder (and UNDERACT_MODEL_PATH) beside the
+working directory; underact.base.project): models from its ``models/`` folder (and UNDERACT_MODEL_PATH) beside the
 shipped examples, artefacts under its ``generated/``, everything else under its ``build/``. ``underact <command>
---help`` lists a command's options; errors and exit codes are those of :mod:`underact.cli`.
+--help`` lists a command's options; errors and exit codes are those of :mod:`underact.base.cli`.
 
 A command is a module with ``main(argv: list[str] | None) -> int``, registered in :data:`COMMANDS` by one line; the
 module is imported only when its command runs, so ``underact --help`` starts at once.
@@ -17,20 +17,20 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from underact import cli, project
+from underact.base import cli, project
 
 #: command → (module with ``main(argv)``, one line of help). A new stage is one more line here.
 COMMANDS: dict[str, tuple[str, str]] = {
-    "models": ("underact.models", "list the models: shipped examples and the project's own"),
-    "derive": ("derive.__main__", "Lagrangian -> generated/<model>/model.json and equations.md"),
-    "synth": ("synth.__main__", "model.json -> generated/<model>/design.json and design.md"),
-    "codegen": ("codegen.__main__", "model.json + design.json -> generated/<model>/c/"),
+    "models": ("underact.listing", "list the models: shipped examples and the project's own"),
+    "derive": ("underact.derive.__main__", "Lagrangian -> generated/<model>/model.json and equations.md"),
+    "synth": ("underact.synth.__main__", "model.json -> generated/<model>/design.json and design.md"),
+    "codegen": ("underact.codegen.__main__", "model.json + design.json -> generated/<model>/c/"),
     "build": ("underact.build", "compile generated/<model>/c: gcc and clang, double and float, strict warnings"),
-    "sim": ("sim.run", "run the closed loops: CSV, figures and metrics.json in build/<model>/"),
-    "firmware": ("firmware.__main__", "cross-compile the controllers for a Cortex-M4F, run them under QEMU"),
-    "sweep": ("sweep.__main__", "robustness sweeps the models declare, as Dask tasks: Parquet, summary, figures"),
-    "fmu": ("fmu.__main__", "FMI 2.0 FMUs (Model Exchange, Co-Simulation) of the plant and the closed loop"),
-    "bench": ("bench.__main__", "time derive, the generated C and the closed loop against SymPy, CasADi, SciPy"),
+    "sim": ("underact.sim.run", "run the closed loops: CSV, figures and metrics.json in build/<model>/"),
+    "firmware": ("underact.firmware.__main__", "cross-compile the controllers for a Cortex-M4F, run them under QEMU"),
+    "sweep": ("underact.sweep.__main__", "robustness sweeps of the models as Dask tasks: Parquet, summary, figures"),
+    "fmu": ("underact.fmu.__main__", "FMI 2.0 FMUs (Model Exchange, Co-Simulation) of the plant and the closed loop"),
+    "bench": ("underact.bench.__main__", "time derive, generated C and the closed loop against SymPy, CasADi, SciPy"),
     "pipeline": ("underact.pipeline", "derive -> synth -> codegen -> build -> sim -> firmware, seconds per stage"),
 }
 

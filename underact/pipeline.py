@@ -1,13 +1,13 @@
 """``underact pipeline MODEL…``: derive → synth → codegen → build → sim → firmware for each model.
 
 Each stage is the stage's own command (``underact derive``, ``underact synth``, …), run in a child process on the
-project's ``generated/`` and ``build/<model>/`` (:mod:`underact.project`); the seconds of each stage are printed
+project's ``generated/`` and ``build/<model>/`` (:mod:`underact.base.project`); the seconds of each stage are printed
 and written to ``build/<model>/pipeline.json``. The build compiles the generated C with gcc and clang, double and
 float, ``-std=c99 -Wall -Wextra -Wpedantic -Werror`` (:mod:`underact.build`). The firmware stage runs when the
 Cortex-M cross toolchain and QEMU are installed (``underact firmware`` installs them, as root, with apt-get);
 otherwise it says that it skipped and why. A stage's progress bars and output are passed on as they come. A stage
 that fails stops the pipeline, with the stage's own one-line error as the pipeline's one line
-(``error: pipeline: <model>: <stage>: <cause>; <fix>``) and the stage's exit code (:mod:`underact.cli`).
+(``error: pipeline: <model>: <stage>: <cause>; <fix>``) and the stage's exit code (:mod:`underact.base.cli`).
 """
 
 from __future__ import annotations
@@ -20,9 +20,8 @@ import sys
 import time
 from pathlib import Path
 
-from derive import golden
 from underact import build as c_build
-from underact import cli, fmt, project
+from underact.base import cli, fmt, golden, project
 
 
 class StageFailed(Exception):
@@ -103,7 +102,7 @@ def pipeline(name: str, *, firmware: bool = True, generated: Path | None = None,
              figures: bool = True, debug: bool = False) -> dict[str, float | str]:
     """Every stage for one model; seconds per stage (or the reason a stage was skipped).
 
-    ``generated`` and ``build`` default to the project's (:mod:`underact.project`). A stage that fails raises
+    ``generated`` and ``build`` default to the project's (:mod:`underact.base.project`). A stage that fails raises
     :class:`StageFailed` with its one-line error; ``debug`` passes ``--debug`` to each.
     """
     generated = (generated or project.generated()).resolve()
@@ -148,7 +147,7 @@ def pipeline(name: str, *, firmware: bool = True, generated: Path | None = None,
 
 def main(argv: list[str] | None = None) -> int:
     """Run the pipeline for each model; a table of the stages' seconds."""
-    from derive import registry
+    from underact.derive import registry
 
     ap = cli.parser("pipeline", prog="underact pipeline", description=__doc__)
     ap.add_argument("models", nargs="*", help=f"models (default: all of {', '.join(registry.available())})")

@@ -17,13 +17,14 @@ from types import ModuleType
 import numpy as np
 import sympy as sp
 
-from bench.cheader import Layout
-from codegen.artefacts import DesignArtefact, ModelArtefact
-from codegen.functions import CFunction
-from codegen.plant import CNames
-from codegen.spec import CodegenSpec
+from underact.bench.cheader import Layout
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact
+from underact.codegen.functions import CFunction
+from underact.codegen.plant import CNames
+from underact.codegen.spec import CodegenSpec
 
-KINDS = {"lq_servo": "bench.kinds.lq_servo", "lqr": "bench.kinds.lqr", "oscillator": "bench.kinds.oscillator"}
+KINDS = {"lq_servo": "underact.bench.kinds.lq_servo", "lqr": "underact.bench.kinds.lqr",
+         "oscillator": "underact.bench.kinds.oscillator"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,7 +52,7 @@ class SymbolicLaw:
     """The continuous design's law as SymPy expressions in t, the reduced state x and the integrators w.
 
     ``u`` and ``w_dot`` are expressions over ``t``, ``x`` (model.json's x_c, ẋ_c symbols) and ``w``; for the
-    CasADi integrators of the equal-accuracy benchmark (:mod:`bench.equal_accuracy`).
+    CasADi integrators of the equal-accuracy benchmark (:mod:`underact.bench.equal_accuracy`).
     """
 
     t: sp.Symbol

@@ -2,7 +2,7 @@
 
 u = u_g − K_F (x − x_d(t)) − K_I w, then w ← w + Ts (r(t) − y(x)) (forward Euler); gains, Ts and the reference's
 parameters are runtime fields of the config struct in every variant, the law printed exactly as
-:func:`codegen.controller.servo_symbols` gives it to the controller. Law 44 is a loop over the same gains.
+:func:`underact.codegen.controller.servo_symbols` gives it to the controller. Law 44 is a loop over the same gains.
 """
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from bench.kernels import Kernel
-from bench.kinds import ContinuousLaw, KindContext, SymbolicLaw, ctrl_setup, sample_guards
-from codegen.controller import integrator_symbols, reference_trig, servo_symbols
+from underact.bench.kernels import Kernel
+from underact.bench.kinds import ContinuousLaw, KindContext, SymbolicLaw, ctrl_setup, sample_guards
+from underact.codegen.controller import integrator_symbols, reference_trig, servo_symbols
 
 #: The law benchmarked: the driver's name for it and its C number.
 LAW = ("46", 46)

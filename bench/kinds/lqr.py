@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from bench.kernels import Kernel
-from bench.kinds import ContinuousLaw, KindContext, SymbolicLaw, ctrl_setup, sample_guards
+from underact.bench.kernels import Kernel
+from underact.bench.kinds import ContinuousLaw, KindContext, SymbolicLaw, ctrl_setup, sample_guards
 
 #: The law benchmarked: the driver's name for it and its C number.
 LAW = ("lqr", 0)

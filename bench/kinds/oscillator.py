@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from bench.kernels import Kernel
-from bench.kinds import KindContext, ctrl_setup
+from underact.bench.kernels import Kernel
+from underact.bench.kinds import KindContext, ctrl_setup
 
 #: The observer's runtime fields, by the config struct's member names.
 _FIELDS = ("K", "eps", "Omega", "gamma", "center", "u_min", "u_max", "Ts")

@@ -19,11 +19,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from codegen import indices
-from codegen.artefacts import DesignArtefact, ModelArtefact
-from codegen.errors import ArtefactError
-from codegen.plant import CNames
-from codegen.spec import CodegenSpec
+from underact.codegen import indices
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact
+from underact.codegen.errors import ArtefactError
+from underact.codegen.plant import CNames
+from underact.codegen.spec import CodegenSpec
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,7 +49,8 @@ class KindContext:
 
 #: kind → module (with ``emit(ctx) -> dict[str, str]``, ``law_macros(design_doc)`` and ``variant_macros(design)``,
 #: each ``tuple[tuple[str, int], ...]`` of C macro names without the model prefix and their numbers).
-KINDS = {"lq_servo": "codegen.kinds.lq_servo", "lqr": "codegen.kinds.lqr", "oscillator": "codegen.kinds.oscillator"}
+KINDS = {"lq_servo": "underact.codegen.kinds.lq_servo", "lqr": "underact.codegen.kinds.lqr",
+         "oscillator": "underact.codegen.kinds.oscillator"}
 
 
 def module(kind: str) -> Any:

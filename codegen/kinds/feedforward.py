@@ -1,12 +1,12 @@
 """Law 46+FF of the ``lq_servo`` kind: the periodic stable inversion of design.json printed into the controller.
 
-synth (:mod:`synth.inversion`) writes x_d(t) and u_ff(t) as Fourier series of N harmonics of ω
+synth (:mod:`underact.synth.inversion`) writes x_d(t) and u_ff(t) as Fourier series of N harmonics of ω
 (``feedforward`` in design.json); here they become ``static const`` coefficient tables and a short loop that
 prints law 46+FF as straight-line code that evaluates every harmonic from the sine and cosine of the fundamental
 angle θ = ω t by the angle-addition recurrence (sin (k+1)θ = sin kθ cos θ + cos kθ sin θ,
 cos (k+1)θ = cos kθ cos θ − sin kθ sin θ), then one multiply-add per nonzero coefficient. θ is the reference's
 own angle when the reference has a single one (the controller state already advances its sine and cosine), else
-a new reference angle ``ff_omega·t`` (:func:`codegen.controller.feedforward_angle`). Law 46+FF:
+a new reference angle ``ff_omega·t`` (:func:`underact.codegen.controller.feedforward_angle`). Law 46+FF:
 u = u_ff(t) − K_F (x − x_d(t)) − K_I w, ẇ = r − y. For a sampled design u_ff is held as its mean over the hold
 (LAW46FF), its value at t_k (LAW46FF_TK) or at mid-hold (LAW46FF_MID): the three coefficient sets of
 design.json's ``feedforward.hold``. Nothing is emitted for a model that does not opt in.
@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from codegen.artefacts import DesignArtefact, ModelArtefact
-from codegen.errors import ArtefactError
-from codegen.printer import real_literal
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact
+from underact.codegen.errors import ArtefactError
+from underact.codegen.printer import real_literal
 
 #: The fundamental angular frequency's symbol (the config field cfg->ff_omega).
 FF_OMEGA = sp.Symbol("ff_omega", real=True)

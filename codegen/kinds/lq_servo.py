@@ -1,21 +1,21 @@
 """Controller kind ``lq_servo``: the LQ servo with output integrators (seed 001 §3.4), laws 44 and 46.
 
 The controller C (``lq_servo_ctrl.{h,c}.in``) prints the reference x_d(t), the outputs y(x) and law 46 as
-straight-line code over runtime gains (:mod:`codegen.controller`); the simulation driver is the state-feedback
-driver shared with ``lqr`` (:mod:`codegen.kinds.state_feedback`).
+straight-line code over runtime gains (:mod:`underact.codegen.controller`); the simulation driver is the state-feedback
+driver shared with ``lqr`` (:mod:`underact.codegen.kinds.state_feedback`).
 """
 
 from __future__ import annotations
 
-from codegen import controller, indices, outliers
-from codegen.artefacts import DesignArtefact
-from codegen.emit_common import template
-from codegen.errors import ArtefactError
-from codegen.functions import CFunction, prototype, render
-from codegen.kinds import KindContext, feedforward, identity, index_blocks
-from codegen.kinds.state_feedback import batch_files, sim_driver
-from codegen.printer import real_literal
-from derive import text
+from underact.base import text
+from underact.codegen import controller, indices, outliers
+from underact.codegen.artefacts import DesignArtefact
+from underact.codegen.emit_common import template
+from underact.codegen.errors import ArtefactError
+from underact.codegen.functions import CFunction, prototype, render
+from underact.codegen.kinds import KindContext, feedforward, identity, index_blocks
+from underact.codegen.kinds.state_feedback import batch_files, sim_driver
+from underact.codegen.printer import real_literal
 
 #: The laws of this kind: name on the driver's command line → C law number.
 LAWS = (("44", 44), ("46", 46))
@@ -75,7 +75,8 @@ def emit(ctx: KindContext) -> dict[str, str]:
     ids = identity(ctx, extra=(("ny", f"{P}_CTRL_NY", "the number of servo outputs y and integrators w"),))
     files = {
         f"{p}_ctrl.h": template("lq_servo_ctrl.h.in").substitute(
-            cc, provenance=ctx.prov("codegen.kinds.lq_servo", "lq_servo_ctrl.h.in"), variant_defines=variant_defines,
+            cc, provenance=ctx.prov("underact.codegen.kinds.lq_servo", "lq_servo_ctrl.h.in"),
+            variant_defines=variant_defines,
             ref_fields=ref_fields, integrator_doc="w_{k+1} = w_k + Ts (r(t_k) - y(x_k)) (eq. 39, forward Euler)",
             prototypes="\n".join(prototype(f) for f in cfns), **ids, **ffs,
             bound_doc=outliers.doc(names, d.kept, bound, field="x_bound"),
@@ -83,7 +84,7 @@ def emit(ctx: KindContext) -> dict[str, str]:
                 ("Y", indices.outputs(m), f"Index of each servo output in y ({P}_CTRL_NY)."),
                 ("W", indices.integrators(m), f"Index of each integrator in st->w ({P}_CTRL_NY; eq. 39).")))),
         f"{p}_ctrl.c": template("lq_servo_ctrl.c.in").substitute(
-            cc, provenance=ctx.prov("codegen.kinds.lq_servo", "lq_servo_ctrl.c.in"),
+            cc, provenance=ctx.prov("underact.codegen.kinds.lq_servo", "lq_servo_ctrl.c.in"),
             tables=tables, ref_defaults=ref_defaults, **ids,
             functions="\n".join(render(f, macro_prefix=c.ctrl_macro, real_t=c.ctrl_real)
                                 for f in cfns + controller.servo_laws(m, spec, c)), **ffs),

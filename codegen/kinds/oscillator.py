@@ -11,7 +11,7 @@ observer state that is no longer finite is reset to its configured start (the sa
 ``st->resets`` counted: no status of its own, so that the enum stays the one of every kind); a clipped command
 is SATURATED; Ts <= 0 is NO_PERIOD (the observer not advanced).
 
-The simulation driver (``oscillator_sim.c.in``) runs it on the servo-actuated plant of :mod:`codegen.actuator`
+The simulation driver (``oscillator_sim.c.in``) runs it on the servo-actuated plant of :mod:`underact.codegen.actuator`
 through every scenario of model.json, with the scenarios' optional settings (law and law switches, controller
 options, parameters, measurement noise and bias, impulses) as ``KEY=VALUE`` settings that the command line can
 extend; it refuses parameters that ``<p>_params_check`` refuses, goes on through rejected samples (counting them)
@@ -26,14 +26,15 @@ from typing import Any
 
 import sympy as sp
 
-from codegen import actuator, indices
-from codegen.artefacts import DesignArtefact
-from codegen.controller import lit, variant_symbol
-from codegen.emit_common import sim_csv_helpers, template
-from codegen.errors import ArtefactError
-from codegen.kinds import KindContext, identity, index_blocks
-from codegen.printer import RealCPrinter, real_literal
-from derive import spec_json, text
+from underact.base import text
+from underact.codegen import actuator, indices
+from underact.codegen.artefacts import DesignArtefact
+from underact.codegen.controller import lit, variant_symbol
+from underact.codegen.emit_common import sim_csv_helpers, template
+from underact.codegen.errors import ArtefactError
+from underact.codegen.kinds import KindContext, identity, index_blocks
+from underact.codegen.printer import RealCPrinter, real_literal
+from underact.derive import spec_json
 
 #: The configuration fields of the kind that ``opt.NAME=V`` may set (model options with these names go there), and
 #: the driver's open-loop settings (the scenario law ``OPEN_LOOP``: u = center + amplitude sin 2πft, in the driver).
@@ -177,7 +178,7 @@ def emit(ctx: KindContext) -> dict[str, str]:
     ids = identity(ctx)
     files = {
         f"{p}_ctrl.h": template("oscillator_ctrl.h.in").substitute(
-            cc, provenance=ctx.prov("codegen.kinds.oscillator", "oscillator_ctrl.h.in"), **ids,
+            cc, provenance=ctx.prov("underact.codegen.kinds.oscillator", "oscillator_ctrl.h.in"), **ids,
             index_defines=index_blocks(ctx, commands=[command]),
             state_doc=text.c_comment(", ".join(s.name for s in states)), command_doc=text.c_comment(cmd["coordinate"]),
             observed_doc=text.c_comment(" + ".join(f"{w:g} {k}" for k, w in obs["observe"].items())),
@@ -186,7 +187,7 @@ def emit(ctx: KindContext) -> dict[str, str]:
                                       for i, (lab, t) in enumerate(zip(variant_labels, ts, strict=True))),
             law_defines="\n".join(f"#define {P}_LAW_{n} {v if v >= 0 else f'({v})'}" for n, v in lw)),
         f"{p}_ctrl.c": template("oscillator_ctrl.c.in").substitute(
-            cc, provenance=ctx.prov("codegen.kinds.oscillator", "oscillator_ctrl.c.in"), gill=gill, **ids,
+            cc, provenance=ctx.prov("underact.codegen.kinds.oscillator", "oscillator_ctrl.c.in"), gill=gill, **ids,
             sample_times=", ".join(lit(c, t) for t in ts),
             law_check=" && ".join(f"law != {P}_LAW_{n}" for n, _ in lw),
             law_check_cfg=" && ".join(f"cfg->law != {P}_LAW_{n}" for n, _ in lw),
@@ -208,7 +209,7 @@ def _sim(ctx: KindContext, lw: tuple[tuple[str, int], ...], variant_labels: list
     x_op = ctx.design_doc["operating_point"]["x"]
     return template("oscillator_sim.c.in").substitute(
         prefix=p, PREFIX=P, NX=len(states), NA=len(servo.actuators), NU=len(m.u), NSC=len(scs), NLAWS=len(modes),
-        provenance=ctx.prov("codegen.kinds.oscillator", "oscillator_sim.c.in"),
+        provenance=ctx.prov("underact.codegen.kinds.oscillator", "oscillator_sim.c.in"),
         ol_frequency=real_literal(float(ctx.design_doc["controller"]["command"]["open_loop"]["frequency_hz"])),
         ol_amplitude=real_literal(float(ctx.design_doc["controller"]["command"]["open_loop"]["amplitude"])),
         two_pi=real_literal(2 * math.pi),

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from codegen import dop853
-from codegen.emit_common import (
+from underact.base import text
+from underact.codegen import dop853
+from underact.codegen.emit_common import (
     DIVERGE_LIMIT,
     DIVERGE_RATE_LIMIT,
     csv_columns,
@@ -18,9 +19,8 @@ from codegen.emit_common import (
     sim_csv_helpers,
     template,
 )
-from codegen.kinds import KindContext
-from codegen.printer import real_literal
-from derive import text
+from underact.codegen.kinds import KindContext
+from underact.codegen.printer import real_literal
 
 
 def _lit(macro: str, v: float) -> str:
@@ -47,7 +47,8 @@ def sim_driver(ctx: KindContext, *, laws: Sequence[tuple[str, int]], integrators
     normal = spec.normal_index if spec.normal_index is not None else 0
     cols = csv_columns(m, spec, integrators=integrators, reference=reference)
     return template("state_feedback_sim.c.in").substitute(
-        prefix=p, PREFIX=P, NU=len(m.u), provenance=ctx.prov("codegen.kinds.state_feedback", "state_feedback_sim.c.in"),
+        prefix=p, PREFIX=P, NU=len(m.u),
+        provenance=ctx.prov("underact.codegen.kinds.state_feedback", "state_feedback_sim.c.in"),
         feature_defines="\n".join(f"#define {k} {int(v)}" for k, v in features.items()),
         plant_list="full | reduced" if constrained else "reduced",
         law_list=text.c_comment(" | ".join(n for n, _ in laws)), NLAWS=len(laws),
@@ -137,7 +138,7 @@ def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
                   diverge_table=_diverge_table(ctx))
     return {
         f"{p}_batch.h": template("state_feedback_batch.h.in").substitute(
-            common, provenance=ctx.prov("codegen.kinds.state_feedback", "state_feedback_batch.h.in"),
+            common, provenance=ctx.prov("underact.codegen.kinds.state_feedback", "state_feedback_batch.h.in"),
             NPARAMS=len(m.parameters), error_doc=text.c_comment(error_doc), gain_doc=gain_doc, traj_doc=", ".join(cols),
             result_fields="\n".join(fields),
             default_doc=f"scenario '{text.c_comment(sc.name)}' (x0, duration {sc.duration:g} s, h {sc.step:g} s), "
@@ -145,7 +146,7 @@ def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
                         "1e-12; the metrics over the whole run; check points every h; no noise, no disturbance, "
                         "no trajectory"),
         f"{p}_batch.c": template("state_feedback_batch.c.in").substitute(
-            common, provenance=ctx.prov("codegen.kinds.state_feedback", "state_feedback_batch.c.in"),
+            common, provenance=ctx.prov("underact.codegen.kinds.state_feedback", "state_feedback_batch.c.in"),
             feature_defines="\n".join(f"#define {k} {int(v)}" for k, v in features.items()), tables=tables,
             error_code=error_code, result_init="\n".join(init), settings_defaults="\n".join(defaults),
             gains_get=_flat_copy(blocks, into_config=False), gains_set=_flat_copy(blocks, into_config=True),

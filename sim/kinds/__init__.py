@@ -3,7 +3,7 @@
 ``run(ctx: SimContext) -> dict`` per kind module; keyed by kind, never by model. A kind whose model studies
 add entries of their own to metrics.json (the oscillator kind) also defines ``run_document(ctx) -> dict``, which
 returns ``{"runs": …}`` and those entries; sim.run prefers it. The state-feedback kinds share
-:mod:`sim.kinds.state_feedback`; the oscillator kind is :mod:`sim.kinds.oscillator`.
+:mod:`underact.sim.kinds.state_feedback`; the oscillator kind is :mod:`underact.sim.kinds.oscillator`.
 """
 
 from __future__ import annotations
@@ -13,12 +13,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-from codegen.artefacts import DesignArtefact, ModelArtefact
-from codegen.errors import CodegenError
-from codegen.spec import CodegenSpec
+from underact.codegen.artefacts import DesignArtefact, ModelArtefact
+from underact.codegen.errors import CodegenError
+from underact.codegen.spec import CodegenSpec
 
-KINDS = {"lq_servo": "sim.kinds.state_feedback", "lqr": "sim.kinds.state_feedback",
-         "oscillator": "sim.kinds.oscillator"}
+KINDS = {"lq_servo": "underact.sim.kinds.state_feedback", "lqr": "underact.sim.kinds.state_feedback",
+         "oscillator": "underact.sim.kinds.oscillator"}
 
 
 @dataclass(frozen=True, eq=False)

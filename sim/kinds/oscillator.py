@@ -1,9 +1,9 @@
 """Simulation of the ``oscillator`` kind: the model's scenarios on the compiled driver, and the model's studies.
 
-Every scenario runs on the driver; the model's ``sim_studies`` plug-in (:data:`derive.registry.HOOKS`) adds its
+Every scenario runs on the driver; the model's ``sim_studies`` plug-in (:data:`underact.derive.registry.HOOKS`) adds its
 own runs, metrics, documents and figures.
 
-The driver (``<p>_sim SCENARIO OUT.csv [KEY=VALUE ...]``, :mod:`codegen.kinds.oscillator`) logs one row per
+The driver (``<p>_sim SCENARIO OUT.csv [KEY=VALUE ...]``, :mod:`underact.codegen.kinds.oscillator`) logs one row per
 control sample. Per scenario the generic metrics are: the status; for each coordinate no actuator drives, the
 amplitude envelope at its turning points (largest, when, and the last one), the first times it reaches the
 levels of :data:`REACH` (rad: 45°, 90°, over the top for an angle), and its full turns after the last of them;
@@ -25,11 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from derive import golden, registry
-from sim import oscillation
-from sim.kinds import SimContext
-from sim.metrics import load_csv
-from underact import fmt
+from underact.base import fmt, golden
+from underact.derive import registry
+from underact.sim import oscillation
+from underact.sim.kinds import SimContext
+from underact.sim.metrics import load_csv
 
 #: Levels of |x| whose first crossing is reported (45°, 90°, 180° for an angle in rad).
 REACH = (math.pi / 4, math.pi / 2, math.pi)

@@ -1,7 +1,7 @@
 """Simulation of the state-feedback kinds (``lq_servo``, ``lqr``): every law × design × scenario on the C driver.
 
 Run names: ``<law>_<variant>`` (``law44_continuous``, ``lqr_Ts0.01``), prefixed by the scenario's name when the
-model declares more than one. Each run writes ``<run>.csv``; the metrics are :mod:`sim.metrics`' generic ones
+model declares more than one. Each run writes ``<run>.csv``; the metrics are :mod:`underact.sim.metrics`' generic ones
 plus the model's own (its ``sim_metrics`` plug-in), the figures the generic ones plus its ``sim_figures``.
 """
 
@@ -15,12 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from derive import registry
-from derive import units as synth_units
-from sim import metrics as sim_metrics
-from sim import plots
-from sim.kinds import SimContext
-from underact import fmt
+from underact.base import fmt
+from underact.derive import registry
+from underact.derive import units as synth_units
+from underact.sim import metrics as sim_metrics
+from underact.sim import plots
+from underact.sim.kinds import SimContext
 
 #: The laws each kind's driver knows, by the name its command line takes.
 LAWS = {"lq_servo": ("44", "46"), "lqr": ("lqr",)}

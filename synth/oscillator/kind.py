@@ -1,7 +1,7 @@
 """The ``oscillator`` kind: a van der Pol frequency observer driving a servoed coordinate (entrainment pumping).
 
 The model declares ``Controller(kind="oscillator", options={...})`` and one actuator
-(:class:`derive.spec.ServoActuator`). Options, each with a stated default when absent:
+(:class:`underact.derive.spec.ServoActuator`). Options, each with a stated default when absent:
 
 * ``K``, ``eps``, ``Omega``: eq. 18 of seed 000, ẍ − ε(1 − ẋ²)ẋ + Ω²x = K y (defaults 8, 1.3 and the natural
   frequency of the plant's first oscillatory mode);
@@ -15,8 +15,8 @@ The model declares ``Controller(kind="oscillator", options={...})`` and one actu
 
 The observer is advanced one sample time per step by Runge–Kutta–Gill with y held. design.json records the
 values, the plant's linear modes and the harmonic-balance predictions at the mode's frequency
-(:mod:`synth.oscillator.harmonic`); a model's own studies are added by its ``design_studies`` plug-in
-(:data:`derive.registry.HOOKS`), under ``studies``.
+(:mod:`underact.synth.oscillator.harmonic`); a model's own studies are added by its ``design_studies`` plug-in
+(:data:`underact.derive.registry.HOOKS`), under ``studies``.
 """
 
 from __future__ import annotations
@@ -30,12 +30,12 @@ from typing import Any
 
 import numpy as np
 
-from derive import registry
-from synth.errors import SynthError
-from synth.load import PlantModel
-from synth.oscillator import harmonic
-from synth.oscillator.markdown import design_md
-from synth.serialise import FORMAT_VERSION, Writer
+from underact.derive import registry
+from underact.synth.errors import SynthError
+from underact.synth.load import PlantModel
+from underact.synth.oscillator import harmonic
+from underact.synth.oscillator.markdown import design_md
+from underact.synth.serialise import FORMAT_VERSION, Writer
 
 DIGITS = 12
 #: The laws of the kind: name → the sign s of u = u₀ − s γ x ẋ. The first is the default. (The open loop of
@@ -146,7 +146,7 @@ def design(plant: PlantModel) -> dict[str, Any]:
     observe = {k[8:]: v for k, v in sorted(opts.items()) if k.startswith("observe.")}
     return {
         "format_version": FORMAT_VERSION,
-        "generator": {"module": "synth.oscillator", "sources_sha256": sources_sha256(),
+        "generator": {"module": "underact.synth.oscillator", "sources_sha256": sources_sha256(),
                       **{pkg: version(pkg) for pkg in ("mpmath", "numpy", "scipy", "sympy")}},
         "input_sha256": {"model_json": plant.model_sha256},
         "model": plant.name,

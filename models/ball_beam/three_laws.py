@@ -17,7 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from derive import golden
+from underact import golden
 
 Cols = Mapping[str, np.ndarray]
 

@@ -5,7 +5,7 @@ points) and frequency ω (from the spacing of the turning points), the observer'
 of the observer's x against θ (analytic signals, unwrapped; its least-squares trend over the inner 80 % of the
 window, times the window): locked when it drifts by less than π (no phase slip) over the window. The
 harmonic-balance prediction at the same (ω, a₁) and the run's Ω: locked when
-K ≥ K_lock = √(2/3) √(D² + ε²/4)/(ω a₁) (eq. 27 with β of eq. 24, :func:`synth.oscillator.harmonic.k_lock`).
+K ≥ K_lock = √(2/3) √(D² + ε²/4)/(ω a₁) (eq. 27 with β of eq. 24, :func:`underact.synth.oscillator.harmonic.k_lock`).
 The figure (``sweep_figures``) draws the simulated map over Ω/Ω_declared × a₁ with the predicted boundary.
 """
 
@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from derive import golden
+from underact import golden
 
 #: The window of the locking test: the last half of the run.
 WINDOW_FRACTION = 0.5
@@ -27,8 +27,7 @@ def sweep_metrics(columns: dict[str, np.ndarray], case: dict[str, float], design
     """Locking of one run, simulated and predicted (see the module docstring)."""
     from scipy.signal import hilbert
 
-    from sim import oscillation
-    from synth.oscillator.harmonic import Oscillator, k_lock
+    from underact import Oscillator, k_lock, oscillation
 
     t, th, thd, x = columns["t"], columns["x.theta"], columns["x.theta_dot"], columns["obs.x"]
     w = t >= t[-1] * (1 - WINDOW_FRACTION)
@@ -61,7 +60,7 @@ def sweep_figures(sweep: str, table: Any, out: Path, design: dict[str, Any]) -> 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from synth.oscillator.harmonic import Oscillator, k_lock
+    from underact import Oscillator, k_lock
 
     d = {c: table.column(c).to_pylist() for c in ("model.locked", "draw.opt.Omega", "model.a1_rad",
                                                  "model.omega_rad_s", "model.predicted_locked")}

@@ -21,8 +21,9 @@ import mpmath
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from derive.models.swing.plant import SwingPlant
 from underact import fmt
+
+from .plant import SwingPlant
 
 #: pumping amplitude as a fraction of l0 (small: the residual is second order in δ).
 DELTA_OVER_L0 = 1e-4

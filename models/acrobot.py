@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive.model import MechanicalModel, OperatingPoint, coordinates, parameter
-from derive.spec import Controller, Quantity, Scenario
+from underact import Controller, MechanicalModel, OperatingPoint, Quantity, Scenario, coordinates, parameter
 
 SOURCE = "M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995"
 

@@ -9,9 +9,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from derive.engine import DerivedModel, simp
-from derive.model import MechanicalModel, PaperEquation, rotation
-from derive.trig import is_zero
+from underact import DerivedModel, MechanicalModel, PaperEquation, is_zero, rotation, simp
 
 
 def _numerically_equal(a: sp.Matrix, b: sp.Matrix, values: dict[sp.Symbol, float]) -> bool:

@@ -1,6 +1,6 @@
 """Figures of the swing (seed 000): Figs 3a–d and 4a–b from the C runs, robustness, and the Arnold tongue.
 
-The scenario figures take the runs of :mod:`derive.models.swing.runs`; the Arnold tongue (the simulated locking
+The scenario figures take the runs of :mod:`.runs`; the Arnold tongue (the simulated locking
 region of eq. 18 with the boundaries of eq. 27 under eq. 24's and eq. 28's amplitude drawn over it) takes
 design.json's ``studies.entrainment``.
 """
@@ -12,10 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from derive import golden
-from derive.models.swing import entrainment
-from synth.oscillator import harmonic
-from synth.oscillator.harmonic import Oscillator
+from underact import Oscillator, golden, harmonic
+
+from . import entrainment
 
 
 def scenario_figures(runs: dict[str, dict[str, np.ndarray]], extra: dict[str, Any], out: Path) -> None:

@@ -5,19 +5,20 @@ stages' child processes see the same one) with
 
 ====================  ======================================================================================
 ``models/``           the user's models: ``models/<name>.py`` or a package ``models/<name>/__init__.py``, each
-                      with a function ``model()`` (optional; the shipped examples of ``derive/models`` are always
+                      with a function ``model()`` (optional; the shipped examples, ``underact.models``, are always
                       available, and folders named in ``UNDERACT_MODEL_PATH`` are searched too)
 ``generated/``        the artefacts of ``underact derive``, ``synth`` and ``codegen`` (``generated/<model>/``)
 ``build/``            compiled C, simulations, figures, firmware and benchmarks (``build/<model>/``, …)
 ====================  ======================================================================================
 
-Nothing is ever written inside the installed package. The repository's root is a project folder too (it has no
-``models/``; its models are the shipped ones), so ``make demo`` run there writes the repository's ``generated/`` and
+Nothing is ever written inside the installed package. The repository's root is a project folder too (its
+``models/`` are the shipped examples), so ``make demo`` run there writes the repository's ``generated/`` and
 ``build/``. Every stage's default path comes from here; nothing else resolves a path against ``__file__``.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from pathlib import Path
 
@@ -63,3 +64,12 @@ def model_folders() -> list[Path]:
         if path not in folders:
             folders.append(path)
     return folders
+
+
+def shipped_models() -> Path:
+    """The folder of the shipped example models (the repository's ``models/``, installed as ``underact.models``)."""
+    spec = importlib.util.find_spec("underact.models")
+    locations = list(spec.submodule_search_locations or []) if spec is not None else []
+    if not locations:
+        raise RuntimeError("the installed underact has no underact.models package; reinstall it (pip install .)")
+    return Path(locations[0]).resolve()

@@ -1,6 +1,6 @@
 """The swing paper's scenario metrics (seed 000 Figs 3a–d, 4a–b), robustness and start study, on the compiled C.
 
-:func:`sim_studies` is the model's ``sim_studies`` plug-in (called by the oscillator kind's simulation with the
+:func:`underact.sim_studies` is the model's ``sim_studies`` plug-in (called by the oscillator kind's simulation with the
 runs of the declared scenarios): it measures what each figure of the paper claims,
 
 * (a) Fig. 3a, open-loop pumping at twice the small-amplitude frequency: the envelope's maximum and the minimum
@@ -15,7 +15,7 @@ runs of the declared scenarios): it measures what each figure of the paper claim
 
 and the start study (``start_study.json``): the start from θ(0) = 0, 1e-4 … 5e-2 rad, the mistuned and slow
 variants from larger starts, gyro noise alone. The model has no tilt of the weight's track (§5.1): on a massless
-rod it cannot exert a torque, so the swing needs a stated initial angle (:data:`derive.models.swing.THETA0`).
+rod it cannot exert a torque, so the swing needs a stated initial angle (:data:`.THETA0`).
 """
 
 from __future__ import annotations
@@ -28,9 +28,9 @@ from typing import Any
 import numpy as np
 from scipy.signal import hilbert
 
-from derive.models.swing import THETA0
-from sim import oscillation
-from underact import fmt
+from underact import fmt, oscillation
+
+from . import THETA0
 
 #: revolutions are counted over this window after the first pass over the top [s].
 REV_WINDOW = 10.0
@@ -159,7 +159,7 @@ def sim_studies(*, simulate: Callable[..., Columns], runs: dict[str, Columns], d
                        for row in design["studies"]["eq15"]["rows"]]
     extra["start_study"] = start_study(simulate)
     if figures:
-        from derive.models.swing import figures as figs
+        from . import figures as figs
 
         views = {k: _view(v) for k, v in runs.items()} | {"e_disturbance": _view(e_cols)}
         figs.scenario_figures(views, extra, out)

@@ -3,9 +3,9 @@
 :func:`design_studies` is the model's ``design_studies`` plug-in (called by synth's oscillator kind; its result
 is design.json's ``studies``), :func:`design_studies_markdown` its part of design.md. The eq. 15 table measures
 the period-averaged energy rate of the pumped swing against the printed eq. 15 and the exact first-order form
-(:mod:`derive.models.swing.eq15`); the entrainment part simulates the Arnold tongue of eq. 18 and compares it
+(:mod:`.eq15`); the entrainment part simulates the Arnold tongue of eq. 18 and compares it
 with eq. 27 under eq. 24's and eq. 28's amplitude, and the phase of eq. 21 with eq. 29
-(:mod:`derive.models.swing.entrainment`).
+(:mod:`.entrainment`).
 """
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from derive.models.swing import entrainment, eq15
-from derive.models.swing.plant import swing_plant
-from synth.oscillator import harmonic
-from synth.oscillator.harmonic import Oscillator
+from underact import Oscillator, harmonic
+
+from . import entrainment, eq15
+from .plant import swing_plant
 
 DIGITS = 12
 

@@ -12,8 +12,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive.model import MechanicalModel, NullSpace, OperatingPoint, coordinates, parameter
-from derive.spec import Controller, Quantity
+from underact import Controller, MechanicalModel, NullSpace, OperatingPoint, Quantity, coordinates, parameter
 
 SOURCE = ("Y. Kim, S. H. Kim, Y. K. Kwak, 'Dynamic Analysis of a Nonholonomic Two-Wheeled Inverted Pendulum "
           "Robot', J. Intelligent and Robotic Systems 44:25–46 (2005): the 3-DOF model (forward, yaw, pitch) with "

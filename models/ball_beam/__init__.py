@@ -10,16 +10,23 @@ import math
 
 import sympy as sp
 
-from derive.model import (
+from underact import (
+    Choice,
+    Controller,
     ControlVariables,
     MechanicalModel,
     OperatingPoint,
+    PrintedLinearisation,
+    Quantity,
+    Reference,
+    Scenario,
+    Sweep,
+    Uniform,
     coordinates,
     parameter,
     rotation,
     velocity_of,
 )
-from derive.spec import Choice, Controller, PrintedLinearisation, Quantity, Reference, Scenario, Sweep, Uniform
 
 SOURCE = "seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University)"
 

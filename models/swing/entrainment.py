@@ -1,7 +1,7 @@
 """Entrainment of the van der Pol observer (seed 000 §4.1, eqs 18–29): the paper's harmonic balance against simulation.
 
 The generic predictions (eq. 24's locked amplitude, the locking boundary of eq. 27 with it, the phase of eq. 21)
-are :mod:`synth.oscillator.harmonic`. Here are the paper's own approximations and the checks of its printed
+are :mod:`underact.synth.oscillator.harmonic`. Here are the paper's own approximations and the checks of its printed
 equations:
 
 * eq. 28, the ε → 0 limit of eq. 24: β² = K²a₁²ω²/(Ω² − ω²)² (unbounded at ω = Ω), and the locking boundary
@@ -18,8 +18,7 @@ import math
 import numpy as np
 import sympy as sp
 
-from synth.oscillator.harmonic import Oscillator
-from underact import fmt
+from underact import Oscillator, fmt
 
 #: the amplitude of the swing's fundamental a₁ [rad] used for the tongue (the forcing is K a₁ ω).
 TONGUE_A1 = 0.05
@@ -55,7 +54,7 @@ def simulate_grid(osc: Oscillator, ratios: tuple[float, ...], gains: tuple[float
                   a1: float, *, progress: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 18 driven by K θ̇, θ = a₁ cos ωt, every (ω/Ω, K) at once (RK4, step SIM_DT, from x = 0.1, ẋ = 0).
 
-    With ``progress``, a progress bar on stderr (:func:`underact.fmt.progress`; the full tongue takes some seconds).
+    With ``progress``, a progress bar on stderr (:func:`underact.fmt.progress`; the full tongue takes seconds).
 
     Returns (locked [gains × ratios] bool, psi [gains × ratios], the phase of x's fundamental, x ≈ β sin(ωt + ψ)).
     The measurement window is a whole number of forcing periods; x is projected on the harmonics of ω and the

@@ -21,16 +21,19 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive.model import (
+from underact import (
+    Controller,
     ControlVariables,
     MechanicalModel,
     OperatingPoint,
+    Quantity,
+    Reference,
+    Scenario,
     coordinates,
     parameter,
     rotation,
     velocity_of,
 )
-from derive.spec import Controller, Quantity, Reference, Scenario
 
 SOURCE = ("Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); "
           "the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992")

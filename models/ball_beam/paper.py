@@ -22,10 +22,13 @@ from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 from matplotlib.artist import Artist  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 
-from derive import golden
-from sim.metrics import sinusoid_fit, wrap_deg  # noqa: E402  (a plug-in of the sim stage: sim calls it)
-from sim.plots import run_styles  # noqa: E402
-from underact import fmt  # noqa: E402
+from underact import (  # noqa: E402  (a plug-in of the sim stage: sim calls it)
+    fmt,  # noqa: E402
+    golden,
+    run_styles,  # noqa: E402
+    sinusoid_fit,
+    wrap_deg,
+)
 
 from . import three_laws  # noqa: E402
 
@@ -96,7 +99,7 @@ def tracking_comparison(runs: Mapping[str, Cols], *, x_name: str, out: Path) -> 
     """α_F against its reference for every run, |p_O|, and each run's α_F minus its law's continuous run.
 
     The sampled runs of one law lie within a millimetre of its continuous run, so the third panel shows that
-    difference; colour is the law, line style and markers the design variant (:func:`sim.plots.run_styles`).
+    difference; colour is the law, line style and markers the design variant (:func:`underact.sim.plots.run_styles`).
     """
     fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True,
                                      gridspec_kw={"height_ratios": (1.2, 1.0, 0.8)})

@@ -13,7 +13,7 @@ values the paper leaves open are chosen below, each with its reason. The gyro bo
 four times the swing's rate at the bottom when it just clears the top at the shortest rod (:func:`gyro_bound_source`).
 
 The package's other modules are the paper's own studies, which the later stages call through the plug-ins of
-:mod:`derive.models.swing.paper` (see :data:`derive.registry.HOOKS`): ``audit`` (the printed equations against
+:mod:`.paper` (see :data:`underact.derive.registry.HOOKS`): ``audit`` (the printed equations against
 the derivation), ``plant`` (model.json's θ row and energy, numerically), ``eq15`` (eq. 15 measured on the derived
 plant), ``entrainment`` (eqs 18–29: the paper's approximations and the simulated Arnold tongue), ``studies``
 (both as design.json's ``studies``), ``runs`` (the scenarios of Figs 3a–d, 4a–b, the robustness and start
@@ -27,8 +27,19 @@ from typing import Any
 
 import sympy as sp
 
-from derive.model import MechanicalModel, OperatingPoint, coordinates, parameter, velocity_of
-from derive.spec import Choice, Controller, Quantity, Scenario, ServoActuator, Sweep
+from underact import (
+    Choice,
+    Controller,
+    MechanicalModel,
+    OperatingPoint,
+    Quantity,
+    Scenario,
+    ServoActuator,
+    Sweep,
+    coordinates,
+    parameter,
+    velocity_of,
+)
 
 SOURCE = ("seed 000: H. Kajiwara, Y. Hashimoto, T. Matsuda, T. Tsuchiya, 'Control of Swing Using Entrainment' "
           "(J. Robotics Society of Japan)")

@@ -15,8 +15,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from derive.model import MechanicalModel, OperatingPoint, coordinates, parameter
-from derive.spec import Controller, Quantity, Scenario
+from underact import Controller, MechanicalModel, OperatingPoint, Quantity, Scenario, coordinates, parameter
 
 SOURCE = ("Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted "
           "Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg")

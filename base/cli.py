@@ -20,9 +20,8 @@ and the exit code says whose it is:
       part-way leaves the previous complete file (or none), never half of one.
 ====  ============================================================================================================
 
-``--debug`` prints the traceback before the line (the exit code stays the same). The classification needs no
-imports: an exception is a domain error when it is an instance of one of :data:`DOMAIN_ERRORS`, looked up among the
-modules already imported (a class that was never imported cannot have been raised).
+``--debug`` prints the traceback before the line (the exit code stays the same). An exception is a
+domain error when it is an :class:`~underact.base.errors.UnderactError`, the root every stage's errors subclass.
 """
 
 from __future__ import annotations
@@ -38,15 +37,13 @@ from contextlib import contextmanager
 from types import FrameType
 from typing import NoReturn
 
+from underact.base.errors import UnderactError
+
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
-
-#: (module, class) of the domain exceptions of every stage: an input the stage refuses, with cause and fix.
-DOMAIN_ERRORS = (("derive.errors", "ModelError"), ("derive.safe_expr", "ArtefactParseError"),
-                 ("synth.errors", "SynthError"), ("codegen.errors", "CodegenError"), ("sweep.errors", "SweepError"))
 
 #: Longest line quoted from a multi-line message (a compiler's or a driver's output; ``--debug`` shows all of it).
 MAX_LINE = 400
@@ -91,13 +88,8 @@ def _cut(line: str) -> str:
 
 
 def is_domain_error(e: BaseException) -> bool:
-    """Whether ``e`` is a stage's domain exception (:data:`DOMAIN_ERRORS`)."""
-    for module, name in DOMAIN_ERRORS:
-        mod = sys.modules.get(module)
-        cls = getattr(mod, name, None) if mod is not None else None
-        if isinstance(cls, type) and isinstance(e, cls):
-            return True
-    return False
+    """Whether ``e`` is an input a stage refused (an :class:`~underact.base.errors.UnderactError`)."""
+    return isinstance(e, UnderactError)
 
 
 def os_message(e: OSError) -> str:

@@ -1,7 +1,7 @@
 """``underact models``: every model the project can use, and where it is defined.
 
 The shipped examples (``derive/models`` of the installed package) and the project's own (``<project>/models/``
-and the folders of UNDERACT_MODEL_PATH, :mod:`underact.project`). One name a line, the file beside it; ``--json``
+and the folders of UNDERACT_MODEL_PATH, :mod:`underact.base.project`). One name a line, the file beside it; ``--json``
 prints ``{name: file}`` instead; ``--names`` only the names, on one line.
 """
 
@@ -10,12 +10,12 @@ from __future__ import annotations
 import json
 import sys
 
-from underact import cli
+from underact.base import cli
 
 
 def main(argv: list[str] | None = None) -> int:
     """Print the models."""
-    from derive import registry
+    from underact.derive import registry
 
     ap = cli.parser("models", prog="underact models", description=__doc__)
     g = ap.add_mutually_exclusive_group()

@@ -14,8 +14,7 @@ from typing import TypeAlias
 import mpmath
 import sympy as sp
 
-from derive.engine import DerivedModel
-from derive.model import MechanicalModel, PaperEquation, acceleration_of
+from underact import DerivedModel, MechanicalModel, PaperEquation, acceleration_of
 
 Value: TypeAlias = sp.Expr | sp.Matrix
 
