@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 ALL_MODELS := $(sort $(basename $(notdir $(wildcard models/[a-z]*.py))) \
 	$(patsubst models/%/__init__.py,%,$(wildcard models/[a-z]*/__init__.py)))
 # The folders installed as the one package `underact` (pyproject.toml's package-dir): underact.<folder>.
-PACKAGE_DIRS := base derive synth codegen sim sweep firmware bench fmu models
+PACKAGE_DIRS := base derive synth codegen sim sweep firmware bench fmu models kinds
 MODELS ?= $(ALL_MODELS)
 MODEL ?=
 

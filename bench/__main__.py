@@ -123,7 +123,7 @@ def closed_loop_section(model: ModelArtefact, design: DesignArtefact, src: Path,
                         rhs_ns: float | None) -> dict[str, Any] | None:
     """The closed loop of a state-feedback model (a kind with a continuous law); None for the others."""
     mod = kinds.module(design.kind)
-    if mod is None or not hasattr(mod, "continuous_law") or design.continuous is None:
+    if getattr(mod, "continuous_law", None) is None or design.continuous is None:
         return None
     spec = spec_of(model)
     ctx = _kind_context(model, design, spec, src)
@@ -143,7 +143,7 @@ def equal_accuracy_section(model: ModelArtefact, design: DesignArtefact, src: Pa
                            cfg: Config, cc: str, opt: str) -> dict[str, Any] | None:
     """Issue 13's closed loop at equal accuracy (:mod:`bench.equal_accuracy`); None for a kind without a law."""
     mod = kinds.module(design.kind)
-    if mod is None or not hasattr(mod, "symbolic_law") or design.continuous is None:
+    if getattr(mod, "symbolic_law", None) is None or design.continuous is None:
         return None
     spec = spec_of(model)
     ctx = _kind_context(model, design, spec, src)

@@ -162,7 +162,7 @@ def kernels(model: ModelArtefact, design: DesignArtefact | None, src: Path, *, d
             skipped["full_dynamics"] = f"{c.prefix}_plant.h declares no {c.prefix}_full_dynamics"
     reason = _ctrl_reason(design, ctrl_h, c) if design_error is None else design_error
     plugin = kinds.module(design.kind) if design is not None else None
-    if reason is None and design is not None and plugin is not None:
+    if reason is None and design is not None and plugin is not None:  # the kind's bench part
         ctx = kinds.KindContext(model=model, design=design, spec=spec, c=c, layout=layout,
                                 step=cheader.prototype(ctrl_h, f"{c.prefix}_ctrl_step"))
         ks.append(plugin.ctrl_kernel(ctx))
@@ -180,7 +180,4 @@ def _ctrl_reason(design: DesignArtefact | None, ctrl_h: str, c: CNames) -> str |
     if not cheader.declares(ctrl_h, f"{c.prefix}_ctrl_step"):
         return (f"the generated C of controller kind {design.kind!r} has no {c.prefix}_ctrl_step (the uniform "
                 "controller API of codegen.kinds) yet")
-    if kinds.module(design.kind) is None:
-        return (f"bench.kinds has no explicit expressions for controller kind {design.kind!r} (kinds: "
-                f"{', '.join(sorted(kinds.KINDS))})")
     return None

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from underact.base import project
+from underact.base import kinds, project
 from underact.codegen.artefacts import load_design_for, load_model
 from underact.codegen.errors import CodegenError
 from underact.codegen.spec import spec_of
@@ -55,7 +55,7 @@ def compare(name: str, *, runs: int, only: str | None, generated: Path, work: Pa
     folder = generated / name
     model = load_model(folder / "model.json")
     design = load_design_for(folder / "design.json", model)
-    if design.kind not in stage.LAW_NUMBERS:
+    if not kinds.get(design.kind).state_feedback:
         raise SweepError(f"{name}'s controller kind {design.kind!r} does not run on the batch backend; name a "
                          "state-feedback model")
     spec = spec_of(model)

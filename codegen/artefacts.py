@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from underact.base import artefact, text
+from underact.base import artefact, kinds, text
 from underact.codegen.errors import ArtefactError
 from underact.derive import model_check
 from underact.derive.safe_expr import ArtefactParseError
@@ -297,7 +297,6 @@ def load_design(path: Path, *, n_x: int, n_u: int, n_y: int, model_sha256: str |
 #: The design.json format this reader knows (synth.serialise.FORMAT_VERSION, not imported: codegen reads no synth).
 DESIGN_FORMAT_VERSION = 1
 #: The controller kinds a design.json may name (synth's kinds; codegen.kinds has an emitter for each).
-KINDS = ("lq_servo", "lqr", "oscillator")
 
 
 def _checked(path: Path, doc: Any, n_x: int) -> tuple[str, tuple[int, ...]]:
@@ -306,8 +305,8 @@ def _checked(path: Path, doc: Any, n_x: int) -> tuple[str, tuple[int, ...]]:
     root.table()
     artefact.check_version(doc, where=str(path), stage="synth", supported=DESIGN_FORMAT_VERSION)
     kind = root["kind"].text()
-    if kind not in KINDS:
-        root["kind"].fail(f"is {kind!r}, not a controller kind ({', '.join(KINDS)})")
+    if kind not in kinds.names():
+        root["kind"].fail(f"is {kind!r}, not a controller kind ({', '.join(kinds.names())})")
     op = root["operating_point"].only(("u_g", "x"))
     op["x"].numbers()
     op["u_g"].numbers()
@@ -348,7 +347,7 @@ def _design(path: Path, raw: bytes, doc: Any, *, n_x: int, n_u: int, n_y: int,
         raise ArtefactError(f"design.json operating point has x {x_op.shape} and u_g {u_g.shape}, expected "
                             f"({n_x},) and ({n_u},)")
     sha = sha256_bytes(raw)
-    if kind not in ("lq_servo", "lqr"):
+    if not kinds.get(kind).state_feedback:
         ts = doc.get("controller", {}).get("sample_times", []) if isinstance(doc.get("controller"), dict) else []
         for t in ts:
             _sample_time(path, repr(float(t)), {})

@@ -17,9 +17,6 @@ import sympy as sp
 if TYPE_CHECKING:
     from underact.derive.model import Parameter
 
-#: Controller kinds synth and codegen implement (``None`` picks one: see :class:`Controller`).
-CONTROLLER_KINDS = ("lq_servo", "lqr", "oscillator")
-
 #: Sample time of the discrete design when a model declares none [s].
 DEFAULT_SAMPLE_TIME = 0.01
 #: Offset of every position coordinate from the operating point in the default regulation scenario (m or rad).
@@ -69,9 +66,9 @@ class Controller:
     """The controller a model asks for.
 
     Attributes:
-        kind: one of :data:`CONTROLLER_KINDS`; ``None`` picks ``lq_servo`` (state feedback with output
-            integrators, laws 44/46 of seed 001) when the model has as many outputs as inputs, ``lqr`` (state
-            feedback) otherwise.
+        kind: a registered controller kind (:mod:`underact.base.kinds`); ``None`` picks ``lq_servo`` (state
+            feedback with output integrators, laws 44/46 of seed 001) when the model has as many outputs as
+            inputs, ``lqr`` (state feedback) otherwise.
         Q: state weight: a full matrix (rows) or its diagonal; ``None`` is the identity. For ``lq_servo`` it
             weighs the extended state [x; w] (eq. 42), for ``lqr`` the design state.
         R: input weight, the same way; ``None`` is the identity.

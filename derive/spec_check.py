@@ -13,11 +13,10 @@ from typing import TYPE_CHECKING
 
 import sympy as sp
 
-from underact.base import limits, text
+from underact.base import kinds, limits, text
 from underact.derive.engine import DerivedModel
 from underact.derive.errors import DimensionError, ModelError, UnboundSymbolError
 from underact.derive.spec import (
-    CONTROLLER_KINDS,
     DEFAULT_STEP,
     Choice,
     Controller,
@@ -126,9 +125,7 @@ def check(d: DerivedModel) -> None:
     names = ", ".join(s.name for s in [*pos, *vel])
     c = m.controller
     if c is not None:
-        if c.kind is not None and c.kind not in CONTROLLER_KINDS:
-            raise ModelError(f"controller kind {c.kind!r} is unknown; use one of {', '.join(CONTROLLER_KINDS)} "
-                             "(or None for the default)")
+        declared = kinds.get(c.kind) if c.kind is not None else None
         for option, v in c.options.items():
             _finite(f"controller option {option}", v)
         bad_ts = [t for t in c.sample_times if not (isinstance(t, (int, float)) and 0.0 < float(t) < 1e3)]
@@ -141,11 +138,16 @@ def check(d: DerivedModel) -> None:
         kept = len(pos) + len(vel) - len(c.excluded)
         _check_outlier_bounds(c, pos + vel)
         ny = len(m.outputs)
-        kind = c.kind or ("lq_servo" if ny == len(m.inputs) else "lqr")
-        if kind != "oscillator":
-            _weight_shape("controller.Q", c.Q, kept + (ny if kind == "lq_servo" else 0))
+        kind = declared or kinds.get(kinds.default_controller(n_inputs=len(m.inputs), n_outputs=ny))
+        if kind.weights is not None:
+            _weight_shape("controller.Q", c.Q, kept + (ny if kind.weights == "state+outputs" else 0))
             _weight_shape("controller.R", c.R, len(m.inputs))
-        if kind == "lq_servo":
+        if kind.options is not None:
+            unknown = sorted(set(c.options) - set(kind.options))
+            if unknown:
+                raise ModelError(f"controller options {unknown} are not options of the {kind.name} kind "
+                                 f"({', '.join(kind.options) or 'it has none'}); remove them")
+        if kind.name == "lq_servo":
             _check_servo_options(c)
         if c.reference is not None:
             r = c.reference
@@ -350,15 +352,10 @@ def _check_actuators(d: DerivedModel) -> None:
 
 #: The lq_servo kind's options (synth/inversion.py reads them): opt-in to the periodic stable inversion (law
 #: 46+FF), the most harmonics it may use, and the residual it must reach.
-SERVO_OPTIONS = ("feedforward", "feedforward_max_harmonics", "feedforward_tolerance")
 
 
 def _check_servo_options(c: Controller) -> None:
-    """The lq_servo options: known names, feedforward 0 or 1 with a reference, harmonics 1..64, 0 < tolerance < 1."""
-    unknown = sorted(set(c.options) - set(SERVO_OPTIONS))
-    if unknown:
-        raise ModelError(f"controller options {unknown} are not options of the lq_servo kind "
-                         f"({', '.join(SERVO_OPTIONS)}); remove them")
+    """The lq_servo options: feedforward 0 or 1 with a reference, harmonics 1..64, 0 < tolerance < 1."""
     o = {k: float(v) for k, v in c.options.items()}
     ff = o.get("feedforward", 0.0)
     if ff not in (0.0, 1.0):

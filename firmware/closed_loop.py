@@ -106,8 +106,8 @@ def closed_loop_target(fw: ModelFirmware, law: str | None = None) -> ControllerT
     for t in fw.targets:
         if t.law_name == law:
             return t
-    raise NoFirmware(f"firmware.kinds names law {law!r} as the primary one of kind {fw.kind!r}, which has the laws "
-                     f"{', '.join(t.law_name for t in fw.targets)}; correct firmware.kinds.RECIPES")
+    raise NoFirmware(f"the firmware part names law {law!r} as the primary one of kind {fw.kind!r}, which has the laws "
+                     f"{', '.join(t.law_name for t in fw.targets)}; correct RECIPE in kinds/{fw.kind}/firmware.py")
 
 
 def run(fw: ModelFirmware, out: Path, work: Path, *, driver: Path, timeout: float = 900.0,

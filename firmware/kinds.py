@@ -1,9 +1,10 @@
-"""How the firmware stage drives each controller kind's simulation driver: a table keyed by kind, never by model.
+"""How the firmware stage drives each controller kind's simulation driver, keyed by kind, never by model.
 
-A :class:`Recipe` (looked up by design.json's ``kind``) says how to ask the kind's generated driver
-(``generated/<model>/c/<model>_sim.c``) for one run of the model's first scenario, sampled once per controller
-sample, and which law is the kind's primary one (the closed loop on the target runs it). A kind without a
-recipe gets no firmware yet: :func:`recipe` says so in one line, and the stage reports the model as skipped.
+A :class:`Recipe` (each kind's firmware part, ``kinds/<kind>/firmware.py``, found by design.json's ``kind``) says
+how to ask the kind's generated driver (``generated/<model>/c/<model>_sim.c``) for one run of the model's first
+scenario, sampled once per controller sample, and which law is the kind's primary one (the closed loop on the
+target runs it). A kind whose part sets ``RECIPE = None`` gets no firmware yet: :func:`recipe` says so in one
+line, and the stage reports the model as skipped.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from underact.base import kinds
 from underact.firmware.targets import NoFirmware
 
 
@@ -51,31 +53,24 @@ def driver_plant(driver_text: str) -> str:
     return "full" if "full" in plants else plants[0]
 
 
-def _state_feedback_argv(run: DriverRun) -> list[str]:
+def state_feedback_argv(run: DriverRun) -> list[str]:
+    """The state-feedback driver's arguments for one run (``state_feedback_sim.c.in``)."""
     # PLANT LAW VARIANT OUT.csv LOG_EVERY DISTURBANCE SAMPLE_TIME MONITOR_EVERY SCENARIO (state_feedback_sim.c.in):
     # no disturbance, the design's own sample time, monitor every step
     return [driver_plant(run.driver_text), run.law, run.variant, run.csv, str(run.log_every), "0", "0", "1",
             run.scenario]
 
 
-def _oscillator_argv(run: DriverRun) -> list[str]:
+def oscillator_argv(run: DriverRun) -> list[str]:
+    """The oscillator driver's arguments for one run (``oscillator_sim.c.in``)."""
     # SCENARIO CSV KEY=VALUE... (oscillator_sim.c.in); the driver logs every controller sample itself
     return [run.scenario, run.csv, f"law={run.law}", f"variant={run.variant}"]
 
 
-#: kind → recipe. The state-feedback kinds share one driver; lq_servo's closed loop runs law 46 (seed 001 eq. 46,
-#: tracking the reference directly), the law the paper's results use. The oscillator kind's driver runs its
-#: actuated plant; its closed loop on the target is not built yet (replay only).
-RECIPES = {
-    "lq_servo": Recipe(argv=_state_feedback_argv, primary_law="46"),
-    "lqr": Recipe(argv=_state_feedback_argv, primary_law="lqr"),
-    "oscillator": Recipe(argv=_oscillator_argv, primary_law="PUMP", closed_loop=False),
-}
-
-
 def recipe(kind: str) -> Recipe:
-    """The recipe of a kind, or :class:`NoFirmware` naming the kinds that have one."""
-    if kind not in RECIPES:
-        raise NoFirmware(f"controller kind {kind!r} has no recording recipe in firmware.kinds yet (kinds with one: "
-                         f"{', '.join(sorted(RECIPES))}); add its driver's arguments to firmware.kinds.RECIPES")
-    return RECIPES[kind]
+    """The recipe of a kind: its firmware part's ``RECIPE`` (``kinds/<kind>/firmware.py``)."""
+    found: Recipe | None = kinds.part(kind, "firmware").RECIPE
+    if found is None:
+        raise NoFirmware(f"controller kind {kind!r} has no firmware recipe yet; set RECIPE in "
+                         f"kinds/{kind}/firmware.py")
+    return found

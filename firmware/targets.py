@@ -8,7 +8,7 @@ the C API every controller kind implements (:mod:`underact.codegen.kinds`): ``<P
 ``-D<P>_CTRL_FLOAT``), with ``<p>`` the model's name and ``<P>`` its upper case. Which design goes on the MCU: the
 discrete one with the largest sample time (the realistic MCU rate), at its C index in design.json's variant order
 (:attr:`codegen.artefacts.DesignArtefact.variants`: continuous first, then discrete by increasing Ts); which laws:
-every law of the kind (:data:`codegen.kinds.lq_servo.LAWS`, :data:`codegen.kinds.lqr.LAWS`, … imported, not
+every law of the kind (the ``LAWS`` of each kind's codegen part, ``kinds/<kind>/emit.py``, imported, not
 restated). Each (design, law) gives two images from the same sources: ``<model>_ctrl_<law>_f32`` (controller in
 float) and ``…_f64`` (double).
 """
@@ -180,7 +180,7 @@ def laws_of(kind: str, design: DesignArtefact | None = None) -> tuple[tuple[str,
         raise NoFirmware(str(e)) from e
     laws = getattr(mod, "LAWS", None)
     if not laws:
-        raise NoFirmware(f"codegen kind {kind!r} lists no LAWS; add them to {codegen_kinds.KINDS[kind]}")
+        raise NoFirmware(f"codegen kind {kind!r} lists no LAWS; add them to kinds/{kind}/emit.py")
     extra = getattr(mod, "extra_laws", None)
     more = tuple(extra(design)) if extra is not None and design is not None else ()
     return tuple((str(n), int(v)) for n, v in (*laws, *more))

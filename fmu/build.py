@@ -21,7 +21,7 @@ from pathlib import Path
 from underact.base import text
 from underact.codegen.errors import CompileError
 from underact.fmu.description import model_description
-from underact.fmu.spec import CLOSED_LOOP_KINDS, INTEGRATOR_KINDS, FmuSpec, servo_rows
+from underact.fmu.spec import FmuSpec, has_integrators, loop_of, servo_rows
 
 #: gcc flags of the FMU binary: the project's strict C99 set, position-independent, no debug information.
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2", "-fPIC", "-shared", "-g0")
@@ -60,10 +60,10 @@ def render(spec: FmuSpec, *, guid: str) -> str:
     m, p = spec.model, spec.model.name
     P = p.upper()
     closed = spec.role == "closed_loop"
-    servo = closed and CLOSED_LOOP_KINDS[spec.design.kind] == "servo"
+    servo = closed and loop_of(spec.design.kind) == "servo"
     features = {"FMU_ME": spec.model_exchange, "FMU_CLOSED_LOOP": closed, "FMU_SERVO": servo,
                 "FMU_HAS_FULL": spec.spec.constrained and not servo,
-                "FMU_HAS_W": closed and spec.design.kind in INTEGRATOR_KINDS}
+                "FMU_HAS_W": closed and has_integrators(spec.design.kind)}
     macros = dict(spec.macros)
     fixed = [f"#define {k} {int(v)}" for k, v in features.items()]
     fixed.append(f"#define FMU_FULL_DEFAULT {macros.pop('FMU_FULL_DEFAULT')}")

@@ -10,12 +10,12 @@ from underact.codegen.artefacts import DesignArtefact, load_design_for, load_mod
 from underact.codegen.spec import spec_of
 from underact.fmu.build import build, c_sources
 from underact.fmu.errors import FmuError
-from underact.fmu.spec import CLOSED_LOOP_KINDS, FmuSpec, build_spec, roles_for
+from underact.fmu.spec import FmuSpec, build_spec, loop_of, roles_for
 
 
 def _laws(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
     """The feedback laws (name, C number) of the design's kind, as codegen emits them (none for other kinds)."""
-    if design.kind not in CLOSED_LOOP_KINDS:
+    if loop_of(design.kind) is None:
         return ()
     from underact.codegen import kinds
 

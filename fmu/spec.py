@@ -19,19 +19,33 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass, field, replace
 
+from underact.base import kinds
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact
 from underact.codegen.spec import CodegenSpec
 from underact.derive import units
 from underact.fmu.errors import FmuError
 
-#: Controller kinds a closed-loop FMU is built for, keyed by kind: how its loop runs. ``state_feedback``: the
-#: controller reads the plant state, its command is the plant input (``_ctrl_law``, and with integrators
-#: ``_ctrl_eval``, for the continuous design); ``servo``: the commands are set points of the model's servo
-#: actuators, which compute the plant inputs (``_servo_advance``, ``_actuated_step``).
-CLOSED_LOOP_KINDS = {"lq_servo": "state_feedback", "lqr": "state_feedback", "oscillator": "servo"}
 
-#: Kinds whose controller state carries servo integrators w (``_ctrl_state_t.w``), exposed as outputs.
-INTEGRATOR_KINDS = frozenset({"lq_servo"})
+def loop_of(kind: str) -> str | None:
+    """How a closed-loop FMU of the kind runs (its FMU part's ``LOOP``), or None when none is built for it.
+
+    ``state_feedback``: the controller reads the plant state, its command is the plant input (``_ctrl_law``, and
+    with integrators ``_ctrl_eval``, for the continuous design); ``servo``: the commands are set points of the
+    model's servo actuators, which compute the plant inputs (``_servo_advance``, ``_actuated_step``).
+    """
+    loop: str | None = kinds.part(kind, "fmu").LOOP
+    return loop
+
+
+def has_integrators(kind: str) -> bool:
+    """Whether the kind's controller state carries servo integrators w (``_ctrl_state_t.w``), exposed as outputs."""
+    return bool(kinds.part(kind, "fmu").INTEGRATORS)
+
+
+def closed_loop_kinds() -> tuple[str, ...]:
+    """The kinds a closed-loop FMU is built for."""
+    return tuple(k for k in kinds.names() if loop_of(k) is not None)
+
 
 ROLES = ("plant", "plant_full", "closed_loop")
 
@@ -115,7 +129,7 @@ def roles_for(model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec) -
     roles = ["plant"]
     if spec.constrained:
         roles.append("plant_full")
-    if design.kind in CLOSED_LOOP_KINDS:
+    if loop_of(design.kind) is not None:
         roles.append("closed_loop")
     return tuple(roles)
 
@@ -127,11 +141,11 @@ def refusal(model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec, rol
     if role == "plant_full" and not spec.constrained:
         return (f"model {model.name!r} has no constraints, so no full constrained plant: its plant FMU is the reduced "
                 "one (role 'plant')")
-    if role == "closed_loop" and design.kind not in CLOSED_LOOP_KINDS:
+    if role == "closed_loop" and loop_of(design.kind) is None:
         return (f"model {model.name!r} has a controller of kind {design.kind!r}; a closed-loop FMU is built for the "
-                f"kinds {', '.join(sorted(CLOSED_LOOP_KINDS))} only: build its plant FMU (role 'plant') and close "
+                f"kinds {', '.join(closed_loop_kinds())} only: build its plant FMU (role 'plant') and close "
                 "the loop in the importer")
-    if role == "closed_loop" and CLOSED_LOOP_KINDS[design.kind] == "servo" and not model.doc.get("actuators"):
+    if role == "closed_loop" and loop_of(design.kind) == "servo" and not model.doc.get("actuators"):
         return (f"model {model.name!r} has a controller of kind {design.kind!r}, whose commands are servo set points, "
                 "but declares no servo actuator; declare derive.spec.ServoActuator(...) in its model file, or build "
                 "its plant FMU (role 'plant')")
@@ -216,7 +230,7 @@ def build_spec(model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec, 
             vs.append(Variable(f"x.{n}", vr + i, "output", "continuous", _state_description(model, i, "x"),
                                initial="calculated"))
         vr += nx
-        servo = CLOSED_LOOP_KINDS[design.kind] == "servo"
+        servo = loop_of(design.kind) == "servo"
         commands = [n for _, n in servo_rows(model)] if servo else [u.name for u in model.u]
         macros["VR_UOUT"] = vr
         for i, n in enumerate(commands):
@@ -237,7 +251,7 @@ def build_spec(model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec, 
                                    f"the servo's set point of {n} (moving towards the command within its rate limit "
                                    "and stroke)", initial="calculated"))
             vr += len(commands)
-        if design.kind in INTEGRATOR_KINDS:
+        if has_integrators(design.kind):
             macros["VR_W"] = vr
             for i, (n, _) in enumerate(model.outputs):
                 vs.append(Variable(f"w.{n}", vr + i, "output", "continuous",
@@ -270,7 +284,7 @@ def build_spec(model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec, 
     macros.setdefault("VR_W", -1)
     macros.setdefault("VR_UOUT", -1)
     macros.setdefault("VR_SERVO", -1)
-    servo_loop = role == "closed_loop" and CLOSED_LOOP_KINDS[design.kind] == "servo"
+    servo_loop = role == "closed_loop" and loop_of(design.kind) == "servo"
     macros["FMU_FULL_DEFAULT"] = int(full or (role == "closed_loop" and spec.constrained and not servo_loop))
     step = scenario.step
     interval = max(step, round(scenario.duration / 500 / step) * step)
@@ -310,5 +324,5 @@ def _description(model: ModelArtefact, design: DesignArtefact, role: str) -> str
     what = {"plant": "reduced plant x = [x_c; dx_c/dt]",
             "plant_full": "full constrained plant z = [q; dq/dt], Baumgarte-stabilised",
             "closed_loop": f"closed loop: plant and the generated {design.kind} controller"
-            + (" through the servo actuators" if CLOSED_LOOP_KINDS.get(design.kind) == "servo" else "")}[role]
+            + (" through the servo actuators" if loop_of(design.kind) == "servo" else "")}[role]
     return f"{model.title} ({model.name}): {what}. {model.source}."

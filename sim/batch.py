@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from underact.base import kinds as registry_kinds
 from underact.base import project
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from underact.codegen.errors import CodegenError
@@ -255,7 +256,7 @@ class BatchSimulator:
         """Bind ``lib_path`` (a ``lib<model>.so`` built from the generated C of ``model`` and ``design``)."""
         from underact.codegen import kinds
 
-        if design.kind not in ("lq_servo", "lqr"):
+        if not registry_kinds.get(design.kind).state_feedback:
             raise BatchInputError(f"model {model.name!r} has a {design.kind!r} controller; batched closed loops "
                                   "exist for the state-feedback kinds (lq_servo, lqr)")
         self.model, self.design, self.path = model, design, lib_path

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from underact.base import golden
+from underact.base import golden, kinds
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from underact.codegen.build import BuildConfig, make
 from underact.codegen.errors import CodegenError
@@ -22,8 +22,6 @@ from underact.sweep import backend, cluster, designs, plots, report, results, sa
 from underact.sweep.errors import SweepError
 from underact.sweep.runners import Chunk
 
-#: The law argument of ``<p>_ctrl_config_init`` for each driver law name of the state-feedback kinds.
-LAW_NUMBERS = {"lq_servo": {"44": 44, "46": 46}, "lqr": {"lqr": 0}}
 #: A column row every this many plant steps in the state-feedback runs (10 ms at a 1 ms step).
 LOG_EVERY = 10
 #: Chunks per worker (several, so that the progress bar moves and the last chunk does not leave a core idle).
@@ -84,7 +82,7 @@ def _chunks(items: list[dict[str, float]], size: int) -> list[tuple[dict[str, fl
 def _state_feedback_job(sw: Sweep, model: ModelArtefact, design: DesignArtefact, spec: CodegenSpec, sc: Any,
                         cases: list[dict[str, float]], lib: Path, model_json: Path) -> tuple[backend.StateFeedbackJob,
                                                                                                str]:
-    laws = LAW_NUMBERS[design.kind]
+    laws = dict(kinds.get(design.kind).laws)
     law = sw.law or next(iter(laws))
     if law not in laws:
         raise SweepError(f"sweep {sw.name!r}: law {law!r} is not one of the {design.kind} kind's ({', '.join(laws)})")

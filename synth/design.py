@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from underact.base import kinds
 from underact.derive.units import Units
 from underact.synth import discrete, inversion, laws, lqr, outliers, paper, state_feedback
 from underact.synth.checks import (
@@ -40,9 +41,6 @@ from underact.synth.outliers import OutlierBounds
 from underact.synth.paper import PrintedModelDesign
 from underact.synth.params import DesignParameters, declared
 from underact.synth.state_feedback import StateFeedback
-
-#: The controller kinds synth designs (the oscillator kind has its own module, :mod:`underact.synth.oscillator`).
-KINDS = ("lq_servo", "lqr")
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,14 +165,15 @@ def design(plant: PlantModel, overrides: DesignParameters | None = None) -> Desi
     kind, params, defaults = declared(plant)
     if overrides is not None:
         params, defaults = overrides, ("design parameters given in code",)
-    if kind not in KINDS:
-        raise SynthError(f"{plant.name}: controller kind {kind!r} is not implemented by synth (available: "
-                         f"{', '.join(KINDS)}); choose one of them in the model's Controller")
+    weights = kinds.get(kind).weights
+    if weights is None:
+        raise SynthError(f"{plant.name}: controller kind {kind!r} takes no LQ weights, so the state-feedback "
+                         f"designer cannot design it; use its own design part (kinds/{kind}/design.py)")
     lin_full = linearise(plant)
     red, lin = reduce_state(plant, lin_full)
     state = tuple(plant.state_names[i] for i in red.kept)
     names = Names(state=state, inputs=plant.input_names, outputs=plant.output_names)
-    servo = kind == "lq_servo"
+    servo = weights == "state+outputs"  # one integrator per output: the LQ optimal servo
     syn: Synthesis | StateFeedback
     ff: Inversion | None = None
     if servo:

@@ -32,7 +32,7 @@ from typing import Any
 import control
 import numpy as np
 
-from underact.base import artefact
+from underact.base import artefact, kinds
 from underact.synth import discrete, laws, lqr
 from underact.synth.design import Design, Synthesis
 from underact.synth.errors import SynthError
@@ -76,7 +76,8 @@ class LinearDesign:
     @property
     def laws(self) -> tuple[str, ...]:
         """The laws of the kind, as the simulation's run names spell them."""
-        return {"lq_servo": ("law44", "law46"), "lqr": ("lqr",)}.get(self.kind, ())
+        kind = kinds.get(self.kind)
+        return tuple(f"law{n}" if n[0].isdigit() else n for n, _ in kind.laws) if kind.state_feedback else ()
 
     def variant(self, label: str) -> Gains:
         """The design variant ``continuous`` or ``Ts<sample time>`` (as in design.json and the run names)."""

@@ -1,37 +1,22 @@
-"""Controller kinds as plug-ins of synth: a kind name → the function that designs it and renders its report.
+"""Controller kinds as plug-ins of synth: a kind's design part maps a plant to design.json and design.md.
 
 Keyed by kind, never by model: a model says which kind it wants (``Controller.kind``) and carries its own
-weights and options. ``lq_servo`` and ``lqr`` share :mod:`synth.design`; ``oscillator`` is :mod:`synth.oscillator`.
+weights and options. The design part of each kind is ``kinds/<kind>/design.py`` (:mod:`underact.base.kinds`).
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from typing import Any
 
-from underact.synth.errors import SynthError
+from underact.base import kinds
 from underact.synth.load import PlantModel
 from underact.synth.params import choose_kind
-
-#: kind → "module:function"; the function maps a PlantModel to (design.json document, design.md text).
-KINDS: dict[str, str] = {
-    "lq_servo": "underact.synth.kinds_lq:document",
-    "lqr": "underact.synth.kinds_lq:document",
-    "oscillator": "underact.synth.oscillator.kind:document",
-}
 
 
 def designer(kind: str) -> Callable[[PlantModel], tuple[dict[str, Any], str]]:
     """The design function of a controller kind."""
-    if kind not in KINDS:
-        raise SynthError(f"controller kind {kind!r} is unknown; use one of {', '.join(sorted(KINDS))}")
-    module, func = KINDS[kind].split(":")
-    try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError as e:
-        raise SynthError(f"controller kind {kind!r} is not available in this installation ({e})") from e
-    fn: Callable[[PlantModel], tuple[dict[str, Any], str]] = getattr(mod, func)
+    fn: Callable[[PlantModel], tuple[dict[str, Any], str]] = kinds.part(kind, "design").document
     return fn
 
 

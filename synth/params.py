@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from underact.base import kinds
 from underact.derive.spec import DEFAULT_SAMPLE_TIME, Controller
 from underact.synth.errors import DimensionError, SynthError
 
@@ -71,8 +72,8 @@ def _weight(w: Any, size: int, what: str) -> tuple[tuple[float, ...], ...]:
 def choose_kind(controller: Controller | None, *, n_inputs: int, n_outputs: int) -> str:
     """The declared controller kind, or the default: ``lq_servo`` with as many outputs as inputs, else ``lqr``."""
     if controller is not None and controller.kind is not None:
-        return controller.kind
-    return "lq_servo" if n_outputs == n_inputs and n_outputs > 0 else "lqr"
+        return kinds.get(controller.kind).name
+    return kinds.default_controller(n_inputs=n_inputs, n_outputs=n_outputs)
 
 
 def from_controller(controller: Controller | None, *, n_weighted: int,

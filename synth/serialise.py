@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+import underact.kinds as _kinds
 from underact.synth import inversion, laws, state_feedback
 from underact.synth.design import Design, Synthesis
 from underact.synth.discrete import DiscreteServo
@@ -34,13 +35,19 @@ ROUNDING_NOTE = ("computed numbers have {d} significant digits (parameters and o
 
 
 def synth_sha256() -> str:
-    """One hash over synth's design sources (every .py below synth/ but the command lines, sorted by path)."""
+    """One hash over synth's design sources, sorted by path.
+
+    Every .py below synth/ but the command lines, and the kinds' design parts (``kinds/<kind>/design.py``,
+    ``report.py``).
+    """
     h = hashlib.sha256()
     base = Path(__file__).parent
-    for p in sorted(base.rglob("*.py")):
-        if p.name == "__main__.py":
-            continue
-        h.update(p.relative_to(base).as_posix().encode() + b"\0" + p.read_bytes())
+    kinds_dir = Path(_kinds.__file__).parent
+    files = [(p.relative_to(base).as_posix(), p) for p in base.rglob("*.py") if p.name != "__main__.py"]
+    files += [(f"kinds/{p.relative_to(kinds_dir).as_posix()}", p) for p in kinds_dir.glob("*/*.py")
+              if p.name in ("design.py", "report.py")]
+    for rel, p in sorted(files):
+        h.update(rel.encode() + b"\0" + p.read_bytes())
     return h.hexdigest()
 
 

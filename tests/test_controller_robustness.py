@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from underact.base import kinds as registry_kinds
 from underact.bench.cheader import structs
 from underact.codegen import kinds, testing
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
@@ -43,7 +44,7 @@ from underact.codegen.build import BuildConfig, have_compiler, make
 from underact.derive import registry
 
 ROOT = Path(__file__).resolve().parent.parent
-KINDS = ("lq_servo", "lqr", "oscillator")
+KINDS = registry_kinds.names()
 
 
 def _kind(model: str) -> str:

@@ -184,11 +184,13 @@ def test_adapter_is_written_from_the_common_api() -> None:
 
 
 def test_laws_come_from_the_codegen_kinds() -> None:
-    from underact.codegen.kinds import lq_servo, lqr
+    from underact.base import kinds as registry
+    from underact.kinds.lq_servo import emit as lq_servo
+    from underact.kinds.lqr import emit as lqr
 
     assert targets.laws_of("lq_servo") == lq_servo.LAWS and targets.laws_of("lqr") == lqr.LAWS
-    for kind, rc in kinds.RECIPES.items():
-        assert rc.primary_law in dict(targets.laws_of(kind)), kind
+    for kind in registry.names():
+        assert kinds.recipe(kind).primary_law in dict(targets.laws_of(kind)), kind
 
 
 def test_the_discrete_design_with_the_largest_sample_time() -> None:
@@ -206,10 +208,15 @@ def test_the_discrete_design_with_the_largest_sample_time() -> None:
                                                 continuous=g[0], discrete=(), integrator="", kept=(0,), doc={}))
 
 
-def test_a_kind_without_a_recipe_is_skipped_with_the_reason() -> None:
-    with pytest.raises(targets.NoFirmware, match="'mpc' has no recording recipe"):
+def test_a_kind_without_a_recipe_is_skipped_with_the_reason(monkeypatch: pytest.MonkeyPatch) -> None:
+    from underact.base import kinds as registry
+    from underact.kinds.lqr import firmware as part
+
+    with pytest.raises(registry.UnknownKindError, match="controller kind 'mpc' is unknown"):
         kinds.recipe("mpc")
-    assert set(kinds.RECIPES) >= {"lq_servo", "lqr", "oscillator"}
+    monkeypatch.setattr(part, "RECIPE", None)
+    with pytest.raises(targets.NoFirmware, match="'lqr' has no firmware recipe yet; set RECIPE in kinds/lqr"):
+        kinds.recipe("lqr")
 
 
 def test_driver_plant_and_arguments() -> None:

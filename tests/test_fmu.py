@@ -28,7 +28,7 @@ from underact.codegen.binding import Library
 from underact.codegen.build import BuildConfig, make
 from underact.codegen.spec import spec_of
 from underact.fmu.__main__ import main
-from underact.fmu.spec import CLOSED_LOOP_KINDS
+from underact.fmu.spec import loop_of
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "generated"
@@ -36,9 +36,9 @@ MODELS = ("ball_beam", "cart_pole")
 #: Every model with generated C (the registry's models, as generated/ holds them).
 EVERY = tuple(sorted(p.parent.name for p in GENERATED.glob("*/c")))
 KINDS = {m: json.loads((GENERATED / m / "design.json").read_text())["kind"] for m in EVERY}
-CLOSED = tuple(m for m in EVERY if KINDS[m] in CLOSED_LOOP_KINDS)
-STATE_FEEDBACK = tuple(m for m in CLOSED if CLOSED_LOOP_KINDS[KINDS[m]] == "state_feedback")
-SERVO_LOOPS = tuple(m for m in CLOSED if CLOSED_LOOP_KINDS[KINDS[m]] == "servo")
+CLOSED = tuple(m for m in EVERY if loop_of(KINDS[m]) is not None)
+STATE_FEEDBACK = tuple(m for m in CLOSED if loop_of(KINDS[m]) == "state_feedback")
+SERVO_LOOPS = tuple(m for m in CLOSED if loop_of(KINDS[m]) == "servo")
 
 
 @pytest.fixture(scope="module")

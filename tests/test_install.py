@@ -32,9 +32,11 @@ from tests.test_adding_a_model import readme_model
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The source folders of the wheel (pyproject.toml's package-dir) and the modules the test imports from it.
-FOLDERS = ("underact", "base", "derive", "synth", "codegen", "sim", "sweep", "firmware", "bench", "fmu", "models")
+FOLDERS = ("underact", "base", "derive", "synth", "codegen", "sim", "sweep", "firmware", "bench", "fmu", "models",
+           "kinds")
 PACKAGES = ("underact", "underact.base", "underact.derive", "underact.synth", "underact.codegen", "underact.sim",
-            "underact.sweep", "underact.firmware", "underact.bench", "underact.fmu", "underact.models")
+            "underact.sweep", "underact.firmware", "underact.bench", "underact.fmu", "underact.models",
+            "underact.kinds")
 
 pytestmark = pytest.mark.slow
 

@@ -3,13 +3,13 @@
 A kind module gives the explicit expressions of one ``<p>_ctrl_step`` sample for the baselines
 (``ctrl_kernel(ctx) -> bench.kernels.Kernel``), the law the benchmark runs (``LAW``: the driver's law name and the
 C law number ``<p>_ctrl_config_init`` takes), and, for a kind with a continuous design, the same law in NumPy for
-the SciPy closed loop (``continuous_law(ctx) -> ContinuousLaw``). A kind without a module here has its controller
-step skipped, with the reason.
+the SciPy closed loop (``continuous_law(ctx) -> ContinuousLaw``) and in SymPy for the CasADi integrators
+(``symbolic_law(ctx) -> SymbolicLaw``). Each kind's bench part is ``kinds/<kind>/bench.py`` (the registry,
+:mod:`underact.base.kinds`); a kind without a continuous design leaves the two laws out.
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import ModuleType
@@ -17,14 +17,12 @@ from types import ModuleType
 import numpy as np
 import sympy as sp
 
+from underact.base import kinds
 from underact.bench.cheader import Layout
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact
 from underact.codegen.functions import CFunction
 from underact.codegen.plant import CNames
 from underact.codegen.spec import CodegenSpec
-
-KINDS = {"lq_servo": "underact.bench.kinds.lq_servo", "lqr": "underact.bench.kinds.lqr",
-         "oscillator": "underact.bench.kinds.oscillator"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,9 +60,9 @@ class SymbolicLaw:
     w_dot: tuple[sp.Expr, ...]
 
 
-def module(kind: str) -> ModuleType | None:
-    """The benchmark plug-in of a controller kind, or None."""
-    return importlib.import_module(KINDS[kind]) if kind in KINDS else None
+def module(kind: str) -> ModuleType:
+    """The benchmark part of a controller kind (``kinds/<kind>/bench.py``, :func:`underact.base.kinds.part`)."""
+    return kinds.part(kind, "bench")
 
 
 def sample_guards(n: int) -> tuple[dict[sp.Symbol, str], tuple[tuple[str, float, float], ...]]:

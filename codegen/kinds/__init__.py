@@ -14,14 +14,13 @@ and the identity functions of :func:`identity`.
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from underact.base import kinds
 from underact.codegen import indices
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact
-from underact.codegen.errors import ArtefactError
 from underact.codegen.plant import CNames
 from underact.codegen.spec import CodegenSpec
 
@@ -47,21 +46,13 @@ class KindContext:
         return self.design.sha256
 
 
-#: kind → module (with ``emit(ctx) -> dict[str, str]``, ``law_macros(design_doc)`` and ``variant_macros(design)``,
-#: each ``tuple[tuple[str, int], ...]`` of C macro names without the model prefix and their numbers).
-KINDS = {"lq_servo": "underact.codegen.kinds.lq_servo", "lqr": "underact.codegen.kinds.lqr",
-         "oscillator": "underact.codegen.kinds.oscillator"}
-
-
 def module(kind: str) -> Any:
-    """The emitter module of a kind."""
-    if kind not in KINDS:
-        raise ArtefactError(f"design.json asks for controller kind {kind!r}, which codegen does not emit (kinds: "
-                            f"{', '.join(sorted(KINDS))}); regenerate it with `underact synth`")
-    try:
-        return importlib.import_module(KINDS[kind])
-    except ModuleNotFoundError as e:
-        raise ArtefactError(f"controller kind {kind!r} is not available in this installation ({e})") from e
+    """The emitter of a kind: its codegen part (``kinds/<kind>/emit.py``, :func:`underact.base.kinds.part`).
+
+    It defines ``emit(ctx) -> dict[str, str]``, ``law_macros(design_doc)`` and ``variant_macros(design)``, each
+    ``tuple[tuple[str, int], ...]`` of C macro names without the model prefix and their numbers, and ``LAWS``.
+    """
+    return kinds.part(kind, "emit")
 
 
 def laws(design: DesignArtefact) -> tuple[tuple[str, int], ...]:

@@ -44,7 +44,7 @@ OPEN_LOOP_FIELDS = ("open_loop_frequency_hz", "open_loop_amplitude")
 OPEN_LOOP = ("OPEN_LOOP", 0)
 
 
-#: The laws of the kind, name → C number, the default first (synth.oscillator.kind.LAWS, in design.json).
+#: The laws of the kind, name → C number, the default first (kinds/oscillator/design.py LAWS, in design.json).
 LAWS = (("PUMP", 1), ("DAMP", -1))
 
 

@@ -8,17 +8,13 @@ returns ``{"runs": …}`` and those entries; sim.run prefers it. The state-feedb
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
+from underact.base import kinds
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact
-from underact.codegen.errors import CodegenError
 from underact.codegen.spec import CodegenSpec
-
-KINDS = {"lq_servo": "underact.sim.kinds.state_feedback", "lqr": "underact.sim.kinds.state_feedback",
-         "oscillator": "underact.sim.kinds.oscillator"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,7 +32,5 @@ class SimContext:
 
 
 def module(kind: str) -> ModuleType:
-    """The sim module of a controller kind."""
-    if kind not in KINDS:
-        raise CodegenError(f"no simulation for controller kind {kind!r} (kinds: {', '.join(sorted(KINDS))})")
-    return importlib.import_module(KINDS[kind])
+    """The sim part of a controller kind (``kinds/<kind>/sim.py``, :func:`underact.base.kinds.part`)."""
+    return kinds.part(kind, "sim")

@@ -15,15 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from underact.base import fmt
+from underact.base import fmt, kinds
 from underact.derive import registry
 from underact.derive import units as synth_units
 from underact.sim import metrics as sim_metrics
 from underact.sim import plots
 from underact.sim.kinds import SimContext
-
-#: The laws each kind's driver knows, by the name its command line takes.
-LAWS = {"lq_servo": ("44", "46"), "lqr": ("lqr",)}
 
 
 @dataclass(frozen=True)
@@ -54,7 +51,7 @@ def plan(kind: str, variants: list[str], scenarios: list[str], *, plant: str,
     runs = []
     for sc in scenarios:
         stem = f"{sc}_" if len(scenarios) > 1 else ""
-        for law in LAWS[kind] + (FF_LAWS if feedforward else ()):
+        for law in tuple(n for n, _ in kinds.get(kind).laws) + (FF_LAWS if feedforward else ()):
             runs += [Run(f"{stem}{run_name(law)}_{v}", law, v, plant, sc) for v in variants]
         for law in FF_HOLD_LAWS if feedforward else ():
             runs += [Run(f"{stem}{run_name(law)}_{v}", law, v, plant, sc) for v in variants if v != "continuous"]

@@ -1,8 +1,5 @@
-"""The ``oscillator`` controller kind: a van der Pol frequency observer that times a servoed coordinate's motion.
+"""The oscillator kind's analysis: the van der Pol observer's harmonic balance and the Runge–Kutta–Gill coefficients.
 
-:mod:`underact.synth.oscillator.kind` builds design.json (``document``, registered in :mod:`underact.synth.kinds`),
-:mod:`underact.synth.oscillator.harmonic` holds the observer's harmonic balance (locking, amplitude and phase) and the
-Runge–Kutta–Gill coefficients, :mod:`synth.oscillator.markdown` the report. A subpackage so that its sources do not
-enter ``synth.serialise.synth_sha256`` (which hashes ``synth/*.py`` only) and so leave the state-feedback designs'
-design.json untouched; it records its own source hash.
+:mod:`underact.synth.oscillator.harmonic` (locking, amplitude and phase), used by the kind's designer
+(``kinds/oscillator/design.py``) and by a model's own studies; the oscillator design records its own source hash.
 """

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Acrobot balanced upright (acrobot); M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995.
  * Input generated/acrobot/model.json sha256 c8d7d3367f0b94aff25b849ab58b94213af7c6069ce4627c3cb9852a53968a14
- * Input generated/acrobot/design.json sha256 aa1f81bba68023f706e897bff7be2a2fd458d7feb3e3ba423f96016762b7ada1
+ * Input generated/acrobot/design.json sha256 c3aaeb3ee56ac53d0ddd58ce302ee5ef5ea6153e6df506406f9e9259168578e2
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef ACROBOT_PLANT_H

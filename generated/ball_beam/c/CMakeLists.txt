@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `underact codegen`.
 # Model: Ball–beam palm circle (ball_beam); seed 001: A. Nakashima, 'A Control Method of Juggling Task for Ball-beam System' (Nanzan University).
 # Input generated/ball_beam/model.json sha256 e90968b70b2b7095fe86fba25b9ab9ffa1ee764e6b3b2953738e5eaa79eea817
-# Input generated/ball_beam/design.json sha256 6571698e96a3073ef2758fa02044cc1297d037ef459c85c312b17d1455bf75dd
+# Input generated/ball_beam/design.json sha256 43cb4aac66a57382aeb07adfa0190d816475831e9ca68c6232de59dd38915da7
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 cmake_minimum_required(VERSION 3.10)
 project(ball_beam C)

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Cart–pole balanced upright (cart_pole); Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg.
  * Input generated/cart_pole/model.json sha256 89fe690fac5260f104be85dfbe7192130b21ba5d351ca1d28d2d0a3811ab9358
- * Input generated/cart_pole/design.json sha256 f4ef3436762c4ef01c97c7433a1668837f4e3917d1069a85033c9a680cb65a21
+ * Input generated/cart_pole/design.json sha256 405c7f1b37184d75b8c14c3cd4558e3673549e2a3b6880db4ed027111ba45e34
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef CART_POLE_REAL_H
@@ -15,7 +15,7 @@
 /* The SHA-256 of the model.json and design.json these sources were generated from (the library returns
  * them from cart_pole_model_hash() and cart_pole_ctrl_design_hash(), so a binding can check them). */
 #define CART_POLE_MODEL_SHA256 "89fe690fac5260f104be85dfbe7192130b21ba5d351ca1d28d2d0a3811ab9358"
-#define CART_POLE_DESIGN_SHA256 "f4ef3436762c4ef01c97c7433a1668837f4e3917d1069a85033c9a680cb65a21"
+#define CART_POLE_DESIGN_SHA256 "405c7f1b37184d75b8c14c3cd4558e3673549e2a3b6880db4ed027111ba45e34"
 
 /* The plant's real type: double, or float when CART_POLE_FLOAT or CART_POLE_PLANT_FLOAT is defined. */
 #if defined(CART_POLE_FLOAT) || defined(CART_POLE_PLANT_FLOAT)

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Ball and beam (centre pivot, torque input) (pivoted_ball_beam); Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & Beam: System Modeling' (ball values); the torque-driven centre-pivoted beam of Hauser, Sastry, Kokotović, IEEE TAC 37(3), 1992.
  * Input generated/pivoted_ball_beam/model.json sha256 dbb00dad7e3919b4158972edb806a6d6038303774844b114adc8ba76c94936fc
- * Input generated/pivoted_ball_beam/design.json sha256 24ab9b9f09991761af995159329aad76e67c9c04961b41e0f29d46793b1a4e40
+ * Input generated/pivoted_ball_beam/design.json sha256 39de5a7e53c0af17cdbd23e79f476e4bd5ca5465c17efb40738790875aa48157
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #include "pivoted_ball_beam_plant.h"

@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Swing pumped through entrainment (swing); seed 000: H. Kajiwara, Y. Hashimoto, T. Matsuda, T. Tsuchiya, 'Control of Swing Using Entrainment' (J. Robotics Society of Japan).
  * Input generated/swing/model.json sha256 b0d3b33e84f59fad432a4cf4b4c8fcd5cd1628936a33c439dbe9e1d99efc8e5e
- * Input generated/swing/design.json sha256 5e52bc375668f1fcec6e1d812914feab99d1100fb08f716add07968a9dc63989
+ * Input generated/swing/design.json sha256 f7a72c85f4ddfaf6593e60a7dd53e2c6b25af037045762eaa813fc45f0abfe69
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 #ifndef SWING_REAL_H
@@ -15,7 +15,7 @@
 /* The SHA-256 of the model.json and design.json these sources were generated from (the library returns
  * them from swing_model_hash() and swing_ctrl_design_hash(), so a binding can check them). */
 #define SWING_MODEL_SHA256 "b0d3b33e84f59fad432a4cf4b4c8fcd5cd1628936a33c439dbe9e1d99efc8e5e"
-#define SWING_DESIGN_SHA256 "5e52bc375668f1fcec6e1d812914feab99d1100fb08f716add07968a9dc63989"
+#define SWING_DESIGN_SHA256 "f7a72c85f4ddfaf6593e60a7dd53e2c6b25af037045762eaa813fc45f0abfe69"
 
 /* The plant's real type: double, or float when SWING_FLOAT or SWING_PLANT_FLOAT is defined. */
 #if defined(SWING_FLOAT) || defined(SWING_PLANT_FLOAT)

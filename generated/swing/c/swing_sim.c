@@ -3,7 +3,7 @@
  * Do not edit by hand: regenerate with `underact codegen`.
  * Model: Swing pumped through entrainment (swing); seed 000: H. Kajiwara, Y. Hashimoto, T. Matsuda, T. Tsuchiya, 'Control of Swing Using Entrainment' (J. Robotics Society of Japan).
  * Input generated/swing/model.json sha256 b0d3b33e84f59fad432a4cf4b4c8fcd5cd1628936a33c439dbe9e1d99efc8e5e
- * Input generated/swing/design.json sha256 5e52bc375668f1fcec6e1d812914feab99d1100fb08f716add07968a9dc63989
+ * Input generated/swing/design.json sha256 f7a72c85f4ddfaf6593e60a7dd53e2c6b25af037045762eaa813fc45f0abfe69
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
 /* Closed-loop simulation driver of the oscillator kind: the servo-actuated plant and the observer controller.

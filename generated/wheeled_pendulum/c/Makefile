@@ -2,7 +2,7 @@
 # Do not edit by hand: regenerate with `underact codegen`.
 # Model: Two-wheeled inverted pendulum (wheeled_pendulum); Y. Kim, S. H. Kim, Y. K. Kwak, 'Dynamic Analysis of a Nonholonomic Two-Wheeled Inverted Pendulum Robot', J. Intelligent and Robotic Systems 44:25–46 (2005): the 3-DOF model (forward, yaw, pitch) with rolling constraints; the parameters here are a small hobby robot's, not the paper's.
 # Input generated/wheeled_pendulum/model.json sha256 267990eb0c6faae1873671ad356ead8903f149ba2cef1cc478512a20365870fb
-# Input generated/wheeled_pendulum/design.json sha256 8fcdbd4d983e4e5c5f94abc125d021fa73ba5c0b2702d13d45a140e6054abd69
+# Input generated/wheeled_pendulum/design.json sha256 4066f2b06150cafd0a529481131f9f7bac0cfb2ad9a5af46333e9dfcd961f6df
 # SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
 # Builds the library (plant + controller), a shared library for the Python binding, and the simulation driver.
 #   make                     double build into $(BUILD)

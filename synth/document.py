@@ -1,4 +1,7 @@
-"""The ``lq_servo`` and ``lqr`` kinds: :func:`underact.synth.design.design`, serialised and rendered."""
+"""The state-feedback designer's documents: :func:`underact.synth.design.design`, serialised and rendered.
+
+The design part of the ``lq_servo`` and ``lqr`` kinds (``kinds/lq_servo/design.py``, ``kinds/lqr/design.py``).
+"""
 
 from __future__ import annotations
 

@@ -7,7 +7,7 @@ state-feedback driver shared with ``lq_servo``.
 
 from __future__ import annotations
 
-from underact.base import text
+from underact.base import kinds, text
 from underact.codegen import indices, outliers
 from underact.codegen.artefacts import DesignArtefact
 from underact.codegen.controller import lit, variant_symbol
@@ -16,7 +16,7 @@ from underact.codegen.kinds import KindContext, identity, index_blocks
 from underact.codegen.kinds.state_feedback import batch_files, sim_driver
 from underact.codegen.printer import real_literal
 
-LAWS = (("lqr", 0),)
+LAWS = kinds.get("lqr").laws
 
 
 def law_macros(design: dict[str, object]) -> tuple[tuple[str, int], ...]:
@@ -76,10 +76,10 @@ def emit(ctx: KindContext) -> dict[str, str]:
                                                    f"({P}_CTRL_NK)."),))
     files = {
         f"{p}_ctrl.h": template("lqr_ctrl.h.in").substitute(
-            cc, provenance=ctx.prov("underact.codegen.kinds.lqr", "lqr_ctrl.h.in"), variant_defines=variant_defines,
+            cc, provenance=ctx.prov("underact.kinds.lqr.emit", "lqr_ctrl.h.in"), variant_defines=variant_defines,
             index_defines=blocks, **ids),
         f"{p}_ctrl.c": template("lqr_ctrl.c.in").substitute(
-            cc, provenance=ctx.prov("underact.codegen.kinds.lqr", "lqr_ctrl.c.in"), tables=_tables(ctx), **ids),
+            cc, provenance=ctx.prov("underact.kinds.lqr.emit", "lqr_ctrl.c.in"), tables=_tables(ctx), **ids),
         f"{p}_sim.c": sim_driver(ctx, laws=LAWS, integrators=False, reference=False),
     }
     files.update(batch_files(ctx, integrators=False))

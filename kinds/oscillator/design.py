@@ -31,10 +31,10 @@ from typing import Any
 import numpy as np
 
 from underact.derive import registry
+from underact.kinds.oscillator.report import design_md
 from underact.synth.errors import SynthError
 from underact.synth.load import PlantModel
 from underact.synth.oscillator import harmonic
-from underact.synth.oscillator.markdown import design_md
 from underact.synth.serialise import FORMAT_VERSION, Writer
 
 DIGITS = 12
@@ -47,9 +47,11 @@ DEFAULTS = {"K": 8.0, "eps": 1.3, "gamma": 0.03, "x0": 0.01, "x_dot0": 0.0}
 
 
 def sources_sha256() -> str:
-    """One hash over this subpackage's sources, sorted by name."""
+    """One hash over the kind's design sources (this module, its report, the harmonic balance), sorted by name."""
     h = hashlib.sha256()
-    for p in sorted(Path(__file__).parent.glob("*.py")):
+    here = Path(__file__).parent
+    for p in sorted([here / "design.py", here / "report.py", *Path(harmonic.__file__).parent.glob("*.py")],
+                    key=lambda p: p.name):
         h.update(p.name.encode() + b"\0" + p.read_bytes())
     return h.hexdigest()
 
@@ -146,7 +148,7 @@ def design(plant: PlantModel) -> dict[str, Any]:
     observe = {k[8:]: v for k, v in sorted(opts.items()) if k.startswith("observe.")}
     return {
         "format_version": FORMAT_VERSION,
-        "generator": {"module": "underact.synth.oscillator", "sources_sha256": sources_sha256(),
+        "generator": {"module": "underact.kinds.oscillator", "sources_sha256": sources_sha256(),
                       **{pkg: version(pkg) for pkg in ("mpmath", "numpy", "scipy", "sympy")}},
         "input_sha256": {"model_json": plant.model_sha256},
         "model": plant.name,

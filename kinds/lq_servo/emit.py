@@ -7,7 +7,7 @@ driver shared with ``lqr`` (:mod:`underact.codegen.kinds.state_feedback`).
 
 from __future__ import annotations
 
-from underact.base import text
+from underact.base import kinds, text
 from underact.codegen import controller, indices, outliers
 from underact.codegen.artefacts import DesignArtefact
 from underact.codegen.emit_common import template
@@ -18,7 +18,7 @@ from underact.codegen.kinds.state_feedback import batch_files, sim_driver
 from underact.codegen.printer import real_literal
 
 #: The laws of this kind: name on the driver's command line → C law number.
-LAWS = (("44", 44), ("46", 46))
+LAWS = kinds.get("lq_servo").laws
 
 
 def law_macros(design: dict[str, object]) -> tuple[tuple[str, int], ...]:
@@ -75,7 +75,7 @@ def emit(ctx: KindContext) -> dict[str, str]:
     ids = identity(ctx, extra=(("ny", f"{P}_CTRL_NY", "the number of servo outputs y and integrators w"),))
     files = {
         f"{p}_ctrl.h": template("lq_servo_ctrl.h.in").substitute(
-            cc, provenance=ctx.prov("underact.codegen.kinds.lq_servo", "lq_servo_ctrl.h.in"),
+            cc, provenance=ctx.prov("underact.kinds.lq_servo.emit", "lq_servo_ctrl.h.in"),
             variant_defines=variant_defines,
             ref_fields=ref_fields, integrator_doc="w_{k+1} = w_k + Ts (r(t_k) - y(x_k)) (eq. 39, forward Euler)",
             prototypes="\n".join(prototype(f) for f in cfns), **ids, **ffs,
@@ -84,7 +84,7 @@ def emit(ctx: KindContext) -> dict[str, str]:
                 ("Y", indices.outputs(m), f"Index of each servo output in y ({P}_CTRL_NY)."),
                 ("W", indices.integrators(m), f"Index of each integrator in st->w ({P}_CTRL_NY; eq. 39).")))),
         f"{p}_ctrl.c": template("lq_servo_ctrl.c.in").substitute(
-            cc, provenance=ctx.prov("underact.codegen.kinds.lq_servo", "lq_servo_ctrl.c.in"),
+            cc, provenance=ctx.prov("underact.kinds.lq_servo.emit", "lq_servo_ctrl.c.in"),
             tables=tables, ref_defaults=ref_defaults, **ids,
             functions="\n".join(render(f, macro_prefix=c.ctrl_macro, real_t=c.ctrl_real)
                                 for f in cfns + controller.servo_laws(m, spec, c)), **ffs),

@@ -1,0 +1,7 @@
+"""The design part of the ``lq_servo`` kind: the state-feedback designer of synth (design.json, design.md)."""
+
+from __future__ import annotations
+
+from underact.synth.document import document
+
+__all__ = ["document"]

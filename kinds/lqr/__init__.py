@@ -1,0 +1,1 @@
+"""The ``lqr`` controller kind: LQR state feedback about the operating point, continuous and sampled designs."""
