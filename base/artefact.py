@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
 
-from underact.derive.safe_expr import ArtefactParseError
+from underact.base.errors import ArtefactParseError
 
 #: Largest artefact read (bytes); the largest model.json a shipped example writes has 2.6 MB.
 MAX_BYTES = 64 * 2**20

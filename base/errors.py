@@ -11,3 +11,7 @@ from __future__ import annotations
 
 class UnderactError(ValueError):
     """An input a stage refuses: the message says what is wrong and how to fix it."""
+
+
+class ArtefactParseError(UnderactError):
+    """Text that is not srepr of whitelisted SymPy nodes: a damaged artefact or one not written by underact."""

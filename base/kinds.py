@@ -121,7 +121,8 @@ KINDS: tuple[Kind, ...] = (
 )
 
 
-def _kinds_folder() -> Path:
+def folder() -> Path:
+    """The folder of the kinds' parts (``kinds/``, installed as ``underact.kinds``)."""
     spec = importlib.util.find_spec("underact.kinds")
     locations = list(spec.submodule_search_locations or []) if spec is not None else []
     if not locations:
@@ -145,7 +146,7 @@ def validate(rows: tuple[Kind, ...], folder: Path) -> None:
                                         f"({FAMILIES[k.family].parts[name].what})")
 
 
-validate(KINDS, _kinds_folder())
+validate(KINDS, folder())
 
 _BY_NAME = {k.name: k for k in KINDS}
 

@@ -15,7 +15,7 @@ from typing import Any, NoReturn
 
 import sympy as sp
 
-from underact.base.errors import UnderactError
+from underact.base.errors import ArtefactParseError
 
 #: Longest text accepted, in characters (the largest committed expression has 2.6 million).
 MAX_TEXT = 8_000_000
@@ -54,10 +54,6 @@ WHITELIST = frozenset({"Symbol", "Integer", "Rational", "Float", *_OPERATORS, *_
 
 _SYMBOL_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _FLOAT_DIGITS = re.compile(r"-?[0-9]+(\.[0-9]*)?([eE][-+]?[0-9]+)?\Z")
-
-
-class ArtefactParseError(UnderactError):
-    """Text that is not srepr of whitelisted SymPy nodes: a damaged artefact or one not written by underact."""
 
 
 def parse(text: str) -> Any:

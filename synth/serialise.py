@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-import underact.kinds as _kinds
+from underact.base import kinds
 from underact.synth import inversion, laws, state_feedback
 from underact.synth.design import Design, Synthesis
 from underact.synth.discrete import DiscreteServo
@@ -42,7 +42,7 @@ def synth_sha256() -> str:
     """
     h = hashlib.sha256()
     base = Path(__file__).parent
-    kinds_dir = Path(_kinds.__file__).parent
+    kinds_dir = kinds.folder()
     files = [(p.relative_to(base).as_posix(), p) for p in base.rglob("*.py") if p.name != "__main__.py"]
     files += [(f"kinds/{p.relative_to(kinds_dir).as_posix()}", p) for p in kinds_dir.glob("*/*.py")
               if p.name in ("design.py", "report.py")]
