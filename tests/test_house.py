@@ -1,12 +1,13 @@
 """The house drawn from the imports: rooms (the top-level folders of the package), floors, arrows, circles.
 
 Every import of the installed package (``underact.<folder>...``, relative imports inside a model package, imports
-inside functions too, and a module named in a string to be imported when used, as the command table does) is read from the sources with :mod:`ast` and resolved through pyproject.toml's package-dir,
-as Python resolves it. A room is a top-level folder; the public model API (``underact/__init__.py``, what model
-files import) is a room of its own, apart from the command line (the rest of ``underact/``). The figures of issue
-20: no arrow runs back up (the rooms form no loop), the base is the ground (it imports no other room) and the
-command line stands on the top floor, at most one circle of files importing each other and it only for types,
-every module and every template under 400 lines. ``python -m pytest tests/test_house.py -s`` prints the sheet.
+inside functions too, and a module named in a string to be imported when used, as the command table does) is
+read from the sources with :mod:`ast` and resolved through pyproject.toml's package-dir, as Python resolves it.
+A room is a top-level folder; the public model API (``underact/__init__.py``, what model files import) is a room
+of its own, apart from the command line (the rest of ``underact/``). The figures of issue 20: no arrow runs back
+up (the rooms form no loop), the base is the ground (it imports no other room) and the command line stands on the
+top floor, at most one circle of files importing each other and it only for types, every module and every
+template under 400 lines. ``python -m pytest tests/test_house.py -s`` prints the sheet.
 """
 
 from __future__ import annotations
