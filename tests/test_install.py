@@ -102,7 +102,7 @@ def test_the_stages_are_imported_from_the_installed_wheel(installed: Path, tmp_p
     assert (site / "underact" / "models" / "cart_pole.py").is_file(), "the wheel lacks the shipped example models"
     top = sorted({Path(line.split(",")[0]).parts[0] for dist in site.glob("underact-*.dist-info")
                   for line in (dist / "RECORD").read_text(encoding="utf-8").splitlines()})
-    assert [t for t in top if not t.endswith(".dist-info") and t != "bin"] == ["underact"], \
+    assert [t for t in top if not t.endswith(".dist-info") and t != ".."] == ["underact"], \
         f"the wheel installs other top-level names than underact: {top}"
 
 
