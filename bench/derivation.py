@@ -13,7 +13,6 @@ when it does not finish its figure is the timeout, reported as a lower bound.
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import time
@@ -39,13 +38,9 @@ print(json.dumps({"import_s": t1 - t0, "load_s": t2 - t1, "engine_s": t3 - t2}))
 """
 
 
-def _env() -> dict[str, str]:
-    return {**os.environ, "PYTHONHASHSEED": "0"}
-
-
 def _wall(cmd: list[str], *, timeout: float | None = None) -> tuple[float, subprocess.CompletedProcess[str]]:
     t0 = time.perf_counter()
-    res = subprocess.run(cmd, cwd=project.root(), env=_env(), capture_output=True, text=True, check=False,
+    res = subprocess.run(cmd, cwd=project.root(), capture_output=True, text=True, check=False,
                          timeout=timeout)
     if res.returncode != 0:
         tail = (res.stderr or res.stdout).strip().splitlines()[-1:] or ["no output"]

@@ -8,8 +8,6 @@ A bad model is refused before anything is written, in one line (``error: derive:
 
 from __future__ import annotations
 
-import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -40,7 +38,7 @@ def _model(name: str) -> MechanicalModel:
 def write_model(name: str, out: Path) -> float:
     """Derive one model into ``out/<name>/``; return the seconds it took. Nothing is written unless all succeed."""
     from underact.base import golden, text
-    from underact.derive import audit, registry, report, serialise, spec_check  # re-exec'd main imports no SymPy
+    from underact.derive import audit, registry, report, serialise, spec_check
     from underact.derive.engine import derive
     from underact.derive.errors import ModelError
 
@@ -72,26 +70,8 @@ def check(names: list[str], committed: Path) -> int:
         return golden.diff_against(committed, Path(tmp), rel, command="underact derive")
 
 
-def _reexec(argv: list[str] | None) -> int:
-    """Run again with PYTHONHASHSEED=0 (SymPy's simplification order can follow Python's string hashes).
-
-    From the command line the process replaces itself (``os.execve``): one process, so a signal that ends it ends the
-    derivation. Called as a function, a child runs the derivation, killed if the caller is interrupted or terminated.
-    """
-    env = {**os.environ, "PYTHONHASHSEED": "0"}
-    args = [sys.executable, "-m", "underact.derive", *(sys.argv[1:] if argv is None else argv)]
-    if argv is None:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os.execve(sys.executable, args, env)
-    with cli.sigterm_as_exit():  # subprocess.run kills the child when SystemExit or Ctrl-C interrupts the wait
-        return subprocess.run(args, env=env, check=False).returncode
-
-
 def main(argv: list[str] | None = None) -> int:
-    """Command-line entry point."""
-    if os.environ.get("PYTHONHASHSEED") != "0":
-        return _reexec(argv)
+    """Command-line entry point (its output does not depend on Python's hash seed: tests/test_hash_seed.py)."""
     from underact.derive import registry
 
     ap = cli.parser("derive", prog="underact derive", description=__doc__)

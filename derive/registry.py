@@ -108,8 +108,10 @@ def model_file(name: str) -> Path:
 
 
 def shown_path(name: str) -> str:
-    """The model's file as a report names it: relative to the project (``models/<name>.py``, ``models/<name>/``
-    for a package), else its path."""
+    """The model's file as a report names it: relative to the project, else its path.
+
+    ``models/<name>.py``, or ``models/<name>/`` for a package.
+    """
     path = model_file(name)
     shown = path.parent if path.name == "__init__.py" else path
     try:

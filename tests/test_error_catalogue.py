@@ -490,7 +490,6 @@ def test_sigterm_ends_derive_and_leaves_no_process(tmp_path: Path) -> None:
     (models / f"{NAME}.py").write_text(slow, encoding="utf-8")
     out = tmp_path / "gen"
     env = {**os.environ, "UNDERACT_MODEL_PATH": str(models)}
-    env.pop("PYTHONHASHSEED", None)  # derive re-executes itself with PYTHONHASHSEED=0
     p = subprocess.Popen([sys.executable, "-m", "underact.derive", "--out", str(out), NAME], cwd=ROOT, env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

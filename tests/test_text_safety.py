@@ -336,7 +336,6 @@ def _derive_in_process(models: Path, out: Path, monkeypatch: pytest.MonkeyPatch,
                        capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
     from underact.derive.__main__ import main
 
-    monkeypatch.setenv("PYTHONHASHSEED", "0")
     monkeypatch.setenv("UNDERACT_MODEL_PATH", str(models))
     capsys.readouterr()
     rc = main(["--out", str(out), NAME])

@@ -12,7 +12,6 @@ module is imported only when its command runs, so ``underact --help`` starts at 
 from __future__ import annotations
 
 import importlib
-import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -72,17 +71,7 @@ def command(name: str) -> Callable[[list[str] | None], int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Dispatch to a command's ``main``; one line and exit 2 for an unknown command or a bad project folder.
-
-    From the command line (``argv`` None) the process first replaces itself with the same command under
-    ``PYTHONHASHSEED=0`` (SymPy's simplification order can follow Python's string hashes; derive needs it): one
-    process, so a signal that ends the command ends its work, and derive need not start a second one.
-    """
-    if argv is None and os.environ.get("PYTHONHASHSEED") != "0":
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os.execve(sys.executable, [sys.executable, "-m", "underact", *sys.argv[1:]],
-                  {**os.environ, "PYTHONHASHSEED": "0"})
+    """Dispatch to a command's ``main``; one line and exit 2 for an unknown command or a bad project folder."""
     args = list(sys.argv[1:] if argv is None else argv)
     try:
         folder, args = _split_project(args)
