@@ -31,7 +31,7 @@ def to_sx(e: sp.Basic, env: Mapping[sp.Symbol, Any], memo: dict[sp.Basic, Any]) 
         return memo[e]
     if isinstance(e, sp.Symbol):
         if e not in env:
-            raise UnboundSymbolError("translating to CasADi", [e.name])
+            raise UnboundSymbolError("translating to CasADi", [e.name], by="C function")
         out = env[e]
     elif e.is_Number or isinstance(e, sp.NumberSymbol):
         out = float(e)

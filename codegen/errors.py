@@ -2,22 +2,14 @@
 
 from __future__ import annotations
 
-from underact.base.errors import UnderactError
+from underact.base.errors import UnboundSymbolError, UnderactError
+
+__all__ = ["ArtefactError", "BindingError", "CodegenError", "CompileError", "UnboundSymbolError",
+           "UnsupportedOperationError"]
 
 
 class CodegenError(UnderactError):
     """An artefact or request that the code generator cannot turn into C."""
-
-
-class UnboundSymbolError(CodegenError):
-    """An expression to print uses a symbol that is no argument, parameter or temporary of the C function."""
-
-    def __init__(self, where: str, names: list[str]) -> None:
-        super().__init__(
-            f"{where} uses {', '.join(sorted(names))}, which the C function does not bind; pass it as an "
-            "argument (a state, input or parameter) or give the printer a C name for it"
-        )
-        self.names = names
 
 
 class UnsupportedOperationError(CodegenError):

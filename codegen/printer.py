@@ -55,7 +55,7 @@ class RealCPrinter(C99CodePrinter):
         try:
             return self._names[expr]
         except KeyError:
-            raise UnboundSymbolError(f"printing C ({self._prefix.lower()}…)", [expr.name]) from None
+            raise UnboundSymbolError(f"printing C ({self._prefix.lower()}…)", [expr.name], by="C function") from None
 
     def _print_Float(self, flt: sp.Float) -> str:
         v = float(flt)

@@ -126,7 +126,7 @@ def _check_bound(where: str, e: sp.Basic, allowed: set[sp.Symbol]) -> None:
     free = {s for s in e.free_symbols if isinstance(s, sp.Symbol)}
     extra = sorted(s.name for s in free - allowed)
     if extra:
-        raise UnboundSymbolError(where, extra)
+        raise UnboundSymbolError(where, extra, by="model")
 
 
 def _time_derivative(m: sp.Matrix, coords: tuple[sp.Symbol, ...], vels: tuple[sp.Symbol, ...]) -> sp.Matrix:
@@ -280,7 +280,7 @@ def _linearise(model: MechanicalModel, x: tuple[sp.Symbol, ...], xd: tuple[sp.Sy
     if vel_nonzero or unbalanced:
         res = [(a, str(e)) for a, e in unbalanced]
         res += [(f"{s.name}", "nonzero velocity") for s in vel_nonzero]
-        raise NotAnEquilibriumError(res)
+        raise NotAnEquilibriumError.symbolic(res)
     nx, nv = len(x), len(xd)
     M0 = simp_matrix(M_c.subs(subs))
     K = simp_matrix(-residual.jacobian(sp.Matrix(x)).subs(subs))

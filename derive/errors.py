@@ -1,33 +1,19 @@
-"""Domain exceptions of the derive stage: each message says what is wrong and how to fix it."""
+"""Domain exceptions of the derive stage: each message says what is wrong and how to fix it.
+
+``DimensionError``, ``UnboundSymbolError`` and ``NotAnEquilibriumError`` are :mod:`underact.base.errors`'s (other
+stages raise them too), re-exported here.
+"""
 
 from __future__ import annotations
 
-from underact.base.errors import UnderactError
+from underact.base.errors import DimensionError, NotAnEquilibriumError, UnboundSymbolError, UnderactError
+
+__all__ = ["AuditError", "ConstraintNullSpaceError", "DimensionError", "ModelError", "NotAnEquilibriumError",
+           "NullSpaceRankError", "SingularMassMatrixError", "UnboundSymbolError"]
 
 
 class ModelError(UnderactError):
     """A model declaration that the engine cannot derive."""
-
-
-class DimensionError(ModelError):
-    """A matrix or vector of the declaration has the wrong shape."""
-
-    def __init__(self, what: str, *, expected: tuple[int, ...], actual: tuple[int, ...], fix: str = "") -> None:
-        msg = f"{what} has shape {actual}, expected {expected}"
-        super().__init__(msg + (f"; {fix}" if fix else ""))
-        self.expected = expected
-        self.actual = actual
-
-
-class UnboundSymbolError(ModelError):
-    """An expression uses a symbol that is neither a parameter, a coordinate, a velocity nor an input."""
-
-    def __init__(self, where: str, names: list[str]) -> None:
-        super().__init__(
-            f"{where} uses symbol(s) {', '.join(names)} that the model does not declare; "
-            "declare each as a Parameter (with a value and unit), a coordinate or an input"
-        )
-        self.names = names
 
 
 class SingularMassMatrixError(ModelError):
@@ -54,19 +40,6 @@ class ConstraintNullSpaceError(ModelError):
 
 class NullSpaceRankError(ModelError):
     """A declared null-space basis S(q) has dependent columns: its speeds ν do not parametrise every motion."""
-
-
-class NotAnEquilibriumError(ModelError):
-    """The declared operating point does not make the accelerations vanish."""
-
-    def __init__(self, residual: list[tuple[str, str]]) -> None:
-        listed = "; ".join(f"{name}: {r}" for name, r in residual)
-        super().__init__(
-            f"the operating point is not an equilibrium: the accelerations there are {listed}. "
-            "Change the operating state or the operating input u_eq (for example add gravity compensation) "
-            "so that they vanish"
-        )
-        self.residual = residual
 
 
 class AuditError(ModelError):

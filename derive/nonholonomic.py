@@ -68,7 +68,7 @@ def validate(model: MechanicalModel, m: int) -> None:
                              fix="S has one row per coordinate and one column per speed")
     extra = sorted(s.name for s in ns.S.free_symbols - set(model.parameter_symbols) - set(model.q))
     if extra:
-        raise UnboundSymbolError("the null-space basis S(q)", extra)
+        raise UnboundSymbolError("the null-space basis S(q)", extra, by="model")
     for i, s in enumerate(ns.speeds):
         if s in named:
             j = model.qd.index(s)

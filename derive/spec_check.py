@@ -156,7 +156,7 @@ def check(d: DerivedModel) -> None:
                                      f"state ({', '.join(x.name for x in pos)})")
                 extra = sorted(x.name for x in sp.sympify(e).free_symbols - params - rparams - {r.time})
                 if extra:
-                    raise UnboundSymbolError(f"the reference of {s}", extra)
+                    raise UnboundSymbolError(f"the reference of {s}", extra, by="model")
             for p in r.parameters:
                 v = sp.sympify(p.value)
                 if v.free_symbols or not v.is_finite:
@@ -194,7 +194,7 @@ def check(d: DerivedModel) -> None:
                                      actual=tuple(mat.shape))
             extra = sorted(s.name for s in mat.free_symbols - params)
             if extra:
-                raise UnboundSymbolError(f"printed linearisation {pl.name!r} {what}", extra)
+                raise UnboundSymbolError(f"printed linearisation {pl.name!r} {what}", extra, by="model")
 
 
 def _parameter_text(what: str, p: Parameter) -> Iterator[tuple[str, object, text.FieldClass]]:
@@ -304,7 +304,7 @@ def _check_inverse(d: DerivedModel) -> None:
                              fix="x_c(q) gives every control variable")
     extra = sorted(s.name for s in cv.x_of_q.free_symbols - set(m.q) - set(m.parameter_symbols))
     if extra:
-        raise UnboundSymbolError("control.x_of_q", extra)
+        raise UnboundSymbolError("control.x_of_q", extra, by="model")
     back = cv.x_of_q.subs(dict(zip(m.q, cv.q_of_x, strict=True)))
     bad = [f"{s.name}: {sp.simplify(e - s)}" for s, e in zip(cv.x, back, strict=True) if not is_zero(e - s)]
     if bad:

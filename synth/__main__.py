@@ -19,7 +19,7 @@ from underact.base.artefact import ArtefactFormatError
 from underact.derive.errors import ModelError
 from underact.derive.safe_expr import ArtefactParseError
 from underact.synth import kinds, serialise
-from underact.synth.errors import ModelFileError, SynthError
+from underact.synth.errors import DimensionError, ModelFileError, SynthError
 from underact.synth.load import PlantModel, load
 
 FILES = ("design.json", "design.md")
@@ -29,7 +29,7 @@ def read_model(path: Path, name: str) -> PlantModel:
     """:func:`synth.load.load`, with a damaged model.json (bad JSON, bad expression, bad structure) named as such."""
     try:
         return load(path, name)
-    except (SynthError, ModelError, ArtefactFormatError):  # the last names the file already
+    except (SynthError, ModelError, DimensionError, ArtefactFormatError):  # the last names the file already
         raise
     except ArtefactParseError as e:
         raise ModelFileError(f"{path}: {cli.one_line(str(e))}") from e

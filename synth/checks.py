@@ -72,7 +72,7 @@ def check_equilibrium(residual: np.ndarray, names: Sequence[str], tolerance: flo
     """max |f(x_eq, u_eq)|, refused above ``tolerance``."""
     worst = float(np.max(np.abs(residual))) if residual.size else 0.0
     if worst > tolerance:
-        raise NotAnEquilibriumError([float(r) for r in residual], names, tolerance)
+        raise NotAnEquilibriumError.numeric([float(r) for r in residual], names, tolerance)
     return worst
 
 

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from underact.base.errors import UnderactError
+from underact.base.errors import DimensionError, NotAnEquilibriumError, UnderactError
+
+__all__ = ["DimensionError", "ModelFileError", "NotAnEquilibriumError", "ServoRankError", "SynthError",
+           "UncontrollableError", "WeightError"]
 
 
 def _fmt(v: float) -> str:
@@ -26,16 +29,6 @@ class ModelFileError(SynthError):
     """model.json lacks something synth needs, or holds something it cannot translate."""
 
 
-class DimensionError(SynthError):
-    """A matrix has the wrong shape (python-control's ``ControlDimension`` style: expected and actual)."""
-
-    def __init__(self, what: str, *, expected: tuple[int, ...], actual: tuple[int, ...], fix: str = "") -> None:
-        msg = f"{what} has shape {actual}, expected {expected}"
-        super().__init__(msg + (f"; {fix}" if fix else ""))
-        self.expected = expected
-        self.actual = actual
-
-
 class WeightError(SynthError):
     """A weighting matrix of the LQ cost (seed 001 eq. 42) violates Q = Qᵀ ≥ 0 or R = Rᵀ > 0."""
 
@@ -53,20 +46,6 @@ class WeightError(SynthError):
         )
         self.asymmetry = asymmetry
         self.min_eigenvalue = min_eigenvalue
-
-
-class NotAnEquilibriumError(SynthError):
-    """The operating point (x_eq, u_eq) does not make the state derivative vanish."""
-
-    def __init__(self, residual: Sequence[float], names: Sequence[str], tolerance: float) -> None:
-        worst = max(range(len(residual)), key=lambda i: abs(residual[i]))
-        listed = ", ".join(f"d({n})/dt = {_fmt(r)}" for n, r in zip(names, residual, strict=True) if r != 0.0)
-        super().__init__(
-            f"the operating point is not an equilibrium: max |f(x_eq, u_eq)| = {_fmt(abs(residual[worst]))} "
-            f"(in d({names[worst]})/dt) exceeds {_fmt(tolerance)}; {listed}. Fix: change u_eq in the model's "
-            "operating point (gravity compensation, seed 001 eq. 34) or x_eq so that f vanishes, then `underact derive`"
-        )
-        self.residual = tuple(residual)
 
 
 class ServoRankError(SynthError):
