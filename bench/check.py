@@ -1,10 +1,8 @@
 """Every compiled variant of every kernel against NumPy at seeded points, before anything is timed.
 
-Inputs are keyed by C expression (``p->m``, ``x[3]``, ``cfg->K[0][1]``, ``st->w[0]``): the model's default
-parameters (the cache refilled by the library's ``<p>_params_update_cache``), states, inputs and gains drawn from
-0.3·N(0, 1) unless a kernel says otherwise, integer members as the kernel says (a law number), struct members no
-expression names at zero (Baumgarte α = β = 0: eq. 21 exactly, as the baselines). Structs are passed as ctypes
-structures of the layout the generated headers declare.
+The points are :func:`underact.bench.samples.sample_values` (keyed by C expression); integer members as the kernel
+says (a law number), struct members no expression names at zero (Baumgarte α = β = 0: eq. 21 exactly, as the
+baselines). Structs are passed as ctypes structures of the layout the generated headers declare.
 """
 
 from __future__ import annotations
@@ -17,35 +15,12 @@ import numpy as np
 
 from underact.bench import baselines
 from underact.bench.kernels import VARIANTS, Kernel, Kernels, c_name
+from underact.bench.samples import sample_values
 from underact.codegen import casadi_backend
 from underact.codegen.errors import CodegenError
 
 if TYPE_CHECKING:
     from underact.bench.timing import Built
-
-
-def sample_values(ks: Kernels, *, seed: int, n: int = 1) -> list[dict[str, float]]:
-    """Seeded input values keyed by C expression (see the module docstring)."""
-    rng = np.random.default_rng(seed)
-    params = {f"p->{p.name}": p.numeric for p in ks.model.parameters}
-    cexprs = sorted({c for k in ks.kernels for _, c in k.names})
-    spec = {cx: (mu, sd) for k in ks.kernels for cx, mu, sd in k.inputs}
-    out = []
-    for _ in range(n):
-        v = dict(params)
-        for cx in cexprs:
-            if cx in v:
-                continue
-            if cx in spec:
-                v[cx] = spec[cx][0] + spec[cx][1] * float(rng.standard_normal())
-            elif cx == "cfg->Ts":
-                v[cx] = 1e-3
-            elif cx.startswith("cfg->ref_"):
-                v[cx] = 0.1 + 0.1 * float(rng.random())
-            else:
-                v[cx] = 0.3 * float(rng.standard_normal())
-        out.append(v)
-    return out
 
 
 def check(built: Built, ks: Kernels, *, points: int = 8, rtol: float = 1e-9, seed: int = 11) -> dict[str, float]:

@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from underact.bench import baselines, printer_bench
-from underact.bench.check import sample_values
 from underact.bench.kernels import VARIANTS, Kernel, Kernels, c_name
+from underact.bench.samples import sample_values
 from underact.codegen import casadi_backend
 from underact.codegen.build import compile_c
 from underact.codegen.errors import CodegenError

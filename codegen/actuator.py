@@ -23,7 +23,7 @@ import sympy as sp
 from underact.codegen.artefacts import ModelArtefact, ParameterInfo
 from underact.codegen.errors import ArtefactError
 from underact.codegen.functions import CFunction, Names
-from underact.codegen.plant import CNames, simplify_pivot
+from underact.codegen.plant_base import CNames, simplify_pivot
 from underact.codegen.printer import RealCPrinter
 from underact.codegen.program import Builder, Program, cse_program
 from underact.derive import spec_json

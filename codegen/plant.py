@@ -16,56 +16,19 @@ is solved by an unrolled LDLᵀ too; M is solved by division when it is diagonal
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import sympy as sp
 
 from underact.codegen.artefacts import ModelArtefact
 from underact.codegen.errors import ArtefactError
 from underact.codegen.functions import CFunction, Names, outputs
+from underact.codegen.plant_base import CNames, simplify_pivot
 from underact.codegen.program import Builder, Invariants, cse_program, hoist
 from underact.codegen.spec import CodegenSpec
-from underact.derive.trig import canonical
 
 ALPHA = sp.Symbol("baumgarte_alpha", real=True)
 BETA = sp.Symbol("baumgarte_beta", real=True)
-
-
-@dataclass(frozen=True)
-class CNames:
-    """The C type names of one model, from its symbol prefix."""
-
-    prefix: str
-
-    @property
-    def real(self) -> str:
-        """The plant's real type."""
-        return f"{self.prefix}_real_t"
-
-    @property
-    def ctrl_real(self) -> str:
-        """The controller's real type (float in a firmware build, double by default)."""
-        return f"{self.prefix}_ctrl_real_t"
-
-    @property
-    def params(self) -> str:
-        """The parameter struct."""
-        return f"{self.prefix}_params_t"
-
-    @property
-    def baumgarte(self) -> str:
-        """The Baumgarte gains struct."""
-        return f"{self.prefix}_baumgarte_t"
-
-    @property
-    def macro(self) -> str:
-        """The plant's macro prefix (``<PREFIX>_``, the model name in upper case)."""
-        return f"{self.prefix.upper()}_"
-
-    @property
-    def ctrl_macro(self) -> str:
-        """The controller's macro prefix (``<PREFIX>_CTRL_``)."""
-        return f"{self.prefix.upper()}_CTRL_"
 
 
 def check_spec(model: ModelArtefact, spec: CodegenSpec) -> None:
@@ -88,14 +51,6 @@ def position_residual(model: ModelArtefact, spec: CodegenSpec) -> sp.Matrix:
     q_of_x = model.matrix("q_of_x")
     proj = q_of_x.subs(dict(zip(model.x, spec.x_of_q, strict=True)))
     return model.matrix("A") * (sp.Matrix(model.q) - proj)
-
-
-def simplify_pivot(e: sp.Expr) -> sp.Expr:
-    """The simplification :meth:`Builder.solve_ldlt` applies to M_c's factorisation.
-
-    The engine's canonical trigonometric form (:func:`underact.derive.trig.canonical`), then cancel.
-    """
-    return sp.cancel(canonical(sp.factor_terms(sp.expand(e))))
 
 
 def _params_arg(c: CNames) -> str:

@@ -38,13 +38,13 @@ def _model(name: str) -> MechanicalModel:
 def write_model(name: str, out: Path) -> float:
     """Derive one model into ``out/<name>/``; return the seconds it took. Nothing is written unless all succeed."""
     from underact.base import golden, text
-    from underact.derive import audit, registry, report, serialise, spec_check
+    from underact.derive import audit, registry, report, serialise, spec_check, spec_text
     from underact.derive.engine import derive
     from underact.derive.errors import ModelError
 
     t0 = time.perf_counter()
     model = _model(name)
-    spec_check.check_text(model)  # before the derivation: a 50 MB title is refused at once
+    spec_text.check_text(model)  # before the derivation: a 50 MB title is refused at once
     derived = derive(model)
     spec_check.check(derived)
     rows = audit.run(derived)

@@ -99,3 +99,14 @@ def solve_linear(M: sp.Matrix, b: sp.Matrix, *, simplify: bool = True) -> sp.Mat
     if sp.count_ops(det) <= DET_OPS_LIMIT:
         det = sp.factor(canonical(det))
     return (adj * b).applyfunc(lambda e: simp(e / det))
+
+
+def unit_rows(S: sp.Matrix) -> dict[int, int]:
+    """Speed index i → coordinate index j for the rows of S that are the unit row e_i (q̇_j = ν_i)."""
+    out: dict[int, int] = {}
+    for j in range(S.rows):
+        row = list(S[j, :])
+        ones = [i for i, e in enumerate(row) if e == 1]
+        if len(ones) == 1 and all(e == 0 for i, e in enumerate(row) if i != ones[0]):
+            out.setdefault(ones[0], j)
+    return out

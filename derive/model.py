@@ -1,6 +1,6 @@
 """The declaration of a mechanical model: what a model file builds and the engine reads.
 
-A model file under ``derive/models/`` builds one :class:`MechanicalModel` in a function ``model()``. Everything the
+A model file under ``models/`` builds one :class:`MechanicalModel` in a function ``model()``. Everything the
 engine derives follows from these fields; the engine never looks at the model's name.
 """
 
@@ -13,53 +13,13 @@ from typing import TYPE_CHECKING
 import sympy as sp
 
 from underact.derive.spec import Controller, PrintedLinearisation, Quantity, Scenario, ServoActuator, Sweep
+from underact.derive.symbols import Parameter, acceleration_of, coordinates, parameter, rotation, velocity_of
 
 if TYPE_CHECKING:
-    from underact.derive.engine import DerivedModel
+    from underact.derive.derived import DerivedModel
 
-
-def coordinates(names: str) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...]]:
-    """Real symbols for generalised coordinates and their velocities (``<name>_dot``)."""
-    q = tuple(sp.symbols(names, real=True, seq=True))
-    qd = tuple(sp.Symbol(f"{s.name}_dot", real=True) for s in q)
-    return q, qd
-
-
-def velocity_of(s: sp.Symbol) -> sp.Symbol:
-    """The velocity symbol that :func:`coordinates` pairs with ``s``."""
-    return sp.Symbol(f"{s.name}_dot", real=True)
-
-
-def acceleration_of(s: sp.Symbol) -> sp.Symbol:
-    """The acceleration symbol the engine uses for ``s`` (``<name>_ddot``)."""
-    return sp.Symbol(f"{s.name}_ddot", real=True)
-
-
-def rotation(phi: sp.Expr) -> sp.Matrix:
-    """Planar rotation matrix R(φ) (seed 001 eq. 2)."""
-    return sp.Matrix([[sp.cos(phi), -sp.sin(phi)], [sp.sin(phi), sp.cos(phi)]])
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """A named physical parameter with its default value, unit and meaning.
-
-    ``value`` is a number, or an expression in other parameters (``J_F = m_F l_F²/12``); ``source`` says where the
-    value comes from (the paper's section, or why it was chosen where the paper gives none).
-    """
-
-    symbol: sp.Symbol
-    value: float | sp.Expr
-    unit: str
-    meaning: str
-    source: str = ""
-
-
-def parameter(name: str, value: float | sp.Expr, unit: str, meaning: str, source: str = "", *,
-              positive: bool = True) -> Parameter:
-    """A real parameter symbol (positive unless told otherwise) with its metadata."""
-    sym = sp.Symbol(name, positive=True) if positive else sp.Symbol(name, real=True)
-    return Parameter(sym, value, unit, meaning, source)
+__all__ = ["ControlVariables", "MechanicalModel", "NullSpace", "OperatingPoint", "PaperEquation", "Parameter",
+           "acceleration_of", "coordinates", "parameter", "rotation", "velocity_of"]
 
 
 @dataclass(frozen=True)

@@ -20,9 +20,10 @@ import itertools
 
 import sympy as sp
 
-from underact.derive.algebra import adjugate_berkowitz, det_berkowitz, simp
+from underact.derive.algebra import adjugate_berkowitz, det_berkowitz, simp, unit_rows
 from underact.derive.errors import DimensionError, ModelError, NullSpaceRankError, UnboundSymbolError
-from underact.derive.model import MechanicalModel, acceleration_of
+from underact.derive.model import MechanicalModel
+from underact.derive.symbols import acceleration_of
 from underact.derive.trig import canonical, is_zero
 
 #: At most this many pivot sets (the smallest minors first) have their S built and compared.
@@ -153,32 +154,9 @@ def require_full_rank(S: sp.Matrix, model: MechanicalModel) -> None:
     )
 
 
-def unit_rows(S: sp.Matrix) -> dict[int, int]:
-    """Speed index i → coordinate index j for the rows of S that are the unit row e_i (q̇_j = ν_i)."""
-    out: dict[int, int] = {}
-    for j in range(S.rows):
-        row = list(S[j, :])
-        ones = [i for i, e in enumerate(row) if e == 1]
-        if len(ones) == 1 and all(e == 0 for i, e in enumerate(row) if i != ones[0]):
-            out.setdefault(ones[0], j)
-    return out
-
-
 def rate_name(speed: sp.Symbol, q: tuple[sp.Symbol, ...], qd: tuple[sp.Symbol, ...]) -> str:
     """The name of a speed's time derivative: ``<q>_ddot`` for the velocity of a coordinate, else ``<ν>_dot``."""
     return acceleration_of(q[qd.index(speed)]).name if speed in qd else f"{speed.name}_dot"
-
-
-def speed_meanings(model: MechanicalModel, S: sp.Matrix) -> list[str]:
-    """What each speed is: the declared meaning, else the velocity it equals, else its column of S."""
-    ns = model.null_space
-    if ns is None:
-        return []
-    if ns.meaning:
-        return list(ns.meaning)
-    units = unit_rows(S)
-    return [f"velocity of {model.q[units[i]].name}" if i in units else f"the speed along column {i} of S"
-            for i in range(len(ns.speeds))]
 
 
 def basis_origin(model: MechanicalModel, A: sp.Matrix, S: sp.Matrix) -> str:

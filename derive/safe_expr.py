@@ -1,9 +1,10 @@
 """model.json's expressions read as data: ``sympy.srepr`` text parsed into whitelisted SymPy nodes, never evaluated.
 
-:func:`parse` is the inverse of :func:`underact.derive.serialise.ex` (STYLE item 21). The text is parsed with
-``ast.parse(mode="eval")`` and the tree walked here: only calls of the bare names below, with the argument shapes srepr
-writes, build anything, and each is the same constructor call that ``eval`` of the text made, so the result is equal,
-with the same srepr. Everything else raises :class:`ArtefactParseError`, naming the construct and its position.
+:func:`parse` is the inverse of :func:`ex` (STYLE item 21; :func:`load_expr` adds the JSON path to its errors).
+The text is parsed with ``ast.parse(mode="eval")`` and the tree walked here: only calls of the bare names below,
+with the argument shapes srepr writes, build anything, and each is the same constructor call that ``eval`` of the
+text made, so the result is equal, with the same srepr. Everything else raises :class:`ArtefactParseError`, naming
+the construct and its position.
 """
 
 from __future__ import annotations
@@ -185,3 +186,24 @@ class _Reader:
             return self.int_literal(n)
         return [[self.expr(e, depth + 2) for e in row.elts] if isinstance(row, ast.List) else self.expr(row, depth + 1)
                 for row in n.elts]
+
+
+def ex(e: sp.Basic) -> str:
+    """Exact text of an expression or matrix; matrices are made immutable so the text does not depend on it."""
+    if isinstance(e, sp.MatrixBase):
+        e = sp.ImmutableMatrix(e)
+    return sp.srepr(e)
+
+
+def load_expr(text: str, where: str = "") -> Any:
+    """Inverse of :func:`ex`: the exact expression or matrix back from its srepr text, parsed as data, never run.
+
+    Raises :class:`derive.ArtefactParseError` (a ValueError) for text that is not srepr of whitelisted nodes;
+    ``where`` (the JSON path of the text, e.g. ``model.json["xc_ddot"]``) then prefixes the message.
+    """
+    if not where:
+        return parse(text)
+    try:
+        return parse(text)
+    except ArtefactParseError as e:
+        raise ArtefactParseError(f"{where}: {e}") from e

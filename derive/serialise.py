@@ -10,9 +10,12 @@ from typing import Any
 
 import sympy as sp
 
-from underact.derive import safe_expr, spec_json, units
+from underact.derive import spec_json, units
 from underact.derive.audit import AuditRow
-from underact.derive.engine import DerivedModel
+from underact.derive.derived import DerivedModel
+from underact.derive.safe_expr import ex, load_expr
+
+__all__ = ["ENGINE_MODULES", "FORMAT_VERSION", "dumps", "engine_sha256", "ex", "load_expr", "sha256_file", "to_json"]
 
 FORMAT_VERSION = 1
 
@@ -24,8 +27,9 @@ def sha256_file(path: Path) -> str:
 
 #: The modules whose code determines model.json and equations.md (not the CLI, discovery or check helpers).
 ENGINE_MODULES = tuple(f"underact.derive.{m}" for m in (
-    "algebra", "audit", "engine", "latex", "model", "nonholonomic", "report", "safe_expr", "serialise", "spec",
-    "spec_check", "spec_json", "trig", "units")) + ("underact.base.text",)
+    "algebra", "audit", "derived", "engine", "latex", "model", "nonholonomic", "report", "safe_expr", "serialise",
+    "spec", "spec_check", "spec_json", "spec_text", "sweep_check", "symbols", "trig", "units")
+) + ("underact.base.text",)
 
 
 def engine_sha256() -> str:
@@ -37,27 +41,6 @@ def engine_sha256() -> str:
             raise RuntimeError(f"engine module {name} is not installed; reinstall underact (pip install .)")
         h.update(name.encode() + b"\0" + Path(spec.origin).read_bytes())
     return h.hexdigest()
-
-
-def ex(e: sp.Basic) -> str:
-    """Exact text of an expression or matrix; matrices are made immutable so the text does not depend on it."""
-    if isinstance(e, sp.MatrixBase):
-        e = sp.ImmutableMatrix(e)
-    return sp.srepr(e)
-
-
-def load_expr(text: str, where: str = "") -> Any:
-    """Inverse of :func:`ex`: the exact expression or matrix back from its srepr text, parsed as data, never run.
-
-    Raises :class:`derive.safe_expr.ArtefactParseError` (a ValueError) for text that is not srepr of whitelisted nodes;
-    ``where`` (the JSON path of the text, e.g. ``model.json["xc_ddot"]``) then prefixes the message.
-    """
-    if not where:
-        return safe_expr.parse(text)
-    try:
-        return safe_expr.parse(text)
-    except safe_expr.ArtefactParseError as e:
-        raise safe_expr.ArtefactParseError(f"{where}: {e}") from e
 
 
 def to_json(d: DerivedModel, audit: list[AuditRow], *, inputs: dict[str, Path]) -> dict[str, Any]:

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import sympy as sp
 
 if TYPE_CHECKING:
-    from underact.derive.model import Parameter
+    from underact.derive.symbols import Parameter
 
 #: Controller kinds synth and codegen implement (``None`` picks one: see :class:`Controller`).
 CONTROLLER_KINDS = ("lq_servo", "lqr", "oscillator")
@@ -172,7 +172,7 @@ class ServoActuator:
     ``rate_limit`` per second and stays within ``stroke`` of the operating point. The model input ``input`` is
     what the servo has to exert for that acceleration: the coordinate's row of the equations of motion solved for
     the input, so its column of B_c must select exactly that row (derive checks it). The other coordinates follow
-    the model with that input. Each parameter is a :class:`~derive.model.Parameter` (value, unit, source); their
+    the model with that input. Each parameter is a :class:`~derive.symbols.Parameter` (value, unit, source); their
     symbols are new names, distinct from the model's parameters.
     """
 

@@ -1,5 +1,8 @@
 """Checks of a model's optional declarations (derive/spec.py) against its derivation, before anything is written.
 
+The sweeps' checks are :mod:`underact.derive.sweep_check`'s, the text fields' (run before the derivation)
+:mod:`underact.derive.spec_text`'s.
+
 Each failure is a :class:`~derive.errors.ModelError` whose message names the declaration, the cause and the fix.
 """
 
@@ -8,30 +11,24 @@ from __future__ import annotations
 import keyword
 import math
 import re
-from collections.abc import Iterator, Mapping
-from typing import TYPE_CHECKING
+from collections.abc import Mapping
 
 import sympy as sp
 
 from underact.base import limits, text
-from underact.derive.engine import DerivedModel
+from underact.derive import sweep_check
+from underact.derive.derived import DerivedModel
 from underact.derive.errors import DimensionError, ModelError, UnboundSymbolError
 from underact.derive.spec import (
     CONTROLLER_KINDS,
-    DEFAULT_STEP,
-    Choice,
     Controller,
-    Distribution,
-    Normal,
     Quantity,
     Scenario,
-    Sweep,
-    Uniform,
 )
+from underact.derive.sweep_check import NORMAL_TRUNCATION
 from underact.derive.trig import is_zero
 
-if TYPE_CHECKING:
-    from underact.derive.model import MechanicalModel, Parameter
+__all__ = ["C_RESERVED", "NORMAL_TRUNCATION", "SERVO_OPTIONS", "check", "check_name"]
 
 #: C keywords (C99 and C11) and names the generated C itself uses as identifiers: a model may not be called so.
 C_RESERVED = frozenset("""
@@ -183,7 +180,7 @@ def check(d: DerivedModel) -> None:
     _check_quantities(d)
     _check_actuators(d)
     _check_scenario_options(d)
-    _check_sweeps(d)
+    sweep_check.check_sweeps(d)
     _check_inverse(d)
     for pl in m.printed_linearisations:
         k, nu = len(pos), len(m.inputs)
@@ -195,89 +192,6 @@ def check(d: DerivedModel) -> None:
             extra = sorted(s.name for s in mat.free_symbols - params)
             if extra:
                 raise UnboundSymbolError(f"printed linearisation {pl.name!r} {what}", extra, by="model")
-
-
-def _parameter_text(what: str, p: Parameter) -> Iterator[tuple[str, object, text.FieldClass]]:
-    yield f"{what} name", getattr(p.symbol, "name", p.symbol), text.IDENTIFIER
-    yield f"the unit of {what} {p.symbol}", p.unit, text.UNIT
-    yield f"the meaning of {what} {p.symbol}", p.meaning, text.LINE
-    yield f"the source of {what} {p.symbol}", p.source, text.TEXT
-
-
-def _text_fields(m: MechanicalModel) -> Iterator[tuple[str, object, text.FieldClass]]:
-    """(what, value, class) of every text field of a model declaration: what reaches the generated files."""
-    t = text
-    yield "model name", m.name, t.IDENTIFIER
-    yield f"the title of model {m.name!r}", m.title, t.LINE
-    yield f"the source of model {m.name!r}", m.source, t.TEXT
-    for i, n in enumerate(m.notes):
-        yield f"note {i} of model {m.name!r}", n, t.PARAGRAPHS
-    for p in m.parameters:
-        yield from _parameter_text("parameter", p)
-    syms = [*m.q, *m.qd, *m.inputs]
-    if m.control is not None:
-        syms += list(m.control.x)
-        yield from ((f"the meaning of control variable {s}", w, t.LINE) for s, w in zip(m.control.x, m.control.meaning,
-                                                                                       strict=False))
-    if m.null_space is not None:
-        syms += list(m.null_space.speeds)
-        yield from ((f"the meaning of speed {s}", w, t.LINE) for s, w in zip(m.null_space.speeds,
-                                                                            m.null_space.meaning, strict=False))
-    yield from (("coordinate, velocity or input name", getattr(s, "name", s), t.IDENTIFIER) for s in syms)
-    for what, keys in (("output", m.outputs), ("constraint frame", m.constraint_frames),
-                       ("contact_normals frame", m.contact_normals)):
-        yield from ((f"{what} name", k, t.IDENTIFIER) for k in keys)
-    for entry in m.audit:
-        yield "the label of an audit entry", entry.label, t.LINE
-        yield f"the note of audit entry {text.preview(str(entry.label))}", entry.note, t.PARAGRAPHS
-    c = m.controller
-    if c is not None:
-        yield "controller.source", c.source, t.TEXT
-        yield from ((f"the reason controller.excluded gives for {s}", why, t.TEXT) for s, why in c.excluded.items())
-        yield from (("a controller option name", k, t.NAME) for k in c.options)
-        if c.reference is not None:
-            for p in c.reference.parameters:
-                yield from _parameter_text("reference parameter", p)
-    for sc in m.scenarios:
-        yield "scenario name", sc.name, t.NAME
-        yield f"the description of scenario {sc.name!r}", sc.description, t.TEXT
-        yield from ((f"a law name of scenario {sc.name!r}", law, t.IDENTIFIER)
-                    for law in [sc.law] * bool(sc.law) + [law for _, law in sc.law_switches])
-        yield from ((f"a controller option name of scenario {sc.name!r}", k, t.NAME) for k in sc.controller_options)
-    for pl in m.printed_linearisations:
-        yield "printed linearisation name", pl.name, t.NAME
-        yield f"the label of printed linearisation {pl.name!r}", pl.label, t.LINE
-        yield f"the note of printed linearisation {pl.name!r}", pl.note, t.TEXT
-    for a in m.actuators:
-        yield f"the description of the actuator on {a.coordinate}", a.description, t.TEXT
-        for p in a.parameters:
-            yield from _parameter_text(f"parameter of the actuator on {a.coordinate}:", p)
-    for key, q in m.quantities.items():
-        yield "a quantities key", key, t.IDENTIFIER
-        if isinstance(q, Quantity):  # anything else is refused by _check_quantities, with the fix
-            yield f"quantities[{key!r}].unit", q.unit, t.UNIT
-            yield f"quantities[{key!r}].meaning", q.meaning, t.LINE
-    for sw in m.sweeps:
-        if not isinstance(sw, Sweep):
-            continue  # refused by _check_sweeps
-        yield "sweep name", sw.name, t.NAME
-        yield f"the description of sweep {sw.name!r}", sw.description, t.TEXT
-        yield f"the scenario of sweep {sw.name!r}", sw.scenario, t.OPTIONAL_NAME
-        yield f"the law of sweep {sw.name!r}", sw.law, t.OPTIONAL_NAME
-        for k, u in sw.units.items():
-            yield f"a units key of sweep {sw.name!r}", k, t.IDENTIFIER
-            yield f"units[{k!r}] of sweep {sw.name!r}", u, t.UNIT
-        yield from ((f"a controller option name of sweep {sw.name!r}", k, t.NAME) for k in sw.controller_options)
-
-
-def check_text(m: MechanicalModel) -> None:
-    """Every text field of ``m`` is fit for the generated files (:mod:`underact.base.text`).
-
-    Length, characters, no comment delimiter, trigraph or line splice; the first field that is not fit is a
-    :class:`ModelError` naming it and the fix.
-    """
-    for what, value, cls in _text_fields(m):
-        text.check(value, cls, field=what, error=ModelError)
 
 
 def _check_quantities(d: DerivedModel) -> None:
@@ -403,141 +317,3 @@ def _check_scenario_options(d: DerivedModel) -> None:
                              f"({', '.join(sorted(options)) or 'none'})")
         if any(v < 0 for v in sc.measurement_noise.values()):
             raise ModelError(f"{what}: measurement noise is a standard deviation; give values >= 0")
-
-
-#: A normal distribution is truncated at this many standard deviations (derive.spec.Normal; sweep samples so).
-NORMAL_TRUNCATION = 6.0
-
-
-def distribution_support(dist: Distribution) -> tuple[float, float]:
-    """The smallest and largest value a distribution can give (a normal one truncated at ±6σ)."""
-    if isinstance(dist, Uniform):
-        return float(dist.low), float(dist.high)
-    if isinstance(dist, Normal):
-        return float(dist.mean) - NORMAL_TRUNCATION * float(dist.std), float(dist.mean) + NORMAL_TRUNCATION * float(
-            dist.std)
-    return min(float(v) for v in dist.values), max(float(v) for v in dist.values)
-
-
-def _check_distribution(what: str, dist: object) -> tuple[float, float]:
-    """A well-formed distribution (finite numbers, low < high, std > 0, values given); its support."""
-    if not isinstance(dist, (Uniform, Normal, Choice)):
-        raise ModelError(f"{what}: {dist!r} is no distribution; give Uniform(low, high), Normal(mean, std) or "
-                         "Choice(values) from derive.spec")
-    nums = ([dist.low, dist.high] if isinstance(dist, Uniform) else [dist.mean, dist.std]
-            if isinstance(dist, Normal) else list(dist.values))
-    if not nums or not all(isinstance(v, (int, float)) and math.isfinite(float(v)) for v in nums):
-        raise ModelError(f"{what}: {dist} needs finite numbers (and Choice at least one value)")
-    if isinstance(dist, Uniform) and not float(dist.low) < float(dist.high):
-        raise ModelError(f"{what}: Uniform({dist.low}, {dist.high}) needs low < high")
-    if isinstance(dist, Normal) and not float(dist.std) > 0:
-        raise ModelError(f"{what}: Normal({dist.mean}, {dist.std}) needs std > 0")
-    return distribution_support(dist)
-
-
-def _describe(dist: Distribution) -> str:
-    rel = ", relative" if dist.relative else ""
-    if isinstance(dist, Uniform):
-        return f"Uniform({dist.low:g}, {dist.high:g}{rel})"
-    if isinstance(dist, Normal):
-        return f"Normal({dist.mean:g}, {dist.std:g}{rel})"
-    return f"Choice({', '.join(f'{v:g}' for v in dist.values)}{rel})"
-
-
-def _check_sweeps(d: DerivedModel) -> None:
-    """Each sweep names declared parameters, states, options, outputs and a scenario, and is physical.
-
-    A parameter declared positive must stay above 0 over the whole range it is drawn from.
-    """
-    m = d.model
-    state = set(d.x) | set(d.xd)
-    actuator_params = {p.symbol: (p, a) for a in m.actuators for p in a.parameters}
-    units = {p.symbol: p.unit for p in m.parameters} | {s: p.unit for s, (p, _) in actuator_params.items()}
-    nominal = m.parameter_values() | {s: float(sp.sympify(p.value)) for s, (p, _) in actuator_params.items()}
-    options = dict(m.controller.options) if m.controller is not None else {}
-    scenarios = [s.name for s in m.scenarios]
-    seen: set[str] = set()
-    for sw in m.sweeps:
-        what = f"sweep {sw.name!r}"
-        if not isinstance(sw, Sweep) or not re.match(r"^[A-Za-z][A-Za-z0-9_]*$", sw.name):
-            raise ModelError(f"sweep name {getattr(sw, 'name', sw)!r}: use letters, digits and '_', starting with a "
-                             "letter (it names build/<model>/sweep/<name>.parquet)")
-        if sw.name in seen:
-            raise ModelError(f"{what} is declared twice; give each sweep its own name")
-        seen.add(sw.name)
-        for sym, dist in sw.parameters.items():
-            if sym not in nominal:
-                raise ModelError(f"{what}: parameters names {sym}, which is no parameter of the model or its "
-                                 f"actuators ({', '.join(sorted(s.name for s in nominal))})")
-            lo, hi = _check_distribution(f"{what}: parameter {sym}", dist)
-            base = nominal[sym]
-            vals = (lo * base, hi * base) if dist.relative else (lo, hi)
-            low = min(vals)
-            damping = sym in actuator_params and actuator_params[sym][0] is actuator_params[sym][1].damping
-            if (sym.is_positive or sym in actuator_params) and not (low > 0 or (damping and low >= 0)):
-                bound = "at or above 0" if damping else "above 0"
-                raise ModelError(f"{what}: {sym} drawn from {_describe(dist)} reaches {low:.6g} {units[sym]}, which "
-                                 f"is non-physical ({sym} is declared positive); give a range that keeps it {bound}")
-        if sw.sample_times is not None:
-            lo, hi = _check_distribution(f"{what}: sample_times", sw.sample_times)
-            if not isinstance(sw.sample_times, Choice) or sw.sample_times.relative:
-                raise ModelError(f"{what}: sample_times must be a Choice of absolute seconds (the controller is "
-                                 "designed once per distinct sample time)")
-            if not (lo > 0 and hi < 1e3):
-                raise ModelError(f"{what}: sample_times {list(sw.sample_times.values)} must be positive seconds "
-                                 "below 1000")
-        for name, dist in sw.controller_options.items():
-            if name not in options:
-                raise ModelError(f"{what}: controller_options names {name!r}, which is no option of the model's "
-                                 f"controller ({', '.join(sorted(options)) or 'none'})")
-            _check_distribution(f"{what}: controller option {name}", dist)
-        for field_name, keys in (("noise", sw.noise), ("initial", sw.initial)):
-            unknown = sorted(s.name for s in keys if s not in state)
-            if unknown:
-                raise ModelError(f"{what}: {field_name} names {', '.join(unknown)}, which are not states of the "
-                                 f"reduced model ({', '.join(s.name for s in [*d.x, *d.xd])})")
-        for sym, dist in sw.initial.items():
-            _check_distribution(f"{what}: initial {sym}", dist)
-        for sym, v in sw.noise.items():
-            lo, _ = (_check_distribution(f"{what}: noise on {sym}", v) if not isinstance(v, (int, float))
-                     else (float(v), float(v)))
-            if not (math.isfinite(lo) and lo >= 0):
-                raise ModelError(f"{what}: noise on {sym} is a standard deviation, {lo:g} < 0; give values >= 0")
-        dists = [*sw.parameters.values(), *sw.controller_options.values(), *sw.initial.values(),
-                 *(v for v in sw.noise.values() if not isinstance(v, (int, float)))]
-        dists += [sw.sample_times] if sw.sample_times is not None else []
-        if sw.runs is None:
-            if not dists or not all(isinstance(x, Choice) for x in dists):
-                raise ModelError(f"{what}: runs=None makes a grid, which needs every distribution to be a Choice; "
-                                 "give runs=N to draw N runs")
-        elif not (isinstance(sw.runs, int) and 1 <= sw.runs <= 10_000_000):
-            raise ModelError(f"{what}: runs must be a whole number from 1 to 10^7 (or None for a grid), not "
-                             f"{sw.runs!r}")
-        if not (isinstance(sw.seed, int) and 0 <= sw.seed < 2**63):
-            raise ModelError(f"{what}: seed must be a whole number >= 0, not {sw.seed!r}")
-        if sw.scenario and sw.scenario not in scenarios:
-            raise ModelError(f"{what}: scenario {sw.scenario!r} is not declared ({', '.join(scenarios) or 'none'})")
-        sc = next((x for x in m.scenarios if x.name == sw.scenario), m.scenarios[0] if m.scenarios else None)
-        step = sc.step if sc is not None else DEFAULT_STEP
-        if sw.duration is not None and not (isinstance(sw.duration, (int, float)) and step <= sw.duration < 1e7):
-            raise ModelError(f"{what}: duration {sw.duration!r} must be a number of seconds from the plant step "
-                             f"({step:g} s) to 1e7")
-        if sw.duration is not None and (problem := limits.run_problem(sw.duration, step)) is not None:
-            raise ModelError(f"{what}: {problem}")
-        if sw.sample_times is not None:
-            off = [t for t in sw.sample_times.values if abs(round(t / step) * step - t) > 1e-4 * t or t < step]
-            if off:
-                raise ModelError(f"{what}: sample_times {off} are not whole multiples of the scenario's plant step "
-                                 f"{step:g} s; choose multiples of it")
-        if sw.law and not re.match(r"^[A-Za-z0-9_]+$", sw.law):
-            raise ModelError(f"{what}: law {sw.law!r} must be the driver's law name (letters, digits, '_')")
-        names = {*m.outputs, *(s.name for s in [*d.x, *d.xd])}
-        unknown_units = sorted(set(sw.units) - names)
-        if unknown_units:
-            raise ModelError(f"{what}: units names {', '.join(unknown_units)}, which are neither outputs nor states")
-        for name, tol in sw.success.items():
-            if name not in m.outputs:
-                raise ModelError(f"{what}: success names output {name!r}; the outputs are "
-                                 f"{', '.join(m.outputs) or 'none'}")
-            if not (isinstance(tol, (int, float)) and math.isfinite(float(tol)) and float(tol) > 0):
-                raise ModelError(f"{what}: the success tolerance of {name} must be a positive number, not {tol!r}")

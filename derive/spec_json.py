@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 import sympy as sp
 
 from underact.derive.model import MechanicalModel, Parameter
+from underact.derive.safe_expr import ex, load_expr
 from underact.derive.spec import (
     Choice,
     Controller,
@@ -27,19 +28,7 @@ from underact.derive.spec import (
 )
 
 if TYPE_CHECKING:
-    from underact.derive.engine import DerivedModel
-
-
-def _ex(e: sp.Basic) -> str:
-    from underact.derive.serialise import ex
-
-    return ex(e)
-
-
-def _load(text: str) -> Any:
-    from underact.derive.serialise import load_expr
-
-    return load_expr(text)
+    from underact.derive.derived import DerivedModel
 
 
 def _weight(w: Any) -> Any:
@@ -52,12 +41,12 @@ def _weight(w: Any) -> Any:
 
 def _parameter(p: Parameter) -> dict[str, Any]:
     value = sp.sympify(p.value)
-    return {"symbol": _ex(p.symbol), "value": _ex(value), "numeric": float(value) if not value.free_symbols else None,
+    return {"symbol": ex(p.symbol), "value": ex(value), "numeric": float(value) if not value.free_symbols else None,
             "unit": p.unit, "meaning": p.meaning, "source": p.source}
 
 
 def _reference(r: Reference) -> dict[str, Any]:
-    return {"time": _ex(r.time), "r": {s.name: _ex(sp.sympify(e)) for s, e in r.r.items()},
+    return {"time": ex(r.time), "r": {s.name: ex(sp.sympify(e)) for s, e in r.r.items()},
             "parameters": {p.symbol.name: _parameter(p) for p in r.parameters},
             "frequency_hz": None if r.frequency_hz is None else float(r.frequency_hz)}
 
@@ -94,8 +83,8 @@ def _actuator(a: ServoActuator) -> dict[str, Any]:
 
 
 def _printed(p: PrintedLinearisation) -> dict[str, Any]:
-    return {"name": p.name, "label": p.label, "mass": _ex(p.mass), "stiffness": _ex(p.stiffness),
-            "input_matrix": _ex(p.input_matrix), "note": p.note}
+    return {"name": p.name, "label": p.label, "mass": ex(p.mass), "stiffness": ex(p.stiffness),
+            "input_matrix": ex(p.input_matrix), "note": p.note}
 
 
 def _distribution(d: Distribution | float) -> dict[str, Any]:
@@ -129,7 +118,7 @@ def to_json(m: MechanicalModel) -> dict[str, Any]:
         "controller": None if m.controller is None else _controller(m.controller),
         "scenarios": [_scenario(s) for s in m.scenarios],
         "contact_normals": {k: int(v) for k, v in sorted(m.contact_normals.items())},
-        "x_of_q": None if x_of_q is None else _ex(x_of_q),
+        "x_of_q": None if x_of_q is None else ex(x_of_q),
         "printed_linearisations": [_printed(p) for p in m.printed_linearisations],
     } | ({"actuators": [_actuator(a) for a in m.actuators]} if m.actuators else {}) \
       | ({"sweeps": [_sweep(s) for s in m.sweeps]} if m.sweeps else {})
@@ -184,7 +173,7 @@ def quantities(d: DerivedModel) -> dict[str, dict[str, dict[str, Any]]]:
 
 
 def _read_parameter(d: dict[str, Any]) -> Parameter:
-    return Parameter(_load(d["symbol"]), _load(d["value"]), d["unit"], d["meaning"], d.get("source", ""))
+    return Parameter(load_expr(d["symbol"]), load_expr(d["value"]), d["unit"], d["meaning"], d.get("source", ""))
 
 
 def _weight_back(w: Any) -> Any:
@@ -203,7 +192,7 @@ def read_controller(doc: dict[str, Any], state: dict[str, sp.Symbol]) -> Control
     ref = None
     if c.get("reference") is not None:
         r = c["reference"]
-        ref = Reference(time=_load(r["time"]), r={state[k]: _load(v) for k, v in r["r"].items()},
+        ref = Reference(time=load_expr(r["time"]), r={state[k]: load_expr(v) for k, v in r["r"].items()},
                         parameters=tuple(_read_parameter(p) for _, p in sorted(r["parameters"].items())),
                         frequency_hz=r.get("frequency_hz"))
     return Controller(kind=c.get("kind"), Q=_weight_back(c.get("Q")), R=_weight_back(c.get("R")),
@@ -215,10 +204,10 @@ def read_controller(doc: dict[str, Any], state: dict[str, sp.Symbol]) -> Control
 
 def _parameter_symbols(doc: dict[str, Any]) -> dict[str, sp.Symbol]:
     """Model and actuator parameters of a model.json by name."""
-    found = {k: _load(v["symbol"]) for k, v in doc.get("parameters", {}).items()}
+    found = {k: load_expr(v["symbol"]) for k, v in doc.get("parameters", {}).items()}
     for a in doc.get("actuators", []):
         for key in ("natural_frequency", "damping", "rate_limit", "stroke"):
-            sym = _load(a[key]["symbol"])
+            sym = load_expr(a[key]["symbol"])
             found[sym.name] = sym
     return found
 
@@ -246,7 +235,7 @@ def read_scenarios(doc: dict[str, Any], state: dict[str, sp.Symbol]) -> tuple[Sc
 
 def read_actuators(doc: dict[str, Any], state: dict[str, sp.Symbol]) -> tuple[ServoActuator, ...]:
     """The actuators of a model.json (possibly none); the coordinate is resolved in ``state``, the input in u."""
-    inputs = {s.name: s for s in (_load(t) for t in doc.get("u", []))}
+    inputs = {s.name: s for s in (load_expr(t) for t in doc.get("u", []))}
     return tuple(ServoActuator(coordinate=state[a["coordinate"]], input=inputs[a["input"]],
                                natural_frequency=_read_parameter(a["natural_frequency"]),
                                damping=_read_parameter(a["damping"]), rate_limit=_read_parameter(a["rate_limit"]),
@@ -256,9 +245,9 @@ def read_actuators(doc: dict[str, Any], state: dict[str, sp.Symbol]) -> tuple[Se
 
 def read_printed(doc: dict[str, Any]) -> tuple[PrintedLinearisation, ...]:
     """The printed linearisations of a model.json (possibly none)."""
-    return tuple(PrintedLinearisation(name=p["name"], label=p["label"], mass=sp.Matrix(_load(p["mass"])),
-                                      stiffness=sp.Matrix(_load(p["stiffness"])),
-                                      input_matrix=sp.Matrix(_load(p["input_matrix"])), note=p["note"])
+    return tuple(PrintedLinearisation(name=p["name"], label=p["label"], mass=sp.Matrix(load_expr(p["mass"])),
+                                      stiffness=sp.Matrix(load_expr(p["stiffness"])),
+                                      input_matrix=sp.Matrix(load_expr(p["input_matrix"])), note=p["note"])
                  for p in doc.get("printed_linearisations", []))
 
 

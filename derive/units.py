@@ -27,6 +27,7 @@ from typing import Any
 import sympy as sp
 
 from underact.derive.errors import ModelError
+from underact.derive.safe_expr import load_expr
 
 #: Base dimensions (kg, m, s) of the unit symbols the parser knows; rad and 1 are dimensionless.
 BASE: dict[str, tuple[int, int, int]] = {
@@ -254,7 +255,7 @@ class Units:
 
 
 def _names(doc: Mapping[str, Any], key: str) -> list[str]:
-    return [_load_expr(s).name for s in doc.get(key) or []]
+    return [load_expr(s).name for s in doc.get(key) or []]
 
 
 def infer(doc: Mapping[str, Any]) -> Units:
@@ -323,7 +324,7 @@ def mechanics(doc: Mapping[str, Any]) -> Units:
     energy = _Form(J)
 
     def expr(key: str) -> Any:
-        return _load_expr(doc[key]) if doc.get(key) is not None else None
+        return load_expr(doc[key]) if doc.get(key) is not None else None
 
     try:
         for key in ("T", "V"):
@@ -352,7 +353,7 @@ def mechanics(doc: Mapping[str, Any]) -> Units:
     except _Unsupported:
         return Units(dict.fromkeys(x + xd, UNKNOWN), dict.fromkeys(u, UNKNOWN),
                      dict.fromkeys(doc.get("outputs") or {}, UNKNOWN), dict.fromkeys(q + qd, UNKNOWN), declared)
-    outs = {k: _load_expr(v) for k, v in (doc.get("outputs") or {}).items()}
+    outs = {k: load_expr(v) for k, v in (doc.get("outputs") or {}).items()}
     out_forms: dict[str, _Form | None] = {}
     for k, e in outs.items():
         try:
@@ -383,9 +384,3 @@ def mechanics(doc: Mapping[str, Any]) -> Units:
                    else show(value(out_forms[k]), angle=True)) for k, e in outs.items()}
     coords = {n: show(value(an.symbol(n)), angle=True) for n in q + qd}
     return Units(state=state, inputs=inputs, outputs=outputs, coordinates=coords, parameters=declared)
-
-
-def _load_expr(text: str) -> Any:
-    from underact.derive.serialise import load_expr  # here, not at the top: serialise uses this module
-
-    return load_expr(text)

@@ -6,8 +6,8 @@ from collections.abc import Sequence
 
 from underact.base.errors import DimensionError, NotAnEquilibriumError, UnderactError
 
-__all__ = ["DimensionError", "ModelFileError", "NotAnEquilibriumError", "ServoRankError", "SynthError",
-           "UncontrollableError", "WeightError"]
+__all__ = ["DimensionError", "InversionError", "ModelFileError", "NotAnEquilibriumError", "ServoRankError",
+           "SynthError", "UncontrollableError", "WeightError"]
 
 
 def _fmt(v: float) -> str:
@@ -86,3 +86,7 @@ class UncontrollableError(SynthError):
         )
         self.eigenvalue = eigenvalue
         self.sigma_min = sigma_min
+
+
+class InversionError(SynthError):
+    """The periodic inversion has no solution, or the solver cannot find it (the message says which and why)."""

@@ -16,7 +16,8 @@ values at M = 2N + 1 equally spaced times; derivatives are exact for such series
 matrix), and the n + m equations above are imposed at the M times. The square system is solved by CasADi's
 Newton rootfinder from the linear solution (one complex solve per harmonic), then N is raised until the
 dynamics' residual on a 16× finer grid (between the collocation points, where truncation shows) is below the
-tolerance: the convergence study written into design.md.
+tolerance: the convergence study written into design.md. The series themselves are :mod:`underact.synth.fourier`'s
+(re-exported here).
 
 The linear problem also decides existence: a harmonic k ω that is an invariant zero of (A, B, C) (an
 eigenvalue of the internal dynamics on the imaginary axis) has no bounded solution, and is refused by name.
@@ -27,7 +28,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from fractions import Fraction
 
 import casadi as ca
 import numpy as np
@@ -35,9 +35,22 @@ import scipy.linalg
 import sympy as sp
 
 from underact.synth.casadi_bridge import Translator
-from underact.synth.errors import SynthError
+from underact.synth.errors import InversionError
+from underact.synth.fourier import (
+    MAX_RATIO_DENOMINATOR,
+    coefficients,
+    derivative_coefficients,
+    differentiation_matrix,
+    evaluate,
+    fundamental,
+    shifted,
+)
 from underact.synth.linearise import LinearModel, nonlinear_rhs
 from underact.synth.load import PlantModel
+
+__all__ = ["CHECK_OVERSAMPLING", "LADDER", "MAX_RATIO_DENOMINATOR", "OPTIONS", "ConvergenceStep", "Inversion",
+           "InversionError", "check_harmonics", "derivative_coefficients", "evaluate", "fundamental", "invert",
+           "linear_solution", "requested", "shifted"]
 
 #: Controller options of the lq_servo kind that this module reads (name → default); ``feedforward`` opts in.
 OPTIONS = {"feedforward": 0.0, "feedforward_max_harmonics": 24.0, "feedforward_tolerance": 1e-9}
@@ -45,14 +58,6 @@ OPTIONS = {"feedforward": 0.0, "feedforward_max_harmonics": 24.0, "feedforward_t
 LADDER = (1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 48, 64)
 #: Oversampling of the residual check grid against the collocation grid.
 CHECK_OVERSAMPLING = 16
-#: Largest denominator accepted when the reference's frequencies are put over a common fundamental.
-MAX_RATIO_DENOMINATOR = 64
-
-
-class InversionError(SynthError):
-    """The periodic inversion has no solution, or the solver cannot find it (the message says which and why)."""
-
-
 @dataclass(frozen=True, eq=False)
 class ConvergenceStep:
     """One harmonic count of the convergence study."""
@@ -106,138 +111,6 @@ def requested(plant: PlantModel) -> bool:
 def _option(plant: PlantModel, name: str) -> float:
     c = plant.controller
     return float(c.options.get(name, OPTIONS[name])) if c is not None else OPTIONS[name]
-
-
-# Fourier series ---------------------------------------------------------------------------------------------
-def evaluate(coeffs: np.ndarray, omega: float, t: np.ndarray, *, derivative: int = 0) -> np.ndarray:
-    """Rows of [c0, a1, b1, …] evaluated (or differentiated ``derivative`` times) at the times t: (rows, len(t))."""
-    c = np.atleast_2d(coeffs)
-    n_h = (c.shape[1] - 1) // 2
-    out = np.zeros((c.shape[0], len(t)))
-    if derivative == 0:
-        out += c[:, :1]
-    for k in range(1, n_h + 1):
-        a, b = c[:, 2 * k - 1:2 * k], c[:, 2 * k:2 * k + 1]
-        w = k * omega
-        ph = w * np.asarray(t)[None, :]
-        # d^j/dt^j of a cos + b sin: rotate (a, b) by j quarter turns, scale by w^j.
-        ca_, sb = a, b
-        for _ in range(derivative):
-            ca_, sb = w * sb, -w * ca_
-        out += ca_ * np.cos(ph) + sb * np.sin(ph)
-    return out
-
-
-def _coefficients(values: np.ndarray) -> np.ndarray:
-    """Values at M = 2N + 1 equally spaced times of one period → [c0, a1, b1, …, aN, bN] per row."""
-    v = np.atleast_2d(values)
-    M = v.shape[1]
-    F = np.fft.rfft(v, axis=1) / M
-    n_h = (M - 1) // 2
-    out = np.zeros((v.shape[0], 2 * n_h + 1))
-    out[:, 0] = F[:, 0].real
-    out[:, 1::2] = 2.0 * F[:, 1:n_h + 1].real
-    out[:, 2::2] = -2.0 * F[:, 1:n_h + 1].imag
-    return out
-
-
-def derivative_coefficients(coeffs: np.ndarray, omega: float) -> np.ndarray:
-    """The coefficients of the time derivative of each row."""
-    c = np.atleast_2d(coeffs)
-    out = np.zeros_like(c)
-    for k in range(1, (c.shape[1] - 1) // 2 + 1):
-        out[:, 2 * k - 1] = k * omega * c[:, 2 * k]
-        out[:, 2 * k] = -k * omega * c[:, 2 * k - 1]
-    return out
-
-
-def differentiation_matrix(M: int, period: float) -> np.ndarray:
-    """D with (D v)_j = v'(t_j) for the trigonometric interpolant of v at t_j = j T/M (M odd)."""
-    if M % 2 == 0:
-        raise ValueError("the collocation grid needs an odd number of points")
-    j = np.arange(M)
-    d = j[:, None] - j[None, :]
-    with np.errstate(divide="ignore"):
-        D = np.where(d == 0, 0.0, 0.5 * (-1.0) ** d / np.sin(np.pi * d / M))
-    return D * (2.0 * np.pi / period)
-
-
-def shifted(coeffs: np.ndarray, omega: float, lead: float, *, average_over: float = 0.0) -> np.ndarray:
-    """Coefficients of s(t + lead), each harmonic scaled by sinc(k ω h/2) when ``average_over`` = h > 0.
-
-    With lead = h/2 and average_over = h this is the mean of s over [t, t + h]: what a zero-order hold should
-    apply over the interval so that its integral matches the continuous input's.
-    """
-    c = np.atleast_2d(coeffs).copy()
-    for k in range(1, (c.shape[1] - 1) // 2 + 1):
-        a, b = c[:, 2 * k - 1].copy(), c[:, 2 * k].copy()
-        ph = k * omega * lead
-        g = 1.0
-        if average_over > 0.0:
-            x = 0.5 * k * omega * average_over
-            g = math.sin(x) / x
-        c[:, 2 * k - 1] = g * (a * math.cos(ph) + b * math.sin(ph))
-        c[:, 2 * k] = g * (b * math.cos(ph) - a * math.sin(ph))
-    return c
-
-
-# The reference's period ------------------------------------------------------------------------------------
-def fundamental(exprs: dict[str, sp.Expr], t: sp.Symbol, *, max_harmonics: int) -> tuple[float, int]:
-    """(ω, highest harmonic) of references that are sums of products of sines and cosines of ω_i t + φ_i.
-
-    Refuses a reference with no time dependence, one that depends on time other than through sines and cosines
-    of linear arguments (not periodic), and frequencies with no common fundamental within ``max_harmonics``.
-    """
-    freqs: list[float] = []
-    for name, e in exprs.items():
-        e = sp.sympify(e)
-        rep: dict[sp.Basic, sp.Basic] = {}
-        for f in e.atoms(sp.sin, sp.cos):
-            arg = sp.expand(f.args[0])
-            if t not in arg.free_symbols:
-                continue
-            poly = sp.Poly(arg, t) if arg.is_polynomial(t) else None
-            if poly is None or poly.degree() != 1 or poly.coeffs()[0].free_symbols:
-                raise InversionError(f"the reference of {name}, {sp.sstr(e)}, is not periodic in {t}: the argument "
-                                     f"{sp.sstr(arg)} is not linear in {t}; declare a sum of sines and cosines of "
-                                     "c·t + φ, or drop the controller option 'feedforward'")
-            freqs.append(abs(float(poly.coeffs()[0])))
-            rep[f] = sp.Dummy()
-        rest = e.xreplace(rep)
-        if t in rest.free_symbols:
-            raise InversionError(f"the reference of {name}, {sp.sstr(e)}, is not periodic in {t} (it depends on {t} "
-                                 "outside sines and cosines); declare a periodic reference, or drop the controller "
-                                 "option 'feedforward'")
-    freqs = [w for w in freqs if w > 0.0]
-    if not freqs:
-        raise InversionError("the reference does not depend on time, so it has no period; a constant reference "
-                             "needs no feed-forward (law 46 holds it): drop the controller option 'feedforward'")
-    w_min = min(freqs)
-    den = 1
-    for w in freqs:
-        fr = Fraction(w / w_min).limit_denominator(MAX_RATIO_DENOMINATOR)
-        if abs(float(fr) - w / w_min) > 1e-9 * (w / w_min):
-            raise InversionError(f"the reference's frequencies {sorted(set(freqs))} rad/s have no common period "
-                                 f"(ratio {w / w_min:.12g} is not a fraction with denominator <= "
-                                 f"{MAX_RATIO_DENOMINATOR}); use commensurate frequencies")
-        den = den * fr.denominator // math.gcd(den, fr.denominator)
-    omega = w_min / den
-    highest = max(round(w / omega) for w in freqs)
-    # Products of sines and cosines reach higher harmonics than their arguments: measure the content.
-    M = 8 * max(highest, max_harmonics) + 1
-    tt = np.arange(M) * (2 * math.pi / omega) / M
-    for e in exprs.values():
-        vals = np.broadcast_to(np.asarray(sp.lambdify([t], e, modules="numpy")(tt), dtype=float), tt.shape)
-        F = np.abs(np.fft.rfft(vals)) / M
-        big = np.nonzero(F[1:] > 1e-12 * max(float(np.max(F)), 1e-300))[0]
-        if big.size:
-            highest = max(highest, int(big[-1]) + 1)
-    if highest > max_harmonics:
-        raise InversionError(f"the reference's period {2 * math.pi / omega:.6g} s needs harmonic {highest} of "
-                             f"{omega:.6g} rad/s, beyond feedforward_max_harmonics = {max_harmonics}: the solver "
-                             "cannot resolve it; raise that option or use commensurate frequencies with a shorter "
-                             "common period")
-    return omega, highest
 
 
 # The linear problem ------------------------------------------------------------------------------------------
@@ -420,7 +293,7 @@ def invert(plant: PlantModel, lin: LinearModel) -> Inversion:
     for N in ladder:
         M = 2 * N + 1
         T = 2 * math.pi / omega
-        r_c = _coefficients(pb.r_y(np.arange(M) * T / M))
+        r_c = coefficients(pb.r_y(np.arange(M) * T / M))
         LX, LU = linear_solution(lin, x_eq, u_eq, y_eq, r_c, omega)
         if N == ladder[0]:
             lin_x, lin_u = LX, LU
@@ -429,7 +302,7 @@ def invert(plant: PlantModel, lin: LinearModel) -> Inversion:
         else:
             X0, U0 = _values(_pad(prev[0], N), omega, N), _values(_pad(prev[1], N), omega, N)
         Xs, Us, iters = _solve(pb, omega, N, X0, U0)
-        Xc, Uc = _coefficients(Xs), _coefficients(Us)
+        Xc, Uc = coefficients(Xs), coefficients(Us)
         if not (np.all(np.isfinite(Xc)) and np.all(np.isfinite(Uc))):
             raise InversionError(f"the periodic inversion diverged at {N} harmonics (Newton gave non-finite values); "
                                  "the reference may be too fast or too large for this plant: reduce its amplitude")

@@ -16,17 +16,17 @@ _EXPORTS = {
     # the model: coordinates, parameters, the Lagrangian's parts, constraints, the operating point
     "MechanicalModel": "underact.derive.model", "OperatingPoint": "underact.derive.model",
     "NullSpace": "underact.derive.model", "ControlVariables": "underact.derive.model",
-    "PaperEquation": "underact.derive.model", "Parameter": "underact.derive.model",
-    "coordinates": "underact.derive.model", "parameter": "underact.derive.model",
-    "velocity_of": "underact.derive.model", "acceleration_of": "underact.derive.model",
-    "rotation": "underact.derive.model",
+    "PaperEquation": "underact.derive.model", "Parameter": "underact.derive.symbols",
+    "coordinates": "underact.derive.symbols", "parameter": "underact.derive.symbols",
+    "velocity_of": "underact.derive.symbols", "acceleration_of": "underact.derive.symbols",
+    "rotation": "underact.derive.symbols",
     # what the later stages do with it: controllers, scenarios, sweeps
     "Controller": "underact.derive.spec", "Quantity": "underact.derive.spec", "Reference": "underact.derive.spec",
     "Scenario": "underact.derive.spec", "Impulse": "underact.derive.spec", "Sweep": "underact.derive.spec",
     "Uniform": "underact.derive.spec", "Normal": "underact.derive.spec", "Choice": "underact.derive.spec",
     "PrintedLinearisation": "underact.derive.spec", "ServoActuator": "underact.derive.spec",
     # helpers of a model's plug-ins (audits, studies, figures)
-    "DerivedModel": "underact.derive.engine", "simp": "underact.derive.engine", "is_zero": "underact.derive.trig",
+    "DerivedModel": "underact.derive.derived", "simp": "underact.derive.algebra", "is_zero": "underact.derive.trig",
     "Oscillator": "underact.synth.oscillator.harmonic", "k_lock": "underact.synth.oscillator.harmonic",
     "sinusoid_fit": "underact.sim.metrics", "wrap_deg": "underact.sim.metrics", "run_styles": "underact.sim.plots",
     "fmt": "underact.base.fmt", "golden": "underact.base.golden", "harmonic": "underact.synth.oscillator.harmonic",
@@ -56,20 +56,9 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # what the names are, for type checkers and editors
     from underact.base import fmt, golden
-    from underact.derive.engine import DerivedModel, simp
-    from underact.derive.model import (
-        ControlVariables,
-        MechanicalModel,
-        NullSpace,
-        OperatingPoint,
-        PaperEquation,
-        Parameter,
-        acceleration_of,
-        coordinates,
-        parameter,
-        rotation,
-        velocity_of,
-    )
+    from underact.derive.algebra import simp
+    from underact.derive.derived import DerivedModel
+    from underact.derive.model import ControlVariables, MechanicalModel, NullSpace, OperatingPoint, PaperEquation
     from underact.derive.spec import (
         Choice,
         Controller,
@@ -83,6 +72,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors
         Sweep,
         Uniform,
     )
+    from underact.derive.symbols import Parameter, acceleration_of, coordinates, parameter, rotation, velocity_of
     from underact.derive.trig import is_zero
     from underact.sim import oscillation
     from underact.sim.metrics import sinusoid_fit, wrap_deg
