@@ -191,26 +191,27 @@ def frame_force(model: ModelArtefact, c: CNames, frame: str) -> CFunction:
     )
 
 
+def _energy(model: ModelArtefact, c: CNames, *, reduced: bool) -> CFunction:
+    """T + V of a full state z = [q; q̇] or, ``reduced``, of a reduced state x = [x_c; ẋ_c]."""
+    pos, vel, arg = (model.x, model.xd, "x") if reduced else (model.q, model.qd, "z")
+    n = len(pos)
+    names = Names().fields("p", model.parameter_symbols).array(arg, pos).array(arg, vel, n)
+    prog = cse_program([("return", model.expr("energy_c" if reduced else "energy"))], reserved=names.symbols)
+    kind = "reduced" if reduced else "full"
+    return CFunction(
+        name=f"{c.prefix}_{kind}_energy", args=(_params_arg(c), f"const {c.real} {arg}[{n + len(vel)}]"),
+        doc=f"Total energy T + V of a {kind} state.", program=prog, names=names.table(), returns=c.real,
+    )
+
+
 def full_energy(model: ModelArtefact, c: CNames) -> CFunction:
     """T + V of the full model."""
-    nq = len(model.q)
-    names = Names().fields("p", model.parameter_symbols).array("z", model.q).array("z", model.qd, nq)
-    prog = cse_program([("return", model.expr("energy"))], reserved=names.symbols)
-    return CFunction(
-        name=f"{c.prefix}_full_energy", args=(_params_arg(c), f"const {c.real} z[{2 * nq}]"),
-        doc="Total energy T + V of a full state.", program=prog, names=names.table(), returns=c.real,
-    )
+    return _energy(model, c, reduced=False)
 
 
 def reduced_energy(model: ModelArtefact, c: CNames) -> CFunction:
     """T + V in the control variables."""
-    n = len(model.x)
-    names = Names().fields("p", model.parameter_symbols).array("x", model.x).array("x", model.xd, n)
-    prog = cse_program([("return", model.expr("energy_c"))], reserved=names.symbols)
-    return CFunction(
-        name=f"{c.prefix}_reduced_energy", args=(_params_arg(c), f"const {c.real} x[{n + len(model.xd)}]"),
-        doc="Total energy T + V of a reduced state.", program=prog, names=names.table(), returns=c.real,
-    )
+    return _energy(model, c, reduced=True)
 
 
 def full_residuals(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> CFunction:

@@ -7,6 +7,7 @@ that the nonholonomic reduction (:mod:`derive.nonholonomic`) uses the same simpl
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 import sympy as sp
 from sympy.matrices import dotprodsimp
@@ -110,3 +111,26 @@ def unit_rows(S: sp.Matrix) -> dict[int, int]:
         if len(ones) == 1 and all(e == 0 for i, e in enumerate(row) if i != ones[0]):
             out.setdefault(ones[0], j)
     return out
+
+
+def svd_at_random_points(M: sp.Matrix, values: dict[sp.Symbol, float], *, points: int = 3) -> tuple[Any, Any] | None:
+    """The rank test of a matrix for every state: None when it has full rank at one of a few random states.
+
+    Otherwise the SVD (singular values, right singular vectors) at the last, M taken at the parameter ``values``.
+    A symbolic determinant or rank of a dense trigonometric matrix is slow to simplify; an identically singular
+    matrix is singular at every point, so three random points decide it (with probability one) in milliseconds.
+    Each free symbol is drawn uniformly from [-1, 1]; full rank means σ_min > 1e-12 σ_max.
+    """
+    import numpy as np
+
+    syms = sorted(M.free_symbols - set(values), key=sp.default_sort_key)
+    Mp = M.subs(values)
+    rng = np.random.default_rng(20261213)
+    for _ in range(points):
+        at = {s: sp.Float(v) for s, v in zip(syms, rng.uniform(-1.0, 1.0, len(syms)), strict=True)}
+        Mn = np.array(Mp.xreplace(at).evalf(), dtype=float)  # a few small matrices: cheaper than lambdify
+        sv = np.linalg.svd(Mn, compute_uv=False)
+        if sv[-1] > 1e-12 * max(sv[0], 1e-300):
+            return None
+    _, sv, vt = np.linalg.svd(Mn)
+    return sv, vt

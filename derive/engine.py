@@ -13,7 +13,14 @@ import math
 import sympy as sp
 
 from underact.derive import nonholonomic
-from underact.derive.algebra import DET_OPS_LIMIT, SIMPLIFY_OPS_LIMIT, simp, simp_matrix, solve_linear
+from underact.derive.algebra import (
+    DET_OPS_LIMIT,
+    SIMPLIFY_OPS_LIMIT,
+    simp,
+    simp_matrix,
+    solve_linear,
+    svd_at_random_points,
+)
 from underact.derive.derived import DerivedModel, Linearisation
 from underact.derive.errors import (
     ConstraintNullSpaceError,
@@ -150,24 +157,11 @@ def _check_parameter_values(model: MechanicalModel) -> None:
 
 
 def _require_nonsingular(what: str, M: sp.Matrix, where: str, model: MechanicalModel) -> None:
-    """Refuse a matrix that is singular for every state, tested at seeded random states and the default parameters.
-
-    A symbolic determinant of a dense trigonometric matrix is slow to simplify; an identically singular matrix is
-    singular at every point, so three random points decide it (with probability one) in milliseconds.
-    """
-    import numpy as np
-
-    values = model.parameter_values()
-    syms = sorted(M.free_symbols - set(values), key=sp.default_sort_key)
-    Mp = M.subs(values)
-    rng = np.random.default_rng(20261213)
-    for _ in range(3):
-        at = {s: sp.Float(v) for s, v in zip(syms, rng.uniform(-1.0, 1.0, len(syms)), strict=True)}
-        Mn = np.array(Mp.xreplace(at).evalf(), dtype=float)  # a few small matrices: cheaper than lambdify
-        sv = np.linalg.svd(Mn, compute_uv=False)
-        if sv[-1] > 1e-12 * max(sv[0], 1e-300):
-            return
-    _, sv, vt = np.linalg.svd(Mn)
+    """Refuse a matrix that is singular for every state (:func:`derive.algebra.svd_at_random_points`)."""
+    found = svd_at_random_points(M, model.parameter_values())
+    if found is None:
+        return
+    sv, vt = found
     direction = ", ".join(f"{v:+.3g}" for v in vt[-1])
     raise SingularMassMatrixError(
         f"the {what} is singular ({where}): at random states its singular values are "

@@ -20,7 +20,7 @@ import itertools
 
 import sympy as sp
 
-from underact.derive.algebra import adjugate_berkowitz, det_berkowitz, simp, unit_rows
+from underact.derive.algebra import adjugate_berkowitz, det_berkowitz, simp, svd_at_random_points, unit_rows
 from underact.derive.errors import DimensionError, ModelError, NullSpaceRankError, UnboundSymbolError
 from underact.derive.model import MechanicalModel
 from underact.derive.symbols import acceleration_of
@@ -127,24 +127,11 @@ def choose_basis(A: sp.Matrix, q: tuple[sp.Symbol, ...], qd: tuple[sp.Symbol, ..
 
 
 def require_full_rank(S: sp.Matrix, model: MechanicalModel) -> None:
-    """Refuse an S whose columns are dependent at every q: tested at seeded random states and default parameters.
-
-    As for the mass matrix (``derive.engine._require_nonsingular``): an identically rank-deficient S is deficient
-    at every point, so three random points decide it (with probability one) without a symbolic rank.
-    """
-    import numpy as np
-
-    values = model.parameter_values()
-    syms = sorted(S.free_symbols - set(values), key=sp.default_sort_key)
-    Sp = S.subs(values)
-    rng = np.random.default_rng(20261213)
-    for _ in range(3):
-        at = {s: sp.Float(v) for s, v in zip(syms, rng.uniform(-1.0, 1.0, len(syms)), strict=True)}
-        Sn = np.array(Sp.xreplace(at).evalf(), dtype=float)
-        sv = np.linalg.svd(Sn, compute_uv=False)
-        if sv[-1] > 1e-12 * max(sv[0], 1e-300):
-            return
-    _, sv, vt = np.linalg.svd(Sn)
+    """Refuse an S whose columns are dependent at every q (:func:`derive.algebra.svd_at_random_points`)."""
+    found = svd_at_random_points(S, model.parameter_values())
+    if found is None:
+        return
+    sv, vt = found
     speeds = model.null_space.speeds if model.null_space is not None else ()
     combo = " ".join(f"{c:+.3g}·{s.name}" for c, s in zip(vt[-1], speeds, strict=False))
     raise NullSpaceRankError(

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from underact import Controller, MechanicalModel, OperatingPoint, Quantity, Scenario, coordinates, parameter
+from underact import MechanicalModel, OperatingPoint, Quantity, Scenario, bryson, coordinates, parameter
 
 SOURCE = "M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Control Systems Magazine 15(1), 1995"
 
@@ -53,7 +53,6 @@ def model() -> MechanicalModel:
     V = gg * (M1 * p1[1] + M2 * p2[1])
 
     tau = sp.Symbol("tau", real=True)
-    weights = tuple((1.0 / ALLOWED[k]) ** 2 for k in ("theta1", "theta2", "theta1_dot", "theta2_dot"))
     return MechanicalModel(
         name="acrobot",
         title="Acrobot balanced upright",
@@ -70,8 +69,8 @@ def model() -> MechanicalModel:
                     "theta2": Quantity("rad", "elbow angle of link 2 relative to link 1"),
                     "tau": Quantity("N m", "elbow torque")},
         operating_point=OperatingPoint(state={theta1: 0, theta2: 0, w1: 0, w2: 0}, inputs={tau: 0}),
-        controller=Controller(
-            kind="lqr", Q=weights, R=(1.0 / TAU_MAX**2,), sample_times=(0.01,),
+        controller=bryson(
+            "lqr", states=tuple(ALLOWED.values()), inputs=(TAU_MAX,), sample_times=(0.01,),
             source=("Bryson's rule, Q = diag(1/θ1_max², 1/θ2_max², 1/θ̇1_max², 1/θ̇2_max²), R = 1/τ_max², with "
                     f"θ1_max = {ALLOWED['theta1']} rad, θ2_max = {ALLOWED['theta2']} rad, θ̇1_max = "
                     f"{ALLOWED['theta1_dot']} rad/s, θ̇2_max = {ALLOWED['theta2_dot']} rad/s: the excursions the "

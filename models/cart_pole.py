@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from underact import Controller, MechanicalModel, OperatingPoint, Quantity, Scenario, coordinates, parameter
+from underact import MechanicalModel, OperatingPoint, Quantity, Scenario, bryson, coordinates, parameter
 
 SOURCE = ("Quanser IP02 linear servo cart with the medium single inverted pendulum: IP01 and IP02 Single Inverted "
           "Pendulum (SIP) User Manual, doc. 511 rev. 03, Table 6; IP02 cart mass 0.57 kg")
@@ -49,7 +49,6 @@ def model() -> MechanicalModel:
     V = mp * gg * p_rod[1]
 
     F = sp.Symbol("F", real=True)
-    weights = tuple((1.0 / ALLOWED[k]) ** 2 for k in ("x", "theta", "x_dot", "theta_dot"))
     state0 = {x: 0, theta: 0, x_dot: 0, theta_dot: 0}
     return MechanicalModel(
         name="cart_pole",
@@ -68,8 +67,8 @@ def model() -> MechanicalModel:
                     "theta": Quantity("rad", "pendulum angle from the upward vertical"),
                     "F": Quantity("N", "force on the cart along +x")},
         operating_point=OperatingPoint(state=state0, inputs={F: 0}),
-        controller=Controller(
-            kind="lqr", Q=weights, R=(1.0 / F_MAX**2,), sample_times=(0.01,),
+        controller=bryson(
+            "lqr", states=tuple(ALLOWED.values()), inputs=(F_MAX,), sample_times=(0.01,),
             source=("Bryson's rule, Q = diag(1/x_max², 1/θ_max², 1/ẋ_max², 1/θ̇_max²), R = 1/F_max², with "
                     f"x_max = {ALLOWED['x']} m (well inside a ~1 m lab track), θ_max = {ALLOWED['theta']} rad, "
                     f"ẋ_max = {ALLOWED['x_dot']} m/s, θ̇_max = {ALLOWED['theta_dot']} rad/s, F_max = {F_MAX} N "

@@ -22,13 +22,13 @@ from __future__ import annotations
 import sympy as sp
 
 from underact import (
-    Controller,
     ControlVariables,
     MechanicalModel,
     OperatingPoint,
     Quantity,
     Reference,
     Scenario,
+    bryson,
     coordinates,
     parameter,
     rotation,
@@ -104,9 +104,9 @@ def model() -> MechanicalModel:
                     "y_b": Quantity("m", "ball centre y"), "phi_b": Quantity("rad", "ball rotation angle"),
                     "r": Quantity("m"), "tau": Quantity("N m", "motor torque on the beam")},
         operating_point=OperatingPoint(state={r: 0, theta: 0, r_dot: 0, theta_dot: 0}, inputs={tau: 0}),
-        controller=Controller(
-            kind="lq_servo", Q=tuple((1.0 / a) ** 2 for a in ALLOWED), R=(1.0 / TAU_MAX**2,),
-            sample_times=(0.001, 0.02), reference=reference, options={"feedforward": 1.0},
+        controller=bryson(
+            "lq_servo", states=ALLOWED, inputs=(TAU_MAX,), sample_times=(0.001, 0.02), reference=reference,
+            options={"feedforward": 1.0},
             source=("Bryson's rule, Q = diag(1/a_i²) on [r, θ, ṙ, θ̇, w_r], R = 1/τ_max², with r_max = 0.05 m (the "
                     "scenario's initial error), θ_max = 0.2 rad, ṙ_max = 0.3 m/s, θ̇_max = 2 rad/s, w_max = 0.01 m s "
                     "and τ_max = 0.5 N m (the torque that holds the ball 0.45 m from the pivot). With eq. 46's "

@@ -25,6 +25,7 @@ _EXPORTS = {
     "Scenario": "underact.derive.spec", "Impulse": "underact.derive.spec", "Sweep": "underact.derive.spec",
     "Uniform": "underact.derive.spec", "Normal": "underact.derive.spec", "Choice": "underact.derive.spec",
     "PrintedLinearisation": "underact.derive.spec", "ServoActuator": "underact.derive.spec",
+    "bryson": "underact.derive.spec",
     # helpers of a model's plug-ins (audits, studies, figures)
     "DerivedModel": "underact.derive.derived", "simp": "underact.derive.algebra", "is_zero": "underact.derive.trig",
     "Oscillator": "underact.synth.oscillator.harmonic", "k_lock": "underact.synth.oscillator.harmonic",
@@ -35,7 +36,7 @@ _EXPORTS = {
 
 __all__ = ["Choice", "ControlVariables", "Controller", "DerivedModel", "Impulse", "MechanicalModel", "Normal",
            "NullSpace", "OperatingPoint", "Oscillator", "PaperEquation", "Parameter", "PrintedLinearisation",
-           "Quantity", "Reference", "Scenario", "ServoActuator", "Sweep", "Uniform", "acceleration_of",
+           "Quantity", "Reference", "Scenario", "ServoActuator", "Sweep", "Uniform", "acceleration_of", "bryson",
            "coordinates", "fmt", "golden", "harmonic", "is_zero", "k_lock", "oscillation", "parameter", "rotation",
            "run_styles", "simp", "sinusoid_fit", "velocity_of", "wrap_deg"]
 
@@ -71,6 +72,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors
         ServoActuator,
         Sweep,
         Uniform,
+        bryson,
     )
     from underact.derive.symbols import Parameter, acceleration_of, coordinates, parameter, rotation, velocity_of
     from underact.derive.trig import is_zero
