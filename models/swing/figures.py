@@ -45,33 +45,30 @@ def scenario_figures(runs: dict[str, dict[str, np.ndarray]], extra: dict[str, An
     theta_plot(b, "fig3b.png", "(b) entrainment pumping from θ(0) = 0.01 rad, s = +1 (Fig. 3b)")
     t20, t90 = extra["locking_window_s"]
     w = (b["t"] >= (t20 or 0)) & (b["t"] <= (t20 or 0) + 3.0)
-    fig, ax = plt.subplots(figsize=(8, 3))
-    ax.plot(b["t"][w], b["theta_dot"][w] / np.abs(b["theta_dot"][w]).max(), color="C0",
-            label=f"dθ/dt, gyro ÷ {np.abs(b['theta_dot'][w]).max():.3g} rad/s")
-    ax.plot(b["t"][w], b["x"][w] / np.abs(b["x"][w]).max(), color="C1", ls="--",
-            label=f"x of eq. 18 ÷ {np.abs(b['x'][w]).max():.3g}")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("signal ÷ its largest |value| [1]", fontsize=8)
-    ax.grid(alpha=0.3)
-    ax.set_title("(c) oscillator output against gyro: phase π/2 (Fig. 3c)", fontsize=9)
-    fig.tight_layout(rect=(0, 0, 0.74, 1))
-    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
-    golden.save_figure(fig, out / "fig3c.png", dpi=110)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(8, 3))
+    def pair_plot(t: np.ndarray, first: tuple[np.ndarray, str], second: tuple[np.ndarray, str], name: str,
+                  title: str) -> None:
+        """Two signals over the same window, each divided by its largest |value| (the first solid, then dashed)."""
+        fig, ax = plt.subplots(figsize=(8, 3))
+        ax.plot(t, first[0], color="C0", label=first[1])
+        ax.plot(t, second[0], color="C1", ls="--", label=second[1])
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("signal ÷ its largest |value| [1]", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.set_title(title, fontsize=9)
+        fig.tight_layout(rect=(0, 0, 0.74, 1))
+        ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
+        golden.save_figure(fig, out / name, dpi=110)
+        plt.close(fig)
+
+    gyro, x = b["theta_dot"][w], b["x"][w]
+    pair_plot(b["t"][w], (gyro / np.abs(gyro).max(), f"dθ/dt, gyro ÷ {np.abs(gyro).max():.3g} rad/s"),
+              (x / np.abs(x).max(), f"x of eq. 18 ÷ {np.abs(x).max():.3g}"), "fig3c.png",
+              "(c) oscillator output against gyro: phase π/2 (Fig. 3c)")
     th_max = float(np.degrees(np.abs(b["theta"][w])).max())
-    ax.plot(b["t"][w], np.degrees(b["theta"][w]) / th_max, color="C0", label=f"θ ÷ {th_max:.3g}°")
     lw = b["l"][w] - b["l"][w].mean()
-    ax.plot(b["t"][w], lw / np.abs(lw).max(), color="C1", ls="--",
-            label=f"(l − mean) ÷ {1e3 * float(np.abs(lw).max()):.3g} mm")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("signal ÷ its largest |value| [1]", fontsize=8)
-    ax.grid(alpha=0.3)
-    ax.set_title("(d) weight position against swing: 1 : 2 (Fig. 3d)", fontsize=9)
-    fig.tight_layout(rect=(0, 0, 0.74, 1))
-    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
-    golden.save_figure(fig, out / "fig3d.png", dpi=110)
-    plt.close(fig)
+    pair_plot(b["t"][w], (np.degrees(b["theta"][w]) / th_max, f"θ ÷ {th_max:.3g}°"),
+              (lw / np.abs(lw).max(), f"(l − mean) ÷ {1e3 * float(np.abs(lw).max()):.3g} mm"), "fig3d.png",
+              "(d) weight position against swing: 1 : 2 (Fig. 3d)")
     theta_plot(runs["d_damp"], "fig4a.png", "(d) damping, s = −1, from 120° (Fig. 4a)")
     imp = extra["impulse"]
     theta_plot(runs["e_disturbance"], "fig4b.png",
