@@ -20,9 +20,10 @@ import itertools
 
 import sympy as sp
 
-from underact.derive.algebra import adjugate_berkowitz, det_berkowitz, simp
+from underact.derive.algebra import adjugate_berkowitz, det_berkowitz, simp, svd_at_random_points, unit_rows
 from underact.derive.errors import DimensionError, ModelError, NullSpaceRankError, UnboundSymbolError
-from underact.derive.model import MechanicalModel, acceleration_of
+from underact.derive.model import MechanicalModel
+from underact.derive.symbols import acceleration_of
 from underact.derive.trig import canonical, is_zero
 
 #: At most this many pivot sets (the smallest minors first) have their S built and compared.
@@ -68,7 +69,7 @@ def validate(model: MechanicalModel, m: int) -> None:
                              fix="S has one row per coordinate and one column per speed")
     extra = sorted(s.name for s in ns.S.free_symbols - set(model.parameter_symbols) - set(model.q))
     if extra:
-        raise UnboundSymbolError("the null-space basis S(q)", extra)
+        raise UnboundSymbolError("the null-space basis S(q)", extra, by="model")
     for i, s in enumerate(ns.speeds):
         if s in named:
             j = model.qd.index(s)
@@ -126,24 +127,11 @@ def choose_basis(A: sp.Matrix, q: tuple[sp.Symbol, ...], qd: tuple[sp.Symbol, ..
 
 
 def require_full_rank(S: sp.Matrix, model: MechanicalModel) -> None:
-    """Refuse an S whose columns are dependent at every q: tested at seeded random states and default parameters.
-
-    As for the mass matrix (``derive.engine._require_nonsingular``): an identically rank-deficient S is deficient
-    at every point, so three random points decide it (with probability one) without a symbolic rank.
-    """
-    import numpy as np
-
-    values = model.parameter_values()
-    syms = sorted(S.free_symbols - set(values), key=sp.default_sort_key)
-    Sp = S.subs(values)
-    rng = np.random.default_rng(20261213)
-    for _ in range(3):
-        at = {s: sp.Float(v) for s, v in zip(syms, rng.uniform(-1.0, 1.0, len(syms)), strict=True)}
-        Sn = np.array(Sp.xreplace(at).evalf(), dtype=float)
-        sv = np.linalg.svd(Sn, compute_uv=False)
-        if sv[-1] > 1e-12 * max(sv[0], 1e-300):
-            return
-    _, sv, vt = np.linalg.svd(Sn)
+    """Refuse an S whose columns are dependent at every q (:func:`derive.algebra.svd_at_random_points`)."""
+    found = svd_at_random_points(S, model.parameter_values())
+    if found is None:
+        return
+    sv, vt = found
     speeds = model.null_space.speeds if model.null_space is not None else ()
     combo = " ".join(f"{c:+.3g}·{s.name}" for c, s in zip(vt[-1], speeds, strict=False))
     raise NullSpaceRankError(
@@ -153,32 +141,9 @@ def require_full_rank(S: sp.Matrix, model: MechanicalModel) -> None:
     )
 
 
-def unit_rows(S: sp.Matrix) -> dict[int, int]:
-    """Speed index i → coordinate index j for the rows of S that are the unit row e_i (q̇_j = ν_i)."""
-    out: dict[int, int] = {}
-    for j in range(S.rows):
-        row = list(S[j, :])
-        ones = [i for i, e in enumerate(row) if e == 1]
-        if len(ones) == 1 and all(e == 0 for i, e in enumerate(row) if i != ones[0]):
-            out.setdefault(ones[0], j)
-    return out
-
-
 def rate_name(speed: sp.Symbol, q: tuple[sp.Symbol, ...], qd: tuple[sp.Symbol, ...]) -> str:
     """The name of a speed's time derivative: ``<q>_ddot`` for the velocity of a coordinate, else ``<ν>_dot``."""
     return acceleration_of(q[qd.index(speed)]).name if speed in qd else f"{speed.name}_dot"
-
-
-def speed_meanings(model: MechanicalModel, S: sp.Matrix) -> list[str]:
-    """What each speed is: the declared meaning, else the velocity it equals, else its column of S."""
-    ns = model.null_space
-    if ns is None:
-        return []
-    if ns.meaning:
-        return list(ns.meaning)
-    units = unit_rows(S)
-    return [f"velocity of {model.q[units[i]].name}" if i in units else f"the speed along column {i} of S"
-            for i in range(len(ns.speeds))]
 
 
 def basis_origin(model: MechanicalModel, A: sp.Matrix, S: sp.Matrix) -> str:

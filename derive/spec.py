@@ -8,14 +8,14 @@ use is declared and writes them into model.json, which is how the later stages r
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import sympy as sp
 
 if TYPE_CHECKING:
-    from underact.derive.model import Parameter
+    from underact.derive.symbols import Parameter
 
 #: Sample time of the discrete design when a model declares none [s].
 DEFAULT_SAMPLE_TIME = 0.01
@@ -99,6 +99,19 @@ class Controller:
     outlier_bounds: Mapping[sp.Symbol, float] = field(default_factory=dict)
 
 
+def bryson(kind: str, *, states: Sequence[float], inputs: Sequence[float], sample_times: tuple[float, ...],
+           source: str, reference: Reference | None = None, options: Mapping[str, float] | None = None) -> Controller:
+    """A :class:`Controller` of Bryson's rule: diagonal weights from the largest acceptable excursions.
+
+    Bryson and Ho, *Applied Optimal Control* (1975), §5.4: Q = diag(1/a_i²) for the largest acceptable deviation
+    a_i of each weighted state (the design state, then the servo integrals for ``lq_servo``), R = diag(1/b_j²)
+    for the largest acceptable input b_j. ``source`` says what the a_i and b_j are and why (it is quoted in
+    design.md). Q is computed as (1/a)², R as 1/b², as the model files wrote them before this helper.
+    """
+    return Controller(kind=kind, Q=tuple((1.0 / a) ** 2 for a in states), R=tuple(1.0 / b**2 for b in inputs),
+                      sample_times=sample_times, reference=reference, options=dict(options or {}), source=source)
+
+
 @dataclass(frozen=True)
 class Impulse:
     """A disturbance of a scenario: ``change`` added to the state entry ``state`` at the sample nearest ``time``."""
@@ -169,7 +182,7 @@ class ServoActuator:
     ``rate_limit`` per second and stays within ``stroke`` of the operating point. The model input ``input`` is
     what the servo has to exert for that acceleration: the coordinate's row of the equations of motion solved for
     the input, so its column of B_c must select exactly that row (derive checks it). The other coordinates follow
-    the model with that input. Each parameter is a :class:`~derive.model.Parameter` (value, unit, source); their
+    the model with that input. Each parameter is a :class:`~derive.symbols.Parameter` (value, unit, source); their
     symbols are new names, distinct from the model's parameters.
     """
 
