@@ -99,14 +99,16 @@ class Controller:
     outlier_bounds: Mapping[sp.Symbol, float] = field(default_factory=dict)
 
 
-def bryson(kind: str, *, states: Sequence[float], inputs: Sequence[float], sample_times: tuple[float, ...],
-           source: str, reference: Reference | None = None, options: Mapping[str, float] | None = None) -> Controller:
+def bryson(kind: str | None = None, *, states: Sequence[float], inputs: Sequence[float],
+           sample_times: tuple[float, ...] = (DEFAULT_SAMPLE_TIME,), source: str = "",
+           reference: Reference | None = None, options: Mapping[str, float] | None = None) -> Controller:
     """A :class:`Controller` of Bryson's rule: diagonal weights from the largest acceptable excursions.
 
     Bryson and Ho, *Applied Optimal Control* (1975), §5.4: Q = diag(1/a_i²) for the largest acceptable deviation
     a_i of each weighted state (the design state, then the servo integrals for ``lq_servo``), R = diag(1/b_j²)
     for the largest acceptable input b_j. ``source`` says what the a_i and b_j are and why (it is quoted in
-    design.md). Q is computed as (1/a)², R as 1/b², as the model files wrote them before this helper.
+    design.md). ``kind`` None picks the default kind, as in :class:`Controller`. Q is computed as (1/a)², R as
+    1/b², as the model files wrote them before this helper.
     """
     return Controller(kind=kind, Q=tuple((1.0 / a) ** 2 for a in states), R=tuple(1.0 / b**2 for b in inputs),
                       sample_times=sample_times, reference=reference, options=dict(options or {}), source=source)
