@@ -19,7 +19,7 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -167,6 +167,20 @@ def diff_against(committed: Path, regenerated: Path, relpaths: list[str], *, com
     return 1 if bad else 0
 
 
+def check_regenerated(names: list[str], committed: Path, write: Callable[[str, Path], object], files: tuple[str, ...],
+                      *, command: str) -> int:
+    """``write(name, folder)`` for each of ``names`` into a temporary folder, then :func:`diff_against` ``committed``.
+
+    The check of a stage (``underact derive --check``, ``underact synth --check``): 0 when each model's ``files``
+    regenerate the same under the contract.
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in names:
+            write(name, Path(tmp))
+        rel = [f"{name}/{f}" for name in names for f in files]
+        return diff_against(committed, Path(tmp), rel, command=command)
+
+
 def _mode() -> int:
     """The permission bits of a new file under the process's umask (``mkstemp`` alone gives 0600).
 
@@ -188,15 +202,15 @@ def _named(e: OSError, path: Path) -> OSError:
     return type(e)(e.errno, e.strerror, str(path)) if e.errno is not None else e
 
 
-def _stage(path: Path, text: str, mode: int) -> Path:
-    """``text`` in a temporary file beside ``path``, flushed and fsynced; its path."""
+def _stage(path: Path, text: str | bytes, mode: int) -> Path:
+    """``text`` (UTF-8 text, or bytes as they are) in a temporary file beside ``path``, fsynced; its path."""
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     except OSError as e:
         raise _named(e, path) from e
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(text.encode("utf-8") if isinstance(text, str) else text)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, mode)
@@ -230,8 +244,8 @@ def write_atomic(path: Path, text: str) -> None:
     write_all_atomic({path: text})
 
 
-def write_all_atomic(files: Mapping[Path, str]) -> None:
-    """Write several files atomically: every one is staged (written and fsynced) before the first is replaced.
+def write_all_atomic(files: Mapping[Path, str | bytes]) -> None:
+    """Write several files (text or bytes) atomically: each is staged (written, fsynced) before the first is replaced.
 
     A failure while staging (a read-only folder, a full disk) leaves every target as it was and no temporary file.
     """

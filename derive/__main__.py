@@ -9,7 +9,6 @@ A bad model is refused before anything is written, in one line (``error: derive:
 from __future__ import annotations
 
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -63,11 +62,8 @@ def check(names: list[str], committed: Path) -> int:
     """Regenerate into a temporary folder and compare with ``committed`` under the contract; 0 when it holds."""
     from underact.base import golden
 
-    with tempfile.TemporaryDirectory() as tmp:
-        for name in names:
-            write_model(name, Path(tmp))
-        rel = [f"{name}/{f}" for name in names for f in ("model.json", "equations.md")]
-        return golden.diff_against(committed, Path(tmp), rel, command="underact derive")
+    return golden.check_regenerated(names, committed, write_model, ("model.json", "equations.md"),
+                                    command="underact derive")
 
 
 def main(argv: list[str] | None = None) -> int:

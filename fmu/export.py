@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
+from underact.base import golden
 from underact.codegen.artefacts import DesignArtefact, load_design_for, load_model
 from underact.codegen.spec import spec_of
 from underact.fmu.build import build, c_sources
@@ -64,21 +63,6 @@ def archive(spec: FmuSpec, c_dir: Path) -> bytes:
 
 def write_all(built: list[tuple[Path, bytes]], out: Path) -> None:
     """Write every archive under ``out``: each staged (written, fsynced) beside its target, then all renamed."""
-    staged: list[tuple[Path, Path]] = []
-    try:
-        for rel, data in built:
-            target = out / rel
-            target.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
-            staged.append((Path(tmp), target))
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-                f.flush()
-                os.fsync(f.fileno())
-            os.chmod(tmp, 0o644)
-        for tmp_path, target in staged:
-            os.replace(tmp_path, target)
-    except BaseException:
-        for tmp_path, _ in staged:
-            tmp_path.unlink(missing_ok=True)
-        raise
+    for rel, _ in built:
+        (out / rel).parent.mkdir(parents=True, exist_ok=True)
+    golden.write_all_atomic({out / rel: data for rel, data in built})

@@ -54,15 +54,8 @@ def model() -> MechanicalModel:
 
     tau = sp.Symbol("tau", real=True)
     return MechanicalModel(
-        name="acrobot",
-        title="Acrobot balanced upright",
-        source=SOURCE,
-        parameters=params,
-        q=q,
-        qd=qd,
-        kinetic=T,
-        potential=V,
-        inputs=(tau,),
+        name="acrobot", title="Acrobot balanced upright",
+        source=SOURCE, parameters=params, q=q, qd=qd, kinetic=T, potential=V, inputs=(tau,),
         B=sp.Matrix([[0], [1]]),  # the elbow torque does work τ·δθ2 only
         outputs={"theta1": theta1, "theta2": theta2},  # shoulder and elbow encoders
         quantities={"theta1": Quantity("rad", "shoulder angle of link 1 from the upward vertical"),

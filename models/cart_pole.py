@@ -51,15 +51,8 @@ def model() -> MechanicalModel:
     F = sp.Symbol("F", real=True)
     state0 = {x: 0, theta: 0, x_dot: 0, theta_dot: 0}
     return MechanicalModel(
-        name="cart_pole",
-        title="Cart–pole balanced upright",
-        source=SOURCE,
-        parameters=params,
-        q=q,
-        qd=qd,
-        kinetic=T,
-        potential=V,
-        inputs=(F,),
+        name="cart_pole", title="Cart–pole balanced upright",
+        source=SOURCE, parameters=params, q=q, qd=qd, kinetic=T, potential=V, inputs=(F,),
         B=sp.Matrix([[1], [0]]),  # F pushes the cart along +x
         dissipation=sp.Matrix([-b_x.symbol * x_dot, -b_p.symbol * theta_dot]),
         outputs={"x": x, "theta": theta},  # the cart and pendulum encoders

@@ -84,15 +84,8 @@ def model() -> MechanicalModel:
     reference = Reference(time=t, r={r: amp.symbol * sp.sin(2 * sp.pi * freq.symbol * t)}, parameters=(amp, freq),
                           frequency_hz=0.1)
     return MechanicalModel(
-        name="pivoted_ball_beam",
-        title="Ball and beam (centre pivot, torque input)",
-        source=SOURCE,
-        parameters=params,
-        q=q,
-        qd=qd,
-        kinetic=T,
-        potential=V,
-        inputs=(tau,),
+        name="pivoted_ball_beam", title="Ball and beam (centre pivot, torque input)",
+        source=SOURCE, parameters=params, q=q, qd=qd, kinetic=T, potential=V, inputs=(tau,),
         B=sp.Matrix([[1], [0], [0], [0]]),  # τ from the motor on the beam
         constraints_A=A,
         constraint_frames={"contact": R},

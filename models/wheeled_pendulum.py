@@ -84,15 +84,8 @@ def model() -> MechanicalModel:
     state0 = {s_: 0 for s_ in (*q, v, psi_dot, theta_dot)}
     cyclic = "cyclic: no force depends on it (the plane is uniform and level)"
     return MechanicalModel(
-        name="wheeled_pendulum",
-        title="Two-wheeled inverted pendulum",
-        source=SOURCE,
-        parameters=params,
-        q=q,
-        qd=qd,
-        kinetic=T,
-        potential=V,
-        inputs=(tau_L, tau_R),
+        name="wheeled_pendulum", title="Two-wheeled inverted pendulum",
+        source=SOURCE, parameters=params, q=q, qd=qd, kinetic=T, potential=V, inputs=(tau_L, tau_R),
         B=B,
         constraints_A=A,
         null_space=NullSpace(

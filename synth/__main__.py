@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -58,11 +57,8 @@ def write_design(name: str, source: Path, out: Path) -> float:
 
 def check(names: list[str], committed: Path) -> int:
     """Regenerate into a temporary folder and compare with ``committed`` under the contract; 0 when it holds."""
-    with tempfile.TemporaryDirectory() as tmp:
-        for name in names:
-            write_design(name, committed, Path(tmp))
-        rel = [f"{name}/{f}" for name in names for f in FILES]
-        return golden.diff_against(committed, Path(tmp), rel, command="underact synth")
+    return golden.check_regenerated(names, committed, lambda name, tmp: write_design(name, committed, tmp), FILES,
+                                    command="underact synth")
 
 
 def main(argv: list[str] | None = None) -> int:

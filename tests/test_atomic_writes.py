@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import matplotlib
@@ -42,3 +43,14 @@ def test_the_temporary_has_the_suffix_writers_choose_the_format_by(tmp_path: Pat
         assert tmp.suffix == ".gif" and tmp.parent == tmp_path
         tmp.write_bytes(b"GIF89a")
     assert (tmp_path / "anim.gif").read_bytes() == b"GIF89a"
+
+
+def test_bytes_are_written_as_they_are_under_the_umask(tmp_path: Path) -> None:
+    data = bytes(range(256)) + b"\r\n\0"
+    golden.write_all_atomic({tmp_path / "a.fmu": data, tmp_path / "b.txt": "ä\r\n"})
+    assert (tmp_path / "a.fmu").read_bytes() == data
+    assert (tmp_path / "b.txt").read_bytes() == "ä\r\n".encode()
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert (tmp_path / "a.fmu").stat().st_mode & 0o777 == 0o666 & ~mask
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.fmu", "b.txt"]

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from tests import procs
 from tests.test_adding_a_model import readme_model
 from underact import commands, pipeline
 from underact.base import fmt, project
@@ -127,40 +128,16 @@ def test_the_pipeline_passes_progress_on_and_keeps_the_error_line() -> None:
 
 
 def test_sigterm_ends_the_pipeline_and_its_stage(tmp_path: Path) -> None:
-    import signal
-    import time
-
     name, source = readme_model()
     marker = tmp_path / "started"
-    head = "def model() -> MechanicalModel:\n"
-    slow = source.replace(head, f"{head}    import pathlib, time\n    pathlib.Path({str(marker)!r}).write_text('x')\n"
-                                "    time.sleep(60)\n")
     (tmp_path / "models").mkdir()
-    (tmp_path / "models" / f"{name}.py").write_text(slow, encoding="utf-8")
+    (tmp_path / "models" / f"{name}.py").write_text(procs.slow_model(source, marker), encoding="utf-8")
     env = {k: v for k, v in os.environ.items() if not k.startswith("UNDERACT_")}
-    p = subprocess.Popen([sys.executable, "-m", "underact", "pipeline", "--no-firmware", name], cwd=tmp_path,
-                         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 60
-        while not marker.exists() and p.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert marker.exists(), "the pipeline did not start deriving"
-        p.send_signal(signal.SIGTERM)
-        _, err = p.communicate(timeout=30)
-    finally:
-        if p.poll() is None:
-            p.kill()
-    assert p.returncode == 143, err
+    code, err = procs.terminate_when_started(["-m", "underact", "pipeline", "--no-firmware", name], marker, tmp_path,
+                                             env)
+    assert code == 143, err
     assert err.strip().splitlines()[-1].startswith("error: pipeline: terminated"), err
-    time.sleep(0.2)
-    alive = []
-    for proc in Path("/proc").glob("[0-9]*"):
-        try:
-            cmd = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:  # the process ended meanwhile
-            continue
-        if str(tmp_path / "generated") in cmd:
-            alive.append(cmd)
+    alive = procs.alive_with(str(tmp_path / "generated"))
     assert not alive, f"stage processes left running: {alive}"
 
 

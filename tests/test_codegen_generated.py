@@ -7,7 +7,9 @@ import os
 import re
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -73,40 +75,31 @@ def test_exported_symbols_are_prefixed_and_there_is_no_mutable_global(src: testi
             assert name.startswith("ball_beam_"), f"exported symbol {name} lacks the model prefix"
 
 
-def test_a_design_from_another_model_json_is_refused(src: testing.Sources, tmp_path: Path) -> None:
+def _refused(src: testing.Sources, tmp_path: Path, edit: Callable[[dict[str, Any]], object], match: str) -> None:
+    """The committed design.json with ``edit`` applied is refused by codegen with a message matching ``match``."""
     doc = json.loads(src.design_path.read_text(encoding="utf-8"))
-    doc["input_sha256"] = {"model_json": "0" * 64}
+    edit(doc)
     bad = tmp_path / "design.json"
     bad.write_text(json.dumps(doc), encoding="utf-8")
-    with pytest.raises(ArtefactError, match="underact synth"):
+    with pytest.raises(ArtefactError, match=match):
         emit.read_inputs(src.model_path, bad, root=ROOT)
+
+
+def test_a_design_from_another_model_json_is_refused(src: testing.Sources, tmp_path: Path) -> None:
+    _refused(src, tmp_path, lambda d: d.update(input_sha256={"model_json": "0" * 64}), "underact synth")
 
 
 def test_a_design_with_wrong_shapes_is_refused_with_the_shapes(src: testing.Sources, tmp_path: Path) -> None:
-    doc = json.loads(src.design_path.read_text(encoding="utf-8"))
-    doc["continuous"]["K_F"] = doc["continuous"]["K_F"][:2]
-    bad = tmp_path / "design.json"
-    bad.write_text(json.dumps(doc), encoding="utf-8")
-    with pytest.raises(ArtefactError, match=r"\(2, 8\), expected \(3, 8\)"):
-        emit.read_inputs(src.model_path, bad, root=ROOT)
+    _refused(src, tmp_path, lambda d: d["continuous"].update(K_F=d["continuous"]["K_F"][:2]),
+             r"\(2, 8\), expected \(3, 8\)")
 
 
 def test_an_unsupported_integrator_is_refused(src: testing.Sources, tmp_path: Path) -> None:
-    doc = json.loads(src.design_path.read_text(encoding="utf-8"))
-    doc["integrator"] = {"discrete": "trapezoidal"}
-    bad = tmp_path / "design.json"
-    bad.write_text(json.dumps(doc), encoding="utf-8")
-    with pytest.raises(ArtefactError, match="trapezoidal"):
-        emit.read_inputs(src.model_path, bad, root=ROOT)
+    _refused(src, tmp_path, lambda d: d.update(integrator={"discrete": "trapezoidal"}), "trapezoidal")
 
 
 def test_a_design_that_does_not_name_its_model_json_is_refused(src: testing.Sources, tmp_path: Path) -> None:
-    doc = json.loads(src.design_path.read_text(encoding="utf-8"))
-    doc.pop("input_sha256")
-    bad = tmp_path / "design.json"
-    bad.write_text(json.dumps(doc), encoding="utf-8")
-    with pytest.raises(ArtefactError, match="sha256 None"):
-        emit.read_inputs(src.model_path, bad, root=ROOT)
+    _refused(src, tmp_path, lambda d: d.pop("input_sha256"), "sha256 None")
 
 
 def test_missing_artefacts_say_which_stage_to_run(tmp_path: Path) -> None:

@@ -16,10 +16,8 @@ import os
 import re
 import resource
 import shutil
-import signal
 import subprocess
 import sys
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +25,7 @@ from typing import Any
 
 import pytest
 
+from tests import procs
 from tests.test_adding_a_model import readme_model
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -484,37 +483,15 @@ def test_a_write_cut_short_leaves_the_previous_file(base: Base, tmp_path: Path) 
 def test_sigterm_ends_derive_and_leaves_no_process(tmp_path: Path) -> None:
     (models := tmp_path / "models").mkdir()
     marker = tmp_path / "started"
-    slow = _edit(SOURCE, "def model() -> MechanicalModel:\n",
-                 f"def model() -> MechanicalModel:\n    import pathlib, time\n    pathlib.Path({str(marker)!r})"
-                 ".write_text('x')\n    time.sleep(60)\n")
-    (models / f"{NAME}.py").write_text(slow, encoding="utf-8")
+    (models / f"{NAME}.py").write_text(procs.slow_model(SOURCE, marker), encoding="utf-8")
     out = tmp_path / "gen"
     env = {**os.environ, "UNDERACT_MODEL_PATH": str(models)}
-    p = subprocess.Popen([sys.executable, "-m", "underact.derive", "--out", str(out), NAME], cwd=ROOT, env=env,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 60
-        while not marker.exists() and p.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert marker.exists(), "derive did not start the model"
-        p.send_signal(signal.SIGTERM)
-        _, err = p.communicate(timeout=30)
-    finally:
-        if p.poll() is None:
-            p.kill()
-    assert p.returncode == 143, err
+    code, err = procs.terminate_when_started(["-m", "underact.derive", "--out", str(out), NAME], marker, ROOT, env)
+    assert code == 143, err
     assert err.strip().splitlines()[-1].startswith("error: derive: terminated"), err
-    time.sleep(0.2)
-    alive = [c for c in map(_cmdline, Path("/proc").glob("[0-9]*")) if str(out) in c]
+    alive = procs.alive_with(str(out))
     assert not alive, f"derive processes left running: {alive}"
     assert not out.exists()
-
-
-def _cmdline(proc: Path) -> str:
-    try:
-        return (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-    except OSError:  # the process ended meanwhile
-        return ""
 
 
 def test_an_internal_error_says_it_is_a_bug() -> None:

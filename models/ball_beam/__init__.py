@@ -137,15 +137,8 @@ def model() -> MechanicalModel:
                     for name, label, m11 in (("appendix_C_mass", "(m_F + m_O) I2", mF + mO),
                                              ("eq32_list_mass", "m_F I2", mF)))
     return MechanicalModel(
-        name="ball_beam",
-        title="Ball–beam palm circle",
-        source=SOURCE,
-        parameters=params,
-        q=q,
-        qd=qd,
-        kinetic=T,
-        potential=V,
-        inputs=(f_Fx, f_Fy, tau_F),
+        name="ball_beam", title="Ball–beam palm circle",
+        source=SOURCE, parameters=params, q=q, qd=qd, kinetic=T, potential=V, inputs=(f_Fx, f_Fy, tau_F),
         B=B,
         constraints_A=A,
         constraint_frames={"contact_F": R_F},  # eq. 45: ᶜᶠf_C = ᶠR_CFᵀ ᴮR_Fᵀ λ with ᶠR_CF = I

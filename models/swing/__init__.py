@@ -202,15 +202,8 @@ def model() -> MechanicalModel:
         + "; sample time: §5.1's 20 ms control period, eq. 18 advanced one period per step by RK-Gill with θ̇ held",
     )
     return MechanicalModel(
-        name="swing",
-        title="Swing pumped through entrainment",
-        source=SOURCE,
-        parameters=params,
-        q=q,
-        qd=qd,
-        kinetic=T,
-        potential=V,
-        inputs=(f,),
+        name="swing", title="Swing pumped through entrainment",
+        source=SOURCE, parameters=params, q=q, qd=qd, kinetic=T, potential=V, inputs=(f,),
         B=sp.Matrix([[0], [1]]),  # f acts along the rod, on l (eq. 4)
         dissipation=sp.Matrix([-c_theta.symbol * theta_dot, 0]),
         outputs={"theta": theta, "theta_dot": theta_dot, "l": l},  # the piezo gyro measures θ̇ (§5.1)
