@@ -57,6 +57,14 @@ def _params_arg(c: CNames) -> str:
     return f"const {c.params} *p"
 
 
+def _stacked(c: CNames, stem: str, args: tuple[str, ...], doc: str, names: Names, out: str, top: sp.Matrix,
+             bottom: sp.Matrix) -> CFunction:
+    """``<prefix>_<stem>(p, args...)`` writing ``out = [top; bottom]`` (two column matrices, CSE'd together)."""
+    prog = cse_program(outputs(out, list(top)) + outputs(out, list(bottom), len(top)), reserved=names.symbols)
+    return CFunction(name=f"{c.prefix}_{stem}", args=(_params_arg(c), *args), doc=doc, program=prog,
+                     names=names.table())
+
+
 def reduced_rhs(model: ModelArtefact, c: CNames, *, explicit: bool = False) -> CFunction:
     """ẋ = [ẋ_c; ẍ_c] of the reduced model (eq. 30): LDLᵀ of M_c, or (``explicit``) model.json's xc_ddot.
 
@@ -95,14 +103,9 @@ def reduced_to_full(model: ModelArtefact, c: CNames) -> CFunction:
     q = model.matrix("q_of_x")
     qd = model.matrix("S") * sp.Matrix(model.xd)
     nq = len(model.q)
-    prog = cse_program(outputs("z", list(q)) + outputs("z", list(qd), nq), reserved=names.symbols)
-    return CFunction(
-        name=f"{c.prefix}_reduced_to_full",
-        args=(_params_arg(c), f"const {c.real} x[{n + len(model.xd)}]", f"{c.real} z[{2 * nq}]"),
-        doc="Generalised coordinates and velocities of a reduced state: z = [q(x_c); S(x_c) x_c'] "
-            "(seed 001 eqs 23, 24, 27).",
-        program=prog, names=names.table(),
-    )
+    return _stacked(c, "reduced_to_full", (f"const {c.real} x[{n + len(model.xd)}]", f"{c.real} z[{2 * nq}]"),
+                    "Generalised coordinates and velocities of a reduced state: z = [q(x_c); S(x_c) x_c'] "
+                    "(seed 001 eqs 23, 24, 27).", names, "z", q, qd)
 
 
 def full_to_reduced(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> CFunction:
@@ -220,15 +223,10 @@ def full_residuals(model: ModelArtefact, spec: CodegenSpec, c: CNames) -> CFunct
     names = Names().fields("p", model.parameter_symbols).array("z", model.q).array("z", model.qd, nq)
     psi = position_residual(model, spec)
     vel = model.matrix("A") * sp.Matrix(model.qd)
-    m = psi.rows
-    prog = cse_program(outputs("res", list(psi)) + outputs("res", list(vel), m), reserved=names.symbols)
-    return CFunction(
-        name=f"{c.prefix}_full_residuals",
-        args=(_params_arg(c), f"const {c.real} z[{2 * nq}]", f"{c.real} res[{2 * m}]"),
-        doc="Constraint residuals: res = [psi(q); A(q) q'], psi(q) = A(q) (q - q(x_c(q))) the position-level\n"
-            "residual (metres; zero on the constraint manifold), A q' the velocity-level one (eq. 14).",
-        program=prog, names=names.table(),
-    )
+    return _stacked(c, "full_residuals", (f"const {c.real} z[{2 * nq}]", f"{c.real} res[{2 * psi.rows}]"),
+                    "Constraint residuals: res = [psi(q); A(q) q'], psi(q) = A(q) (q - q(x_c(q))) the position-level\n"
+                    "residual (metres; zero on the constraint manifold), A q' the velocity-level one (eq. 14).",
+                    names, "res", psi, vel)
 
 
 CACHE_STEM = "cache_"
