@@ -155,16 +155,10 @@ def _function_body(text: str, name: str) -> str:
     m = re.search(rf"^[\w ]*\b{re.escape(name)}\([^;{{]*\)\s*\{{", text, flags=re.M)
     if m is None:
         raise CodegenError(f"no definition of {name} in the generated C")
-    start = m.end() - 1
-    depth = 0
-    for i in range(start, len(text)):
-        if text[i] == "{":
-            depth += 1
-        elif text[i] == "}":
-            depth -= 1
-            if depth == 0:
-                return text[start + 1:i]
-    raise CodegenError(f"unbalanced braces in {name}")
+    body = casadi_backend.braced(text, m.end() - 1)
+    if body is None:
+        raise CodegenError(f"unbalanced braces in {name}")
+    return body
 
 
 def underact_ops(text: str, k: Kernel, prefix: str, macro: str, ctrl_macro: str) -> OpCount:

@@ -174,13 +174,20 @@ def function_body(code: str, name: str) -> str:
     m = re.search(r"/\* " + re.escape(name) + r":.*?\*/\s*static int (\w+)\(", code)
     if m is None:
         raise ValueError(f"no CasADi function {name} in the generated code")
-    start = code.index("{", m.end())
-    depth, i = 0, start
-    while True:
+    body = braced(code, code.index("{", m.end()))
+    if body is None:
+        raise ValueError(f"unbalanced braces in the CasADi function {name}")
+    return body
+
+
+def braced(code: str, start: int) -> str | None:
+    """The text inside the brace at ``code[start]`` and the one that closes it; None when none does."""
+    depth = 0
+    for i in range(start, len(code)):
         if code[i] == "{":
             depth += 1
         elif code[i] == "}":
             depth -= 1
             if depth == 0:
                 return code[start + 1:i]
-        i += 1
+    return None

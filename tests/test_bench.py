@@ -21,6 +21,7 @@ import pytest
 
 from underact.bench import check, derivation, kernels, lagranges, timing
 from underact.bench.baselines import numpy_function
+from underact.codegen import casadi_backend
 from underact.codegen.artefacts import load_design_for, load_model
 from underact.codegen.build import have_compiler
 from underact.codegen.errors import CodegenError
@@ -171,6 +172,15 @@ def test_loops_count_once_per_iteration() -> None:
     body = "for (i = 0; i < 3; ++i) { acc -= k[i] * x[i]; for (j = 0; j < 2; ++j) y += 1.0; } z = a / b;"
     o = count_ops(timing.expand_loops(body))
     assert (o.add, o.mul, o.div) == (3 * (1 + 2), 3, 1)
+
+
+def test_a_body_ends_at_its_matching_brace() -> None:
+    code = "static int f(int a) { if (a) { a = 1; } return a; }\nint g(void) { return 0; }"
+    assert casadi_backend.braced(code, code.index("{")) == " if (a) { a = 1; } return a; "
+    assert casadi_backend.braced("{ { }", 0) is None
+    with pytest.raises(CodegenError, match="unbalanced braces in f"):
+        timing._function_body("int f(void) { { return 0; }", "f")
+    assert timing._function_body(code, "g") == " return 0; "
 
 
 def _peer_vs_model(name: str, gen: Path) -> None:
