@@ -59,6 +59,8 @@ MODELS = [m for m in registry.available() if _kind(m) in KINDS]
 LQR_MODELS = [m for m in MODELS if _kind(m) == "lqr"]
 OSCILLATOR_MODELS = [m for m in MODELS if _kind(m) == "oscillator"]
 CONFIGS = [BuildConfig(cc, fl) for cc in ("gcc", "clang") for fl in (False, True)]
+#: Every test of a build runs on each of CONFIGS, named by its tag.
+EACH_CONFIG = pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
 N_GOOD, N_BAD = 600, 60
 BAD_KINDS = ("x nan", "x +inf", "x -inf", "t nan", "t +inf", "t -inf", "t stale")
 #: Further bad samples, finite but beyond a bound (either sign): the oscillator's observed velocity beyond the
@@ -259,7 +261,7 @@ def recovery(b: Built, *, seed: int = testing.SEED) -> list[dict[str, Any]]:
     return out
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", MODELS)
 def test_rejected_samples_change_nothing(model: str, config: BuildConfig, build: Callable[[str, BuildConfig], Built]
                                          ) -> None:
@@ -281,7 +283,7 @@ def _expect(b: Built, cfg: Any, st: Any, t: float, x: Any, want: CtrlStatus, hel
     np.testing.assert_array_equal(u, held)
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", MODELS)
 def test_status_of_each_bad_sample(model: str, config: BuildConfig, build: Callable[[str, BuildConfig], Built]) -> None:
     b = build(model, config)
@@ -323,7 +325,7 @@ def test_status_of_each_bad_sample(model: str, config: BuildConfig, build: Calla
         lib.ctrl_step(cfg, st, 0.0, x0)
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", LQR_MODELS)
 def test_clipping_catches_nan(model: str, config: BuildConfig, build: Callable[[str, BuildConfig], Built]) -> None:
     b = build(model, config)
@@ -366,7 +368,7 @@ def _reals(b: Built, obj: Any, struct: str, field: str) -> np.ndarray:
     return np.array(b.view(obj, struct, field)[:], dtype=float)
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", OSCILLATOR_MODELS)
 def test_oscillator_gyro_bound_saturation_and_clip(model: str, config: BuildConfig,
                                                    build: Callable[[str, BuildConfig], Built]) -> None:
@@ -418,7 +420,7 @@ def test_oscillator_gyro_bound_saturation_and_clip(model: str, config: BuildConf
         assert out[0] == 0.25
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", OSCILLATOR_MODELS)
 def test_oscillator_time_period_and_law(model: str, config: BuildConfig,
                                         build: Callable[[str, BuildConfig], Built]) -> None:
@@ -463,7 +465,7 @@ def test_oscillator_time_period_and_law(model: str, config: BuildConfig,
     assert bytes(st) == before and u[0] == _initial_command(b)[0]
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", OSCILLATOR_MODELS)
 def test_oscillator_resets_a_non_finite_observer(model: str, config: BuildConfig,
                                                  build: Callable[[str, BuildConfig], Built]) -> None:
@@ -509,7 +511,7 @@ def test_oscillator_resets_a_non_finite_observer(model: str, config: BuildConfig
     assert lib.ctrl_step(cfg, st, 0.0, x).status in (CtrlStatus.OK, CtrlStatus.SATURATED)
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", OSCILLATOR_MODELS)
 def test_oscillator_recovers_from_a_spike_within_the_bound(model: str, config: BuildConfig,
                                                            build: Callable[[str, BuildConfig], Built]) -> None:

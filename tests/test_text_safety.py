@@ -25,7 +25,7 @@ import shutil
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -172,6 +172,19 @@ def test_c_escapers_can_fail(tmp_path: Path) -> None:
     assert r.returncode != 0
 
 
+def _escaped(marker: Path, lines_of: Callable[[int, str], list[str]]) -> tuple[list[tuple[str, str]], list[str]]:
+    """The small payloads aimed at ``marker`` (id, text), and the script lines ``lines_of(k, text)`` of each."""
+    payloads = [(i, _payload(i, marker)) for i, _ in _small()]
+    return payloads, [line for k, (_, p) in enumerate(payloads) for line in lines_of(k, p)]
+
+
+def _read_back(payloads: list[tuple[str, str]], shown: dict[str, str], as_read: Callable[[str], str]) -> None:
+    """Each printable one-line payload k reads back as ``V_k``, unchanged but for ``as_read``."""
+    for k, (i, p) in enumerate(payloads):
+        if text.problem(p, text.TEXT) is None:
+            assert shown[f"V_{k}"] == as_read(p), i
+
+
 def _make(tmp_path: Path, body: str) -> subprocess.CompletedProcess[str]:
     (tmp_path / "Makefile").write_text(body, encoding="utf-8")
     return subprocess.run(["make", "-n", "--no-print-directory", "-C", str(tmp_path)], capture_output=True,
@@ -180,18 +193,14 @@ def _make(tmp_path: Path, body: str) -> subprocess.CompletedProcess[str]:
 
 def test_makefile_escaper_is_inert_and_round_trips(tmp_path: Path) -> None:
     marker = tmp_path / "pwned_make"
-    payloads = [(i, _payload(i, marker)) for i, _ in _small()]
-    lines = []
-    for k, (_, p) in enumerate(payloads):
-        lines += [f"# {text.makefile(p)}", f"V_{k} := {text.makefile(p)}", f"$(info V_{k}=$(V_{k}))"]
+    payloads, lines = _escaped(marker, lambda k, p: [f"# {text.makefile(p)}", f"V_{k} := {text.makefile(p)}",
+                                                     f"$(info V_{k}=$(V_{k}))"])
     lines += ["all:", "\t@true", ""]
     r = _make(tmp_path, "\n".join(lines))
     assert r.returncode == 0, r.stderr
     assert not marker.exists()
     shown = dict(ln.split("=", 1) for ln in r.stdout.splitlines() if re.match(r"^V_\d+=", ln))
-    for k, (i, p) in enumerate(payloads):
-        if text.problem(p, text.TEXT) is None:  # a printable one-line payload reads back unchanged
-            assert shown[f"V_{k}"] == p.strip(), i
+    _read_back(payloads, shown, str.strip)
     raw = _make(tmp_path, f"# {_payload('make_shell_newline', marker)}\nall:\n\t@true\n")  # unescaped: it runs
     assert raw.returncode == 0 and marker.exists()
 
@@ -199,19 +208,15 @@ def test_makefile_escaper_is_inert_and_round_trips(tmp_path: Path) -> None:
 @pytest.mark.skipif(shutil.which("cmake") is None, reason="cmake is not installed")
 def test_cmake_escaper_is_inert_and_round_trips(tmp_path: Path) -> None:
     marker = tmp_path / "pwned_cmake"
-    payloads = [(i, _payload(i, marker)) for i, _ in _small()]
-    lines = []
-    for k, (_, p) in enumerate(payloads):
-        lines += [f"# {text.cmake(p)}", f'set(V_{k} "{text.cmake(p)}")', f'message(STATUS "V_{k}=${{V_{k}}}")']
+    payloads, lines = _escaped(marker, lambda k, p: [f"# {text.cmake(p)}", f'set(V_{k} "{text.cmake(p)}")',
+                                                     f'message(STATUS "V_{k}=${{V_{k}}}")'])
     script = tmp_path / "t.cmake"
     script.write_text("\n".join(lines) + "\n", encoding="utf-8")
     r = subprocess.run(["cmake", "-P", str(script)], capture_output=True, text=True, check=False, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     assert not marker.exists()
     shown = dict(ln.removeprefix("-- ").split("=", 1) for ln in r.stdout.splitlines() if re.match(r"^-- V_\d+=", ln))
-    for k, (i, p) in enumerate(payloads):
-        if text.problem(p, text.TEXT) is None:
-            assert shown[f"V_{k}"] == p, i
+    _read_back(payloads, shown, str)
 
 
 def test_xml_escaper_parses_and_round_trips() -> None:
