@@ -21,15 +21,6 @@ SOURCE = "M. W. Spong, 'The swing up control problem for the Acrobot', IEEE Cont
 #: Bryson's rule: Q_ii = 1/(allowed deviation)², R = 1/(allowed torque)².
 ALLOWED = {"theta1": 0.5, "theta2": 1.0, "theta1_dot": 2.0, "theta2_dot": 4.0}
 TAU_MAX = 10.0
-#: Why these weights (the controller's source, kept in model.json).
-WEIGHTS_SOURCE = ("Bryson's rule, Q = diag(1/θ1_max², 1/θ2_max², 1/θ̇1_max², 1/θ̇2_max²), R = 1/τ_max², with "
-                  f"θ1_max = {ALLOWED['theta1']} rad, θ2_max = {ALLOWED['theta2']} rad, θ̇1_max = "
-                  f"{ALLOWED['theta1_dot']} rad/s, θ̇2_max = {ALLOWED['theta2_dot']} rad/s: the excursions the "
-                  "0.05 rad perturbation produces anyway (the upright acrobot is non-minimum phase: the shoulder "
-                  "first falls further, to 0.36 rad, while the elbow swings 0.84 rad), and τ_max = "
-                  f"{TAU_MAX} N m ≈ m2 g lc2 = 9.8 N m. The torque is the one bound the response exceeds (25 N m "
-                  "at the start): even the minimum-energy stabiliser (R → ∞) needs 11.5 N m there. 100 Hz, 28 "
-                  "times the fastest closed-loop pole (22.5 rad/s)")
 
 
 def model() -> MechanicalModel:
@@ -73,7 +64,14 @@ def model() -> MechanicalModel:
         operating_point=OperatingPoint(state={theta1: 0, theta2: 0, w1: 0, w2: 0}, inputs={tau: 0}),
         controller=bryson(
             "lqr", states=tuple(ALLOWED.values()), inputs=(TAU_MAX,), sample_times=(0.01,),
-            source=WEIGHTS_SOURCE,
+            source=("Bryson's rule, Q = diag(1/θ1_max², 1/θ2_max², 1/θ̇1_max², 1/θ̇2_max²), R = 1/τ_max², with "
+                    f"θ1_max = {ALLOWED['theta1']} rad, θ2_max = {ALLOWED['theta2']} rad, θ̇1_max = "
+                    f"{ALLOWED['theta1_dot']} rad/s, θ̇2_max = {ALLOWED['theta2_dot']} rad/s: the excursions the "
+                    "0.05 rad perturbation produces anyway (the upright acrobot is non-minimum phase: the shoulder "
+                    "first falls further, to 0.36 rad, while the elbow swings 0.84 rad), and τ_max = "
+                    f"{TAU_MAX} N m ≈ m2 g lc2 = 9.8 N m. The torque is the one bound the response exceeds (25 N m "
+                    "at the start): even the minimum-energy stabiliser (R → ∞) needs 11.5 N m there. 100 Hz, 28 "
+                    "times the fastest closed-loop pole (22.5 rad/s)"),
         ),
         scenarios=(Scenario(name="perturbed_balance", initial={theta1: 0.05}, duration=10.0,
                             description="balance again after the shoulder is tipped by 0.05 rad at rest"),),

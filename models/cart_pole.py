@@ -23,12 +23,6 @@ SOURCE = ("Quanser IP02 linear servo cart with the medium single inverted pendul
 #: Bryson's rule: Q_ii = 1/(allowed deviation)², R = 1/(allowed force)².
 ALLOWED = {"x": 0.2, "theta": 0.2, "x_dot": 0.5, "theta_dot": 1.0}
 F_MAX = 5.0
-#: Why these weights (the controller's source, kept in model.json).
-WEIGHTS_SOURCE = ("Bryson's rule, Q = diag(1/x_max², 1/θ_max², 1/ẋ_max², 1/θ̇_max²), R = 1/F_max², with "
-                  f"x_max = {ALLOWED['x']} m (well inside a ~1 m lab track), θ_max = {ALLOWED['theta']} rad, "
-                  f"ẋ_max = {ALLOWED['x_dot']} m/s, θ̇_max = {ALLOWED['theta_dot']} rad/s, F_max = {F_MAX} N "
-                  "(0.7 g on the cart; the 0.1 rad scenario starts at 7.8 N, briefly over it). Closed-loop poles "
-                  "−2.8 ± 1.1j, −4.8, −40.6 rad/s; 100 Hz sampling")
 
 
 def model() -> MechanicalModel:
@@ -68,7 +62,11 @@ def model() -> MechanicalModel:
         operating_point=OperatingPoint(state=state0, inputs={F: 0}),
         controller=bryson(
             "lqr", states=tuple(ALLOWED.values()), inputs=(F_MAX,), sample_times=(0.01,),
-            source=WEIGHTS_SOURCE,
+            source=("Bryson's rule, Q = diag(1/x_max², 1/θ_max², 1/ẋ_max², 1/θ̇_max²), R = 1/F_max², with "
+                    f"x_max = {ALLOWED['x']} m (well inside a ~1 m lab track), θ_max = {ALLOWED['theta']} rad, "
+                    f"ẋ_max = {ALLOWED['x_dot']} m/s, θ̇_max = {ALLOWED['theta_dot']} rad/s, F_max = {F_MAX} N "
+                    "(0.7 g on the cart; the 0.1 rad scenario starts at 7.8 N, briefly over it). Closed-loop poles "
+                    "−2.8 ± 1.1j, −4.8, −40.6 rad/s; 100 Hz sampling"),
         ),
         scenarios=(Scenario(name="upright_recovery", initial={theta: 0.1}, duration=8.0,
                             description="recover the upright from θ = 0.1 rad (5.7°) at rest"),),

@@ -41,13 +41,6 @@ SOURCE = ("Control Tutorials for MATLAB & Simulink (Messner, Tilbury), 'Ball & B
 #: Bryson's rule on the LQ servo's extended state [r, θ, ṙ, θ̇, w_r] (w_r = ∫(r_ref − r) dt) and on τ.
 ALLOWED = (0.05, 0.2, 0.3, 2.0, 0.01)
 TAU_MAX = 0.5
-#: Why these weights (the controller's source, kept in model.json).
-WEIGHTS_SOURCE = ("Bryson's rule, Q = diag(1/a_i²) on [r, θ, ṙ, θ̇, w_r], R = 1/τ_max², with r_max = 0.05 m (the "
-                  "scenario's initial error), θ_max = 0.2 rad, ṙ_max = 0.3 m/s, θ̇_max = 2 rad/s, w_max = 0.01 m s "
-                  "and τ_max = 0.5 N m (the torque that holds the ball 0.45 m from the pivot). With eq. 46's "
-                  "feedforward the loop tracks 0.1 Hz with gain 1.009 and 1.2° phase lead (1.1 mm error, 0.054 N m "
-                  "once settled); the 5 cm initial error takes 1.4 N m in the first second. Pole "
-                  "magnitudes 4.8–6.2 rad/s, well below the 50 Hz of the slower discrete design")
 
 
 def model() -> MechanicalModel:
@@ -107,7 +100,12 @@ def model() -> MechanicalModel:
         controller=bryson(
             "lq_servo", states=ALLOWED, inputs=(TAU_MAX,), sample_times=(0.001, 0.02), reference=reference,
             options={"feedforward": 1.0},
-            source=WEIGHTS_SOURCE,
+            source=("Bryson's rule, Q = diag(1/a_i²) on [r, θ, ṙ, θ̇, w_r], R = 1/τ_max², with r_max = 0.05 m (the "
+                    "scenario's initial error), θ_max = 0.2 rad, ṙ_max = 0.3 m/s, θ̇_max = 2 rad/s, w_max = 0.01 m s "
+                    "and τ_max = 0.5 N m (the torque that holds the ball 0.45 m from the pivot). With eq. 46's "
+                    "feedforward the loop tracks 0.1 Hz with gain 1.009 and 1.2° phase lead (1.1 mm error, 0.054 N m "
+                    "once settled); the 5 cm initial error takes 1.4 N m in the first second. Pole "
+                    "magnitudes 4.8–6.2 rad/s, well below the 50 Hz of the slower discrete design"),
         ),
         scenarios=(Scenario(name="track", initial={r: 0.05}, duration=20.0,
                             description="track 0.05 m · sin(2π · 0.1 Hz · t) from r = 0.05 m at rest"),),
