@@ -231,6 +231,12 @@ def _run(lib: Library, cfg: Any, seq: list[tuple[float, np.ndarray]]) -> tuple[l
     return us, statuses, bytes(st)
 
 
+def _last_sampled(b: Built, law: int) -> tuple[int, float, Any]:
+    """The last variant with Ts > 0 (in design order), its Ts, and a config of ``law`` for it."""
+    v, Ts = _sample_times(b)[-1]
+    return v, Ts, b.lib.ctrl_config(v, law)
+
+
 def recovery(b: Built, *, seed: int = testing.SEED) -> list[dict[str, Any]]:
     """Run the recovery comparison on every sampled variant and law; one summary per (variant, law)."""
     lib, d = b.lib, b.design
@@ -288,8 +294,7 @@ def _expect(b: Built, cfg: Any, st: Any, t: float, x: Any, want: CtrlStatus, hel
 def test_status_of_each_bad_sample(model: str, config: BuildConfig, build: Callable[[str, BuildConfig], Built]) -> None:
     b = build(model, config)
     lib, d = b.lib, b.design
-    v, Ts = _sample_times(b)[-1]
-    cfg = lib.ctrl_config(v, _laws(b)[-1])
+    v, Ts, cfg = _last_sampled(b, _laws(b)[-1])
     st = lib.ctrl_state(cfg)
     x0 = d.x_op + 0.05
     ug = _initial_command(b)
@@ -330,8 +335,7 @@ def test_status_of_each_bad_sample(model: str, config: BuildConfig, build: Calla
 def test_clipping_catches_nan(model: str, config: BuildConfig, build: Callable[[str, BuildConfig], Built]) -> None:
     b = build(model, config)
     lib, d = b.lib, b.design
-    v, Ts = _sample_times(b)[-1]
-    cfg = lib.ctrl_config(v, 0)
+    _, Ts, cfg = _last_sampled(b, 0)
     lo, hi = b.view(cfg, "config", "u_min"), b.view(cfg, "config", "u_max")
     for i, ueq in enumerate(d.u_g):
         lo[i], hi[i] = ueq - 0.1, ueq + 0.1
