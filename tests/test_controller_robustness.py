@@ -59,6 +59,8 @@ MODELS = [m for m in registry.available() if _kind(m) in KINDS]
 LQR_MODELS = [m for m in MODELS if _kind(m) == "lqr"]
 OSCILLATOR_MODELS = [m for m in MODELS if _kind(m) == "oscillator"]
 CONFIGS = [BuildConfig(cc, fl) for cc in ("gcc", "clang") for fl in (False, True)]
+#: Every test of a build runs on each of CONFIGS, named by its tag.
+EACH_CONFIG = pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
 N_GOOD, N_BAD = 600, 60
 BAD_KINDS = ("x nan", "x +inf", "x -inf", "t nan", "t +inf", "t -inf", "t stale")
 #: Further bad samples, finite but beyond a bound (either sign): the oscillator's observed velocity beyond the
@@ -229,6 +231,12 @@ def _run(lib: Library, cfg: Any, seq: list[tuple[float, np.ndarray]]) -> tuple[l
     return us, statuses, bytes(st)
 
 
+def _last_sampled(b: Built, law: int) -> tuple[int, float, Any]:
+    """The last variant with Ts > 0 (in design order), its Ts, and a config of ``law`` for it."""
+    v, Ts = _sample_times(b)[-1]
+    return v, Ts, b.lib.ctrl_config(v, law)
+
+
 def recovery(b: Built, *, seed: int = testing.SEED) -> list[dict[str, Any]]:
     """Run the recovery comparison on every sampled variant and law; one summary per (variant, law)."""
     lib, d = b.lib, b.design
@@ -259,7 +267,7 @@ def recovery(b: Built, *, seed: int = testing.SEED) -> list[dict[str, Any]]:
     return out
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", MODELS)
 def test_rejected_samples_change_nothing(model: str, config: BuildConfig, build: Callable[[str, BuildConfig], Built]
                                          ) -> None:
@@ -281,13 +289,12 @@ def _expect(b: Built, cfg: Any, st: Any, t: float, x: Any, want: CtrlStatus, hel
     np.testing.assert_array_equal(u, held)
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", MODELS)
 def test_status_of_each_bad_sample(model: str, config: BuildConfig, build: Callable[[str, BuildConfig], Built]) -> None:
     b = build(model, config)
     lib, d = b.lib, b.design
-    v, Ts = _sample_times(b)[-1]
-    cfg = lib.ctrl_config(v, _laws(b)[-1])
+    v, Ts, cfg = _last_sampled(b, _laws(b)[-1])
     st = lib.ctrl_state(cfg)
     x0 = d.x_op + 0.05
     ug = _initial_command(b)
@@ -323,13 +330,12 @@ def test_status_of_each_bad_sample(model: str, config: BuildConfig, build: Calla
         lib.ctrl_step(cfg, st, 0.0, x0)
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", LQR_MODELS)
 def test_clipping_catches_nan(model: str, config: BuildConfig, build: Callable[[str, BuildConfig], Built]) -> None:
     b = build(model, config)
     lib, d = b.lib, b.design
-    v, Ts = _sample_times(b)[-1]
-    cfg = lib.ctrl_config(v, 0)
+    _, Ts, cfg = _last_sampled(b, 0)
     lo, hi = b.view(cfg, "config", "u_min"), b.view(cfg, "config", "u_max")
     for i, ueq in enumerate(d.u_g):
         lo[i], hi[i] = ueq - 0.1, ueq + 0.1
@@ -366,7 +372,7 @@ def _reals(b: Built, obj: Any, struct: str, field: str) -> np.ndarray:
     return np.array(b.view(obj, struct, field)[:], dtype=float)
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", OSCILLATOR_MODELS)
 def test_oscillator_gyro_bound_saturation_and_clip(model: str, config: BuildConfig,
                                                    build: Callable[[str, BuildConfig], Built]) -> None:
@@ -418,7 +424,7 @@ def test_oscillator_gyro_bound_saturation_and_clip(model: str, config: BuildConf
         assert out[0] == 0.25
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", OSCILLATOR_MODELS)
 def test_oscillator_time_period_and_law(model: str, config: BuildConfig,
                                         build: Callable[[str, BuildConfig], Built]) -> None:
@@ -463,7 +469,7 @@ def test_oscillator_time_period_and_law(model: str, config: BuildConfig,
     assert bytes(st) == before and u[0] == _initial_command(b)[0]
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", OSCILLATOR_MODELS)
 def test_oscillator_resets_a_non_finite_observer(model: str, config: BuildConfig,
                                                  build: Callable[[str, BuildConfig], Built]) -> None:
@@ -509,7 +515,7 @@ def test_oscillator_resets_a_non_finite_observer(model: str, config: BuildConfig
     assert lib.ctrl_step(cfg, st, 0.0, x).status in (CtrlStatus.OK, CtrlStatus.SATURATED)
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=lambda c: c.tag)
+@EACH_CONFIG
 @pytest.mark.parametrize("model", OSCILLATOR_MODELS)
 def test_oscillator_recovers_from_a_spike_within_the_bound(model: str, config: BuildConfig,
                                                            build: Callable[[str, BuildConfig], Built]) -> None:
