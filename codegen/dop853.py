@@ -8,9 +8,9 @@ eighth-order solution's weights (stage 12 is f(t + h, ynew), the next step's sta
 output's three extra stages. :data:`E5` and :data:`E3` weigh stages 0..12 for the fifth- and third-order error
 estimates; :data:`D` gives the dense output's coefficient vectors 3..6 over the 16 stages.
 
-:func:`stage_sums` writes the C of ``<p>_batch.c``'s ``d8_stage``, ``d8_errors`` and ``d8_dense_d``: one loop per
-stage over the state's entries with the stage's nonzero weights as literals (the zero weights dropped, the sum in
-stage order), which is what makes a DOP853 step cost little besides its right-hand sides.
+:func:`tableau_header` writes the runtime's ``codegen/runtime/ua_dop853_tableau.h``: per row the nonzero weights
+and their stages only (the zero weights dropped, the sum in stage order), which is what makes a DOP853 step cost
+little besides its right-hand sides.
 """
 
 from __future__ import annotations
@@ -105,68 +105,54 @@ D: tuple[tuple[float, ...], ...] = (
 )
 
 
-def _sum(weights: Sequence[float], lead: str, indent: str) -> str:
-    """``lead`` then ``w0 * (double)k[0][i] + w3 * (double)k[3][i] ...`` over the nonzero weights.
+def _row(weights: Sequence[float]) -> str:
+    """One ``ua_d8_row_t`` initialiser: the count, indices and values of the nonzero weights, in stage order."""
+    terms = [(j, float(w)) for j, w in enumerate(weights) if w != 0.0]
+    if not terms:
+        return "{0, {0}, {0.0}}"
+    idx = ", ".join(str(j) for j, _ in terms)
+    val = ", ".join(repr(w) for _, w in terms)
+    return f"{{{len(terms)}, {{{idx}}}, {{{val}}}}}"
 
-    Continued on lines that start with ``indent``; no line (with the closing ``));``) longer than 116 columns.
+
+def _wrap(text: str, indent: str) -> list[str]:
+    """``text`` broken at commas into lines of at most 116 columns, continuations starting with ``indent``."""
+    return textwrap.wrap(text, 116, subsequent_indent=indent, break_long_words=False, break_on_hyphens=False)
+
+
+def tableau_header() -> str:
+    """The C header ``codegen/runtime/ua_dop853_tableau.h``: the stage times and the nonzero weights by row.
+
+    Rows 0..15 are :data:`A` (row 12 the eighth-order solution, rows 13..15 the dense output's stages), row 16
+    :data:`E5`, row 17 :data:`E3`, rows 18..21 :data:`D`. ``ua_dop853.c`` sums each row over its nonzero weights
+    in stage order, the first term first (the arithmetic of the unrolled sums this table replaced).
     """
-    terms = [(j, w) for j, w in enumerate(weights) if w != 0.0]
-    out, line = [], lead
-    for n, (j, w) in enumerate(terms):
-        lit = repr(abs(float(w)))
-        sign = ("-" if w < 0 else "") if n == 0 else (" - " if w < 0 else " + ")
-        piece = f"{sign}{lit} * (double)k[{j}][i]"
-        if len(line) + len(piece) + 3 > 116 and line.strip() != lead.strip():
-            out.append(line)
-            line = indent + piece.lstrip()
-        else:
-            line += piece
-    out.append(line)
-    return "\n".join(out)
-
-
-def stage_sums() -> str:
-    """The C of ``d8_stage``, ``d8_errors`` and ``d8_dense_tail`` (see the module docstring)."""
-    cases = []
-    for st in range(1, 16):
-        stage = _sum(A[st], "      out[i] = (real)((double)y[i] + h * (", "          ") + "));"
-        cases += [f"  case {st}:", "    for (i = 0; i < n; ++i) {", stage, "    }", "    break;"]
-    dense = []
-    for r in range(4):
-        dense.append(_sum(D[r], f"    F[{3 + r}][i] = h * (", "        ") + ");")
-    return "\n".join([
-        "/* Stage st (1..15; 12: the eighth-order solution) of a DOP853 step: y + h sum_j A[st][j] k[j] over the",
-        " * nonzero weights, in stage order. */",
-        "static void d8_stage(int st, int n, double h, const real *y, real k[KMAX][NMAX], real *out)",
-        "{",
-        "  int i;",
-        "  switch (st) {",
-        *cases,
-        "  default:",
-        "    break;",
-        "  }",
-        "}",
+    rows = [*A, E5, E3, *D]
+    lines = [
+        "/* underact C runtime: the coefficients of the Dormand-Prince 8(5,3) pair (DOP853), as Hairer's dop853 and",
+        " * SciPy's dop853_coefficients hold them, written by underact.codegen.dop853.tableau_header (tests/",
+        " * test_runtime.py checks that this file is what it writes). Do not edit by hand. */",
+        "#ifndef UA_DOP853_TABLEAU_H",
+        "#define UA_DOP853_TABLEAU_H",
         "",
-        "/* The fifth- and third-order error estimates of entry i over the stages 0..12 (before the scaling). */",
-        "static void d8_errors(int i, real k[KMAX][NMAX], double *e5, double *e3)",
-        "{",
-        _sum(E5, "  *e5 = ", "      ") + ";",
-        _sum(E3, "  *e3 = ", "      ") + ";",
-        "}",
+        "/* A row of weights over the stages: the nonzero ones only, in stage order. */",
+        "typedef struct {",
+        "  int n;",
+        "  int j[16];",
+        "  double w[16];",
+        "} ua_d8_row_t;",
         "",
-        "/* The dense output's coefficient vectors 3..6: h sum_j D[r][j] k[j] over the 16 stages. */",
-        "static void d8_dense_tail(int n, double h, real k[KMAX][NMAX], double F[7][NMAX])",
-        "{",
-        "  int i;",
-        "  for (i = 0; i < n; ++i) {",
-        *dense,
-        "  }",
-        "}",
-    ])
-
-
-def stage_times() -> str:
-    """The C table of the stage times ``d8_c``."""
-    body = ", ".join(repr(float(v)) for v in C)
-    return "\n".join(textwrap.wrap(f"static const double d8_c[16] = {{{body}}};", 116, subsequent_indent="  ",
-                                    break_long_words=False, break_on_hyphens=False))
+        "/* Stage times (fractions of the step). */",
+        *_wrap("static const double ua_d8_c[16] = {" + ", ".join(repr(float(v)) for v in C) + "};", "  "),
+        "",
+        "/* Rows 0..15: the stages' weights (12: the solution; 13..15: dense output); 16: the fifth-order error",
+        " * estimate; 17: the third-order one; 18..21: the dense output's coefficient vectors 3..6. */",
+        "#define UA_D8_E5 16",
+        "#define UA_D8_E3 17",
+        "#define UA_D8_D 18",
+        f"static const ua_d8_row_t ua_d8_rows[{len(rows)}] = {{",
+    ]
+    for r, weights in enumerate(rows):
+        lines += _wrap(f"  {_row(weights)}{',' if r + 1 < len(rows) else ''} /* {r} */", "   ")
+    lines += ["};", "", "#endif /* UA_DOP853_TABLEAU_H */", ""]
+    return "\n".join(lines)

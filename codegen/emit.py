@@ -2,7 +2,9 @@
 
 :func:`generate` returns ``{file name: text}``: the plant (the same for every model: the reduced model, and the
 full constrained model with its multipliers, residuals and contact forces only when the model has constraints),
-then the controller and simulation driver of the design's kind (:mod:`underact.codegen.kinds`), then the build files.
+then the controller and simulation driver of the design's kind (:mod:`underact.codegen.kinds`), the C runtime
+(``codegen/runtime/``: integrators and noise, copied under the provenance header, with a ``ua_config.h`` naming the
+model's real type; :func:`runtime_files`), then the build files.
 :func:`write` puts it on disk; :func:`compare` regenerates and diffs against a committed folder (the
 golden-directory check of ``make check-generated``).
 """
@@ -12,6 +14,7 @@ from __future__ import annotations
 import difflib
 import math
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import sympy as sp
@@ -164,6 +167,18 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> dict[str, str]:
     }
 
 
+def runtime_files() -> dict[str, str]:
+    """The C runtime (``codegen/runtime/``), by file name: ordinary C sources shipped beside every model's C."""
+    folder = resources.files("underact.codegen").joinpath("runtime")
+    return {f.name: f.read_text(encoding="utf-8") for f in sorted(folder.iterdir(), key=lambda f: f.name)
+            if f.name.startswith("ua_") and f.name.endswith((".c", ".h"))}
+
+
+def runtime_sources(c_dir: Path) -> list[Path]:
+    """The runtime's C sources in a generated folder, for a build that lists its sources (firmware, FMU, tests)."""
+    return sorted(c_dir / name for name in runtime_files() if name.endswith(".c"))
+
+
 def generate(inp: Inputs) -> dict[str, str]:
     """Every file of ``generated/<model>/c/``, by name."""
     m, d = inp.model, inp.design
@@ -177,6 +192,10 @@ def generate(inp: Inputs) -> dict[str, str]:
 
     files = _plant_files(inp, spec, c)
     files.update(kinds.module(d.kind).emit(kinds.KindContext(model=m, design=d, spec=spec, c=c, prov=prov)))
+    files.update({name: prov("underact.codegen.emit", f"runtime/{name}") + "\n" + body
+                  for name, body in runtime_files().items()})
+    files["ua_config.h"] = template("ua_config.h.in").substitute(
+        prefix=p, PREFIX=P, provenance=prov("underact.codegen.emit", "ua_config.h.in"))
     headers = " ".join(sorted(f for f in files if f.endswith(".h")))
     lib = " ".join(sorted(f for f in files if f.endswith(".c") and f != f"{p}_sim.c"))
     files["Makefile"] = template("Makefile.in").substitute(

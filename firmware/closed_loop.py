@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from underact.codegen.build import STRICT, compile_c
+from underact.codegen.emit import runtime_sources
 from underact.codegen.spec import spec_of
 from underact.firmware import qemu, toolchain
 from underact.firmware.bounds import F32_UNIT_ROUNDOFF
@@ -125,6 +126,7 @@ def run(fw: ModelFirmware, out: Path, work: Path, *, driver: Path, timeout: floa
     c = fw.c_dir
     # The state-feedback driver links the closed-loop runner of <p>_batch.c (its INTEGRATOR argument).
     batch = [c / f"{fw.name}_batch.c"] if (c / f"{fw.name}_batch.c").is_file() else []
+    batch += runtime_sources(c)  # the C runtime the driver integrates with
     srcs = [c / f"{fw.name}_sim.c", c / f"{fw.name}_plant.c", *batch, *(c / s for s in target.sources)]
     units = [toolchain.Unit(toolchain.firmware_file("startup.c")),
              *(toolchain.Unit(s, warn=toolchain.CTRL_WARN if s.name in target.sources else STRICT) for s in srcs)]

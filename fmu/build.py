@@ -19,6 +19,7 @@ from importlib.metadata import version
 from pathlib import Path
 
 from underact.base import text
+from underact.codegen.emit import runtime_files
 from underact.codegen.errors import CompileError
 from underact.fmu.description import model_description
 from underact.fmu.spec import CLOSED_LOOP_KINDS, INTEGRATOR_KINDS, FmuSpec, servo_rows
@@ -108,6 +109,7 @@ def c_sources(spec: FmuSpec, c_dir: Path) -> list[Path]:
     names = [f"{p}_real.h", f"{p}_plant.h", f"{p}_plant.c"]
     if spec.role == "closed_loop":
         names += [f"{p}_ctrl.h", f"{p}_ctrl.c"]
+    names += ["ua_config.h", *runtime_files()]  # the C runtime (its RK4 integrates the closed loop)
     return [c_dir / n for n in names]
 
 

@@ -12,6 +12,7 @@ import pytest
 
 from underact.codegen import testing
 from underact.codegen.build import FLOAT_STRICT, STRICT, BuildConfig, compile_c, have_compiler, make
+from underact.codegen.emit import runtime_sources
 
 CONFIGS = [BuildConfig(cc, fl, opt) for cc in ("gcc", "clang") for fl in (False, True) for opt in ("-O0", "-O2")]
 
@@ -31,11 +32,16 @@ def test_makefile_builds_warning_free(config: BuildConfig, src: testing.Sources,
     assert '"status": "ok"' in status
 
 
+def _sources(src: testing.Sources) -> list[Path]:
+    """The driver's sources: plant, controller, closed-loop runner, driver and the C runtime."""
+    return [*(src.folder / f"ball_beam_{f}.c" for f in ("plant", "ctrl", "batch", "sim")), *runtime_sources(src.folder)]
+
+
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
 def test_float_controller_with_double_plant(cc: str, src: testing.Sources, tmp_path: Path) -> None:
     if not have_compiler(cc):
         pytest.skip(f"{cc} is not installed; `make build` installs clang with apt-get (needs root)")
-    exe = compile_c([src.folder / f"ball_beam_{f}.c" for f in ("plant", "ctrl", "batch", "sim")],
+    exe = compile_c(_sources(src),
                     tmp_path / "mixed", cc=cc, flags=(*STRICT, *FLOAT_STRICT, "-O2"),
                     extra=("-DBALL_BEAM_CTRL_FLOAT",))
     out = subprocess.run([str(exe), "full", "46", "continuous", "-", "1"], capture_output=True, text=True, check=True)
@@ -48,7 +54,7 @@ def test_double_build_is_c89_clean(cc: str, src: testing.Sources, tmp_path: Path
     sinf/cosf."""
     if not have_compiler(cc):
         pytest.skip(f"{cc} is not installed; `make build` installs clang with apt-get (needs root)")
-    exe = compile_c([src.folder / f"ball_beam_{f}.c" for f in ("plant", "ctrl", "batch", "sim")],
+    exe = compile_c(_sources(src),
                     tmp_path / "c89", cc=cc, flags=("-std=c89", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2"))
     out = subprocess.run([str(exe), "reduced", "46", "Ts0.02", "-", "1"], capture_output=True, text=True, check=True)
     assert '"status": "ok"' in out.stdout

@@ -39,6 +39,7 @@ from typing import Any
 import pytest
 
 from tests import fuzz_harness as fh
+from underact.codegen.emit import runtime_sources
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = fh.discover_models(ROOT)
@@ -174,8 +175,10 @@ class Builds:
         out.mkdir(parents=True, exist_ok=True)
         flags = [*self._flags(snap, build), *SANITIZE]
         objs = {}
-        # the state-feedback driver links the closed-loop runner of <p>_batch.c (its INTEGRATOR argument)
+        # the state-feedback driver links the closed-loop runner of <p>_batch.c (its INTEGRATOR argument); the
+        # drivers and the runner integrate with the C runtime (ua_*.c)
         batch = [f"{model}_batch"] if (snap.src / f"{model}_batch.c").is_file() else []
+        batch += [f.stem for f in runtime_sources(snap.src) if f.is_file()]
         for name in (f"{model}_plant", f"{model}_ctrl", *batch, f"fuzz_{model}", f"{model}_sim"):
             objs[name] = out / f"{name}.o"
             _run_cc([cc, *flags, "-c", str(snap.src / f"{name}.c"), "-o", str(objs[name])])

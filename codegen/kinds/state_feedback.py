@@ -10,7 +10,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from underact.base import text
-from underact.codegen import dop853
 from underact.codegen.emit_common import (
     DIVERGE_LIMIT,
     DIVERGE_RATE_LIMIT,
@@ -150,5 +149,5 @@ def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
             feature_defines="\n".join(f"#define {k} {int(v)}" for k, v in features.items()), tables=tables,
             error_code=error_code, result_init="\n".join(init), settings_defaults="\n".join(defaults),
             gains_get=_flat_copy(blocks, into_config=False), gains_set=_flat_copy(blocks, into_config=True),
-            normal=normal, tangential=1 - normal, dop853_times=dop853.stage_times(), dop853_sums=dop853.stage_sums()),
+            normal=normal, tangential=1 - normal),
     }

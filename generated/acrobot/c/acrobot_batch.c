@@ -6,15 +6,17 @@
  * Input generated/acrobot/design.json sha256 aa1f81bba68023f706e897bff7be2a2fd458d7feb3e3ba423f96016762b7ada1
  * SymPy 1.14.0, CasADi 3.8.2; printer: codegen.printer.RealCPrinter (SymPy C99).
  */
-/* Closed loops of plant + state-feedback controller (see acrobot_batch.h): fixed-step RK4, the same arithmetic
- * as the simulation driver's loop, an adaptive Dormand-Prince 5(4) (J. R. Dormand, P. J. Prince 1980; step
- * control and error norm as in E. Hairer, S. P. Norsett, G. Wanner, Solving ODEs I, II.4 and DOPRI5: PI control
- * with beta = 0.04, safety 0.9, factors in [0.2, 10]; dense output of order 4 by Shampine's coefficients), and
- * an adaptive Dormand-Prince 8(5,3) (DOP853, ibid. II.5 and Hairer's dop853: 12 stages, the 5th/3rd-order
- * error estimator, step factors in [0.333, 6], dense output of order 7 from 3 more stages when asked for). */
+/* Closed loops of plant + state-feedback controller (see acrobot_batch.h) on the C runtime's integrators
+ * (ua_runtime.h): fixed-step RK4, the same arithmetic as the simulation driver's loop, or the adaptive
+ * Dormand-Prince 5(4) and 8(5,3) pairs with their dense output, the contact loss located inside its step. */
 #include <math.h>
 
 #include "acrobot_batch.h"
+#include "ua_runtime.h"
+
+#if ACROBOT_SIM_RK4 != UA_RK4 || ACROBOT_SIM_DOPRI5 != UA_DOPRI5 || ACROBOT_SIM_DOP853 != UA_DOP853
+#error "the integrators of acrobot_batch.h are those of ua_runtime.h"
+#endif
 
 /* The runs refuse NaN and infinite inputs by IEEE comparisons, which -ffast-math allows the compiler to fold away. */
 #if defined(__FAST_MATH__) || (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__)
@@ -73,6 +75,9 @@ typedef struct {
   int continuous;
   int lean;               /* monitor_dt < 0: check the last point only */
   int n;                  /* entries of the integrated state: the plant's, and w for a continuous servo */
+  ua_ode_t ode;           /* the closed loop for the runtime's integrators: closed_loop_rhs through ode_rhs */
+  const ua_method_t *m;   /* the integrator */
+  real u_stage[NU];       /* the input at the last right-hand side ode_rhs evaluated */
   real u[NU];             /* the held input (sampled), disturbance included */
   unsigned long rng[4];   /* xoshiro128** state */
   real t_win;             /* start of the metrics window */
@@ -87,56 +92,6 @@ typedef struct {
   double fn_prev;         /* normal force at the last check point */
   real last_row_t;        /* time of the last trajectory row (-1: none yet) */
 } loop_t;
-
-/* ---------------------------------------------------------------------------------------------------------- */
-/* Noise: xoshiro128** (D. Blackman, S. Vigna) on 32-bit words held in unsigned long (C89), seeded through
- * splitmix32 steps; Gaussian by Box-Muller (one value per two 53-bit uniforms). */
-
-#define MASK32 0xFFFFFFFFUL
-
-static unsigned long rotl32(unsigned long x, int k)
-{
-  return ((x << k) | (x >> (32 - k))) & MASK32;
-}
-
-static unsigned long next32(unsigned long s[4])
-{
-  unsigned long r = (rotl32((s[1] * 5UL) & MASK32, 7) * 9UL) & MASK32, t = (s[1] << 9) & MASK32;
-  s[2] ^= s[0];
-  s[3] ^= s[1];
-  s[1] ^= s[2];
-  s[0] ^= s[3];
-  s[2] ^= t;
-  s[3] = rotl32(s[3], 11);
-  return r;
-}
-
-static void seed_rng(unsigned long s[4], unsigned long seed)
-{
-  unsigned long z = (seed ^ ((seed >> 16) >> 16)) & MASK32; /* both halves of a 64-bit seed */
-  int i;
-  for (i = 0; i < 4; ++i) {
-    unsigned long v;
-    z = (z + 0x9E3779B9UL) & MASK32;
-    v = z;
-    v = ((v ^ (v >> 16)) * 0x85EBCA6BUL) & MASK32;
-    v = ((v ^ (v >> 13)) * 0xC2B2AE35UL) & MASK32;
-    s[i] = v ^ (v >> 16);
-  }
-  if ((s[0] | s[1] | s[2] | s[3]) == 0) s[0] = 1UL;
-}
-
-static double uniform01(unsigned long s[4])
-{
-  double hi = (double)(next32(s) >> 5), lo = (double)(next32(s) >> 6); /* 27 + 26 bits */
-  return (hi * 67108864.0 + lo + 0.5) * (1.0 / 9007199254740992.0); /* in (0, 1) */
-}
-
-static double gaussian(unsigned long s[4])
-{
-  double a = uniform01(s), b = uniform01(s);
-  return sqrt(-2.0 * log(a)) * cos(6.283185307179586 * b);
-}
 
 static double dmax(double a, double b) { return a > b ? a : b; }
 static double dmin(double a, double b) { return a < b ? a : b; }
@@ -236,18 +191,11 @@ static void closed_loop_rhs(loop_t *L, real t, const real *y, real *dy, real u[N
   }
 }
 
-/* One RK4 step of the continuous loop from (t, y), whose derivative k1 the caller has evaluated. */
-static void closed_loop_rk4(loop_t *L, real t, real h, const real k1[NMAX], real *y)
+/* closed_loop_rhs as the runtime's integrators call it (ua_rhs_fn): the input in L->u_stage. */
+static void ode_rhs(void *ctx, double t, const real *y, real *dy)
 {
-  real k2[NMAX], k3[NMAX], k4[NMAX], tmp[NMAX], u[NU];
-  int i, n = L->n;
-  for (i = 0; i < n; ++i) tmp[i] = y[i] + R(0.5) * h * k1[i];
-  closed_loop_rhs(L, t + R(0.5) * h, tmp, k2, u);
-  for (i = 0; i < n; ++i) tmp[i] = y[i] + R(0.5) * h * k2[i];
-  closed_loop_rhs(L, t + R(0.5) * h, tmp, k3, u);
-  for (i = 0; i < n; ++i) tmp[i] = y[i] + h * k3[i];
-  closed_loop_rhs(L, t + h, tmp, k4, u);
-  for (i = 0; i < n; ++i) y[i] += h / R(6.0) * (k1[i] + R(2.0) * (k2[i] + k3[i]) + k4[i]);
+  loop_t *L = (loop_t *)ctx;
+  closed_loop_rhs(L, (real)t, y, dy, L->u_stage);
 }
 
 /* One RK4 step of the plant with the held input (the plant's own step function). */
@@ -272,7 +220,7 @@ static void sample(loop_t *L, real t, const real *y)
   to_reduced(L, y, x);
   for (i = 0; i < NX; ++i) {
     real v = x[i];
-    if (L->s->noise_std[i] > 0) v += (real)((double)L->s->noise_std[i] * gaussian(L->rng));
+    if (L->s->noise_std[i] > 0) v += (real)((double)L->s->noise_std[i] * ua_xoshiro_gaussian(L->rng));
     xc[i] = (creal)v;
   }
   acrobot_ctrl_step(L->cfg, &L->cst, (creal)t, xc, uc);
@@ -437,11 +385,8 @@ static int reject_code(const acrobot_params_t *p, const acrobot_ctrl_config_t *c
       || !(FINITE(s->traj_dt) && s->traj_dt >= 0)) {
     return ACROBOT_SIM_BAD_SETTING;
   }
-  if (s->integrator != ACROBOT_SIM_RK4 && s->integrator != ACROBOT_SIM_DOPRI5
-      && s->integrator != ACROBOT_SIM_DOP853) {
-    return ACROBOT_SIM_BAD_INTEGRATOR;
-  }
-  if (s->integrator != ACROBOT_SIM_RK4) {
+  if (ua_method(s->integrator) == NULL) return ACROBOT_SIM_BAD_INTEGRATOR;
+  if (ua_method(s->integrator)->adaptive) {
     if (!(FINITE(s->rtol) && s->rtol >= R(10.0) * ACROBOT_EPS)) return ACROBOT_SIM_BAD_RTOL;
     if (!(FINITE(s->atol) && s->atol > 0)) return ACROBOT_SIM_BAD_ATOL;
   }
@@ -506,7 +451,7 @@ static void run_rk4(loop_t *L, real *y)
 {
   const acrobot_sim_settings_t *s = L->s;
   acrobot_sim_result_t *r = L->res;
-  real h = s->h, t = R(0.0), k1[NMAX], u[NU], x[NX], f[2];
+  real h = s->h, t = R(0.0), k1[NMAX], u[NU], x[NX], f[2], work[4][NMAX];
   long k, n_steps, ratio = 1;
   n_steps = (long)floor((double)s->duration / (double)h + 0.5); /* < MAX_COUNT (reject_code) */
   if (!L->continuous) ratio = (long)((double)L->cfg->Ts / (double)h + 0.5);
@@ -538,374 +483,51 @@ static void run_rk4(loop_t *L, real *y)
     if (!L->continuous) {
       plant_rk4(L, h, y);
     } else {
-      closed_loop_rk4(L, t, h, k1, y);
+      ua_rk4_step(&L->ode, t, h, k1, y, &work[0][0]);
     }
     ++r->steps;
   }
 }
 
 /* ---------------------------------------------------------------------------------------------------------- */
-/* Adaptive Runge-Kutta pairs: Dormand-Prince 5(4), and Dormand-Prince 8(5,3) (DOP853: P. J. Prince, J. R. Dormand
- * 1981; error estimator, step control and dense output of order 7 as in Hairer's dop853 and SciPy's DOP853). */
+/* Adaptive runs: the runtime's pairs (ua_dopri5.c, ua_dop853.c), their dense output and event location. */
 
-/* An accepted step: from (t, y) by h to ynew, its stages k, and DOP853's dense-output coefficients once asked
- * for (three more stages). h = 0: no step yet (the start of a run). */
-typedef struct {
-  int dop853;
-  double t, h;
-  const real *y, *ynew;
-  real (*k)[NMAX];
-  int ready;
-  double F[7][NMAX];
-} step_t;
-
-#define KMAX 16         /* stages held: DOP853's 12, f(t + h, ynew) and the 3 dense-output ones */
-
-/* DOPRI5. */
-static const double dp_c[7] = {0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0};
-static const double dp_a[7][6] = {
-  {0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
-  {1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0},
-  {3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0},
-  {44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0},
-  {19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0},
-  {9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0},
-  {35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0}};
-/* The fifth-order solution minus the embedded fourth-order one, per stage. */
-static const double dp_e[7] = {71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0,
-                               22.0 / 525.0, -1.0 / 40.0};
-/* Dense output: y(t + theta h) = y + h sum_j k_j (P_j1 theta + P_j2 theta^2 + P_j3 theta^3 + P_j4 theta^4). */
-static const double dp_p[7][4] = {
-  {1.0, -8048581381.0 / 2820520608.0, 8663915743.0 / 2820520608.0, -12715105075.0 / 11282082432.0},
-  {0.0, 0.0, 0.0, 0.0},
-  {0.0, 131558114200.0 / 32700410799.0, -68118460800.0 / 10900136933.0, 87487479700.0 / 32700410799.0},
-  {0.0, -1754552775.0 / 470086768.0, 14199869525.0 / 1410260304.0, -10690763975.0 / 1880347072.0},
-  {0.0, 127303824393.0 / 49829197408.0, -318862633887.0 / 49829197408.0, 701980252875.0 / 199316789632.0},
-  {0.0, -282668133.0 / 205662961.0, 2019193451.0 / 616988883.0, -1453857185.0 / 822651844.0},
-  {0.0, 40617522.0 / 29380423.0, -110615467.0 / 29380423.0, 69997945.0 / 29380423.0}};
-
-/* DOP853 (the coefficients of Hairer's dop853, codegen/dop853.py). */
-static const double d8_c[16] = {0.0, 0.05260015195876773, 0.0789002279381516, 0.1183503419072274,
-  0.2816496580927726, 0.3333333333333333, 0.25, 0.3076923076923077, 0.6512820512820513, 0.6, 0.8571428571428571,
-  1.0, 1.0, 0.1, 0.2, 0.7777777777777778};
-
-/* Stage st (1..15; 12: the eighth-order solution) of a DOP853 step: y + h sum_j A[st][j] k[j] over the
- * nonzero weights, in stage order. */
-static void d8_stage(int st, int n, double h, const real *y, real k[KMAX][NMAX], real *out)
+/* The dense-output state at t + theta h of the accepted step S; a pair whose dense output needs more stages
+ * (DOP853) evaluates them once per step, on a copy of the controller state, as the check points' law, so that
+ * asking for dense output does not change the run. */
+static void dense(loop_t *L, ua_step_t *S, double theta, real *out)
 {
-  int i;
-  switch (st) {
-  case 1:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.05260015195876773 * (double)k[0][i]));
-    }
-    break;
-  case 2:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.0197250569845379 * (double)k[0][i]
-          + 0.0591751709536137 * (double)k[1][i]));
-    }
-    break;
-  case 3:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.02958758547680685 * (double)k[0][i]
-          + 0.08876275643042054 * (double)k[2][i]));
-    }
-    break;
-  case 4:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.2413651341592667 * (double)k[0][i]
-          - 0.8845494793282861 * (double)k[2][i] + 0.924834003261792 * (double)k[3][i]));
-    }
-    break;
-  case 5:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.037037037037037035 * (double)k[0][i]
-          + 0.17082860872947386 * (double)k[3][i] + 0.12546768756682242 * (double)k[4][i]));
-    }
-    break;
-  case 6:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.037109375 * (double)k[0][i] + 0.17025221101954405 * (double)k[3][i]
-          + 0.06021653898045596 * (double)k[4][i] - 0.017578125 * (double)k[5][i]));
-    }
-    break;
-  case 7:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.03709200011850479 * (double)k[0][i]
-          + 0.17038392571223998 * (double)k[3][i] + 0.10726203044637328 * (double)k[4][i]
-          - 0.015319437748624402 * (double)k[5][i] + 0.008273789163814023 * (double)k[6][i]));
-    }
-    break;
-  case 8:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.6241109587160757 * (double)k[0][i]
-          - 3.3608926294469414 * (double)k[3][i] - 0.868219346841726 * (double)k[4][i]
-          + 27.59209969944671 * (double)k[5][i] + 20.154067550477894 * (double)k[6][i]
-          - 43.48988418106996 * (double)k[7][i]));
-    }
-    break;
-  case 9:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.47766253643826434 * (double)k[0][i]
-          - 2.4881146199716677 * (double)k[3][i] - 0.590290826836843 * (double)k[4][i]
-          + 21.230051448181193 * (double)k[5][i] + 15.279233632882423 * (double)k[6][i]
-          - 33.28821096898486 * (double)k[7][i] - 0.020331201708508627 * (double)k[8][i]));
-    }
-    break;
-  case 10:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (-0.9371424300859873 * (double)k[0][i]
-          + 5.186372428844064 * (double)k[3][i] + 1.0914373489967295 * (double)k[4][i]
-          - 8.149787010746927 * (double)k[5][i] - 18.52006565999696 * (double)k[6][i]
-          + 22.739487099350505 * (double)k[7][i] + 2.4936055526796523 * (double)k[8][i]
-          - 3.0467644718982196 * (double)k[9][i]));
-    }
-    break;
-  case 11:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (2.273310147516538 * (double)k[0][i]
-          - 10.53449546673725 * (double)k[3][i] - 2.0008720582248625 * (double)k[4][i]
-          - 17.9589318631188 * (double)k[5][i] + 27.94888452941996 * (double)k[6][i]
-          - 2.8589982771350235 * (double)k[7][i] - 8.87285693353063 * (double)k[8][i]
-          + 12.360567175794303 * (double)k[9][i] + 0.6433927460157636 * (double)k[10][i]));
-    }
-    break;
-  case 12:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.054293734116568765 * (double)k[0][i]
-          + 4.450312892752409 * (double)k[5][i] + 1.8915178993145003 * (double)k[6][i]
-          - 5.801203960010585 * (double)k[7][i] + 0.3111643669578199 * (double)k[8][i]
-          - 0.1521609496625161 * (double)k[9][i] + 0.20136540080403034 * (double)k[10][i]
-          + 0.04471061572777259 * (double)k[11][i]));
-    }
-    break;
-  case 13:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.056167502283047954 * (double)k[0][i]
-          + 0.25350021021662483 * (double)k[6][i] - 0.2462390374708025 * (double)k[7][i]
-          - 0.12419142326381637 * (double)k[8][i] + 0.15329179827876568 * (double)k[9][i]
-          + 0.00820105229563469 * (double)k[10][i] + 0.007567897660545699 * (double)k[11][i]
-          - 0.008298 * (double)k[12][i]));
-    }
-    break;
-  case 14:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (0.03183464816350214 * (double)k[0][i]
-          + 0.028300909672366776 * (double)k[5][i] + 0.053541988307438566 * (double)k[6][i]
-          - 0.05492374857139099 * (double)k[7][i] - 0.00010834732869724932 * (double)k[10][i]
-          + 0.0003825710908356584 * (double)k[11][i] - 0.00034046500868740456 * (double)k[12][i]
-          + 0.1413124436746325 * (double)k[13][i]));
-    }
-    break;
-  case 15:
-    for (i = 0; i < n; ++i) {
-      out[i] = (real)((double)y[i] + h * (-0.42889630158379194 * (double)k[0][i]
-          - 4.697621415361164 * (double)k[5][i] + 7.683421196062599 * (double)k[6][i]
-          + 4.06898981839711 * (double)k[7][i] + 0.3567271874552811 * (double)k[8][i]
-          - 0.0013990241651590145 * (double)k[12][i] + 2.9475147891527724 * (double)k[13][i]
-          - 9.15095847217987 * (double)k[14][i]));
-    }
-    break;
-  default:
-    break;
+  if (L->m->dense_prepare != NULL && !S->ready) {
+    acrobot_ctrl_state_t saved = L->cst;
+    L->m->dense_prepare(&L->ode, S);
+    L->cst = saved;
   }
-}
-
-/* The fifth- and third-order error estimates of entry i over the stages 0..12 (before the scaling). */
-static void d8_errors(int i, real k[KMAX][NMAX], double *e5, double *e3)
-{
-  *e5 = 0.01312004499419488 * (double)k[0][i] - 1.2251564463762044 * (double)k[5][i]
-      - 0.4957589496572502 * (double)k[6][i] + 1.6643771824549864 * (double)k[7][i]
-      - 0.35032884874997366 * (double)k[8][i] + 0.3341791187130175 * (double)k[9][i]
-      + 0.08192320648511571 * (double)k[10][i] - 0.022355307863886294 * (double)k[11][i];
-  *e3 = -0.18980075407240762 * (double)k[0][i] + 4.450312892752409 * (double)k[5][i]
-      + 1.8915178993145003 * (double)k[6][i] - 5.801203960010585 * (double)k[7][i]
-      - 0.4226823213237919 * (double)k[8][i] - 0.1521609496625161 * (double)k[9][i]
-      + 0.20136540080403034 * (double)k[10][i] + 0.02265179219836082 * (double)k[11][i];
-}
-
-/* The dense output's coefficient vectors 3..6: h sum_j D[r][j] k[j] over the 16 stages. */
-static void d8_dense_tail(int n, double h, real k[KMAX][NMAX], double F[7][NMAX])
-{
-  int i;
-  for (i = 0; i < n; ++i) {
-    F[3][i] = h * (-8.428938276109013 * (double)k[0][i] + 0.5667149535193777 * (double)k[5][i]
-        - 3.0689499459498917 * (double)k[6][i] + 2.38466765651207 * (double)k[7][i]
-        + 2.117034582445028 * (double)k[8][i] - 0.871391583777973 * (double)k[9][i]
-        + 2.2404374302607883 * (double)k[10][i] + 0.6315787787694688 * (double)k[11][i]
-        - 0.08899033645133331 * (double)k[12][i] + 18.148505520854727 * (double)k[13][i]
-        - 9.194632392478356 * (double)k[14][i] - 4.436036387594894 * (double)k[15][i]);
-    F[4][i] = h * (10.427508642579134 * (double)k[0][i] + 242.28349177525817 * (double)k[5][i]
-        + 165.20045171727028 * (double)k[6][i] - 374.5467547226902 * (double)k[7][i]
-        - 22.113666853125306 * (double)k[8][i] + 7.733432668472264 * (double)k[9][i]
-        - 30.674084731089398 * (double)k[10][i] - 9.332130526430229 * (double)k[11][i]
-        + 15.697238121770845 * (double)k[12][i] - 31.139403219565178 * (double)k[13][i]
-        - 9.35292435884448 * (double)k[14][i] + 35.81684148639408 * (double)k[15][i]);
-    F[5][i] = h * (19.985053242002433 * (double)k[0][i] - 387.0373087493518 * (double)k[5][i]
-        - 189.17813819516758 * (double)k[6][i] + 527.8081592054236 * (double)k[7][i]
-        - 11.57390253995963 * (double)k[8][i] + 6.8812326946963 * (double)k[9][i]
-        - 1.0006050966910838 * (double)k[10][i] + 0.7777137798053443 * (double)k[11][i]
-        - 2.778205752353508 * (double)k[12][i] - 60.19669523126412 * (double)k[13][i]
-        + 84.32040550667716 * (double)k[14][i] + 11.99229113618279 * (double)k[15][i]);
-    F[6][i] = h * (-25.69393346270375 * (double)k[0][i] - 154.18974869023643 * (double)k[5][i]
-        - 231.5293791760455 * (double)k[6][i] + 357.6391179106141 * (double)k[7][i]
-        + 93.40532418362432 * (double)k[8][i] - 37.45832313645163 * (double)k[9][i]
-        + 104.0996495089623 * (double)k[10][i] + 29.8402934266605 * (double)k[11][i]
-        - 43.53345659001114 * (double)k[12][i] + 96.32455395918828 * (double)k[13][i]
-        - 39.17726167561544 * (double)k[14][i] - 149.72683625798564 * (double)k[15][i]);
-  }
-}
-
-/* The stages k[1..6] of a step of size h from (t, y) with k[0] = f(t, y); ynew = the fifth-order solution (k[6]
- * = f(t + h, ynew), the next step's k[0]) and u_end the input at t + h. Returns the error norm (Hairer's: RMS of
- * err_i / (atol + rtol max(|y_i|, |ynew_i|))), NaN or infinite when a stage is not finite. */
-static double dopri_step(loop_t *L, double t, double h, const real *y, real k[KMAX][NMAX], real *ynew,
-    real u_end[NU])
-{
-  real tmp[NMAX];
-  double acc = 0.0;
-  int i, j, st, n = L->n;
-  for (st = 1; st < 7; ++st) {
-    for (i = 0; i < n; ++i) {
-      double d = 0.0;
-      for (j = 0; j < st; ++j) d += dp_a[st][j] * (double)k[j][i];
-      tmp[i] = (real)((double)y[i] + h * d);
-    }
-    closed_loop_rhs(L, (real)(t + dp_c[st] * h), tmp, k[st], u_end);
-  }
-  for (i = 0; i < n; ++i) {
-    double e = 0.0, sk;
-    ynew[i] = tmp[i];
-    for (j = 0; j < 7; ++j) e += dp_e[j] * (double)k[j][i];
-    e *= h;
-    sk = (double)L->s->atol + (double)L->s->rtol * dmax(fabs((double)y[i]), fabs((double)ynew[i]));
-    acc += (e / sk) * (e / sk);
-  }
-  return sqrt(acc / (double)n);
-}
-
-/* DOP853's stages k[1..11] of a step of size h from (t, y) with k[0] = f(t, y); ynew = the eighth-order solution,
- * k[12] = f(t + h, ynew) (the next step's k[0]), u_end the input at t + h. Returns Hairer's error norm: with the
- * scaled fifth- and third-order estimates e5, e3 (sk_i = atol + rtol max(|y_i|, |ynew_i|)),
- * |h| |e5|^2 / sqrt(n (|e5|^2 + 0.01 |e3|^2)); NaN or infinite when a stage is not finite. */
-static double dop853_step(loop_t *L, double t, double h, const real *y, real k[KMAX][NMAX], real *ynew,
-    real u_end[NU])
-{
-  real tmp[NMAX];
-  double e5 = 0.0, e3 = 0.0, deno;
-  int i, st, n = L->n;
-  for (st = 1; st < 12; ++st) {
-    d8_stage(st, n, h, y, k, tmp);
-    closed_loop_rhs(L, (real)(t + d8_c[st] * h), tmp, k[st], u_end);
-  }
-  d8_stage(12, n, h, y, k, ynew);
-  closed_loop_rhs(L, (real)(t + h), ynew, k[12], u_end);
-  for (i = 0; i < n; ++i) {
-    double a5, a3, sk;
-    d8_errors(i, k, &a5, &a3);
-    sk = (double)L->s->atol + (double)L->s->rtol * dmax(fabs((double)y[i]), fabs((double)ynew[i]));
-    e5 += (a5 / sk) * (a5 / sk);
-    e3 += (a3 / sk) * (a3 / sk);
-  }
-  deno = e5 + 0.01 * e3;
-  if (deno <= 0.0) deno = 1.0;
-  return fabs(h) * e5 * sqrt(1.0 / ((double)n * deno));
-}
-
-/* DOP853's dense-output coefficients of an accepted step: the stages k[13..15] (on a copy of the controller
- * state, as the check points' law, so that asking for dense output does not change the run), then
- * F0 = dy, F1 = h k0 - dy, F2 = 2 dy - h (k12 + k0), F3..F6 = h sum_j D[r][j] k[j] (d8_dense_tail; dy = ynew - y). */
-static void d8_dense_prepare(loop_t *L, step_t *S)
-{
-  real u[NU];
-  acrobot_ctrl_state_t saved = L->cst;
-  int i, st, n = L->n;
-  double h = S->h;
-  for (st = 13; st < 16; ++st) {
-    real tmp[NMAX];
-    d8_stage(st, n, h, S->y, S->k, tmp);
-    closed_loop_rhs(L, (real)(S->t + d8_c[st] * h), tmp, S->k[st], u);
-  }
-  L->cst = saved;
-  for (i = 0; i < n; ++i) {
-    double dy = (double)S->ynew[i] - (double)S->y[i], k0 = (double)S->k[0][i];
-    S->F[0][i] = dy;
-    S->F[1][i] = h * k0 - dy;
-    S->F[2][i] = 2.0 * dy - h * ((double)S->k[12][i] + k0);
-  }
-  d8_dense_tail(n, h, S->k, S->F);
-  S->ready = 1;
-}
-
-/* The dense-output state at t + theta h of the step S: DOPRI5's order-4 (Shampine) or DOP853's order-7 one. */
-static void dense(loop_t *L, step_t *S, double theta, real *out)
-{
-  int i, j;
-  if (S->dop853) {
-    const double s1 = 1.0 - theta;
-    if (!S->ready) d8_dense_prepare(L, S);
-    for (i = 0; i < L->n; ++i) {
-      double v = S->F[6][i] * theta;
-      v = (v + S->F[5][i]) * s1;
-      v = (v + S->F[4][i]) * theta;
-      v = (v + S->F[3][i]) * s1;
-      v = (v + S->F[2][i]) * theta;
-      v = (v + S->F[1][i]) * s1;
-      v = (v + S->F[0][i]) * theta;
-      out[i] = (real)((double)S->y[i] + v);
-    }
-    return;
-  }
-  {
-    double b[7], th2 = theta * theta, h = S->h;
-    for (j = 0; j < 7; ++j) {
-      b[j] = theta * (dp_p[j][0] + theta * dp_p[j][1] + th2 * dp_p[j][2] + th2 * theta * dp_p[j][3]);
-    }
-    for (i = 0; i < L->n; ++i) {
-      double d = 0.0;
-      for (j = 0; j < 7; ++j) d += b[j] * (double)S->k[j][i];
-      out[i] = (real)((double)S->y[i] + h * d);
-    }
-  }
+  L->m->dense(&L->ode, S, theta, out);
 }
 
 /* The normal force at theta of an accepted step (the dense state and the input there). */
-static double force_at(loop_t *L, step_t *S, double theta, real *yt, real u[NU], real f[2])
+static double force_at(loop_t *L, ua_step_t *S, double theta, real *yt, real u[NU], real f[2])
 {
   dense(L, S, theta, yt);
   loop_input(L, (real)(S->t + theta * S->h), yt, u);
   return normal_force(L, yt, u, f);
 }
 
-/* Where in (a, b] of the step the normal force reaches 0, given fa > 0 >= fb: regula falsi with the Illinois
- * modification on the dense output, to |b - a| h <= 4 eps max(t, 1) or 60 iterations; returns the bracket's right
- * end (the first point found with a force <= 0). */
-static double locate_contact(loop_t *L, step_t *S, double a, double fa, double b, double fb)
+/* The normal force at theta of the step (ua_locate_root's function). */
+typedef struct {
+  loop_t *L;
+  ua_step_t *S;
+} force_ctx_t;
+
+static double force_theta(void *ctx, double theta)
 {
+  force_ctx_t *c = (force_ctx_t *)ctx;
   real yt[NMAX], u[NU], f[2];
-  int it, side = 0;
-  for (it = 0; it < 60 && (b - a) * S->h > 4.0 * DBL_EPSILON * dmax(S->t, 1.0); ++it) {
-    double c = b - fb * (b - a) / (fb - fa), fc;
-    if (!(c > a && c < b)) c = 0.5 * (a + b);
-    fc = force_at(L, S, c, yt, u, f);
-    if (fc > 0) {
-      a = c;
-      fa = fc;
-      if (side == -1) fb *= 0.5;
-      side = -1;
-    } else {
-      b = c;
-      fb = fc;
-      if (side == 1) fa *= 0.5;
-      side = 1;
-    }
-  }
-  return b;
+  return force_at(c->L, c->S, theta, yt, u, f);
 }
 
 /* Rows of the trajectory due in [t, t + h] of the step S (up to and including theta_end of it; h = 0: at t). */
-static void dense_rows(loop_t *L, step_t *S, double theta_end)
+static void dense_rows(loop_t *L, ua_step_t *S, double theta_end)
 {
   real yt[NMAX], u[NU];
   double dt = (double)L->s->traj_dt, t = S->t, h = S->h;
@@ -947,7 +569,7 @@ static int check_here(loop_t *L, double t, const real *y, const real u[NU])
 
 /* The check points of the accepted step S (u_end the input at its end): dense points no further apart than
  * monitor_dt, then the end. 0, or a status with the stop time in *t_stop and the state in ystop. */
-static int check_step(loop_t *L, step_t *S, const real u_end[NU], double *t_stop, real *ystop, real u_stop[NU])
+static int check_step(loop_t *L, ua_step_t *S, const real u_end[NU], double *t_stop, real *ystop, real u_stop[NU])
 {
   double th_prev = 0.0, dt = (double)L->s->monitor_dt, t = S->t, h = S->h;
   long j, m = 0;
@@ -975,7 +597,11 @@ static int check_step(loop_t *L, step_t *S, const real u_end[NU], double *t_stop
     }
     fn = normal_force(L, yt, u, f);
     if (!(fn > 0)) {
-      double th = fn == fn ? locate_contact(L, S, th_prev, L->fn_prev, theta, fn) : theta;
+      force_ctx_t fc;
+      double th = theta;
+      fc.L = L;
+      fc.S = S;
+      if (fn == fn) th = ua_locate_root(force_theta, &fc, S->t, S->h, th_prev, L->fn_prev, theta, fn);
       *t_stop = t + th * h;
       (void)force_at(L, S, th, ystop, u_stop, f);
       return ACROBOT_SIM_CONTACT_LOST;
@@ -987,26 +613,25 @@ static int check_step(loop_t *L, step_t *S, const real u_end[NU], double *t_stop
   return ACROBOT_SIM_OK;
 }
 
-/* An adaptive run (DOPRI5 or DOP853), segment by segment between the sample instants. Step-size control as in
- * Hairer's codes: h_new = h / fac, fac = clamp(err^expo / facold^beta / safe, 1/fac_max, 1/fac_min) with
- * DOPRI5's expo 0.2 - 0.75 beta, beta 0.04, factors [0.2, 10], and DOP853's expo 1/8, beta 0, factors
- * [0.333, 6]; safety 0.9; no growth right after a rejection. */
-static void run_adaptive(loop_t *L, real *y, int dop853)
+/* An adaptive run (L->m: DOPRI5 or DOP853), segment by segment between the sample instants; step-size control
+ * by the runtime's (ua_accept_factor, ua_reject_factor), no growth right after a rejection. */
+static void run_adaptive(loop_t *L, real *y)
 {
   const acrobot_sim_settings_t *s = L->s;
   acrobot_sim_result_t *r = L->res;
-  real k[KMAX][NMAX], ynew[NMAX], u[NU], u_end[NU];
+  real k[UA_KMAX][NMAX], ynew[NMAX], u[NU], u_end[NU], work[NMAX];
+  double F[7][NMAX];
   const double T = (double)s->duration, Ts = L->continuous ? 0.0 : (double)L->cfg->Ts;
-  const double expo = dop853 ? 0.125 : 0.2 - 0.04 * 0.75, beta = dop853 ? 0.0 : 0.04, safe = 0.9;
-  const double facc1 = dop853 ? 1.0 / 0.333 : 5.0, facc2 = dop853 ? 1.0 / 6.0 : 0.1;
-  const int fsal = dop853 ? 12 : 6;
+  const int fsal = L->m->fsal;
   double h = dmin((double)s->h, T), t = 0.0, facold = 1e-4;
   long j = 0, n_samples = 0, max_steps = s->max_steps > 0 ? s->max_steps : MAX_STEPS_DEFAULT;
   int i, reject_prev = 0, status = ACROBOT_SIM_OK;
-  step_t S;
-  S.dop853 = dop853;
-  S.k = k;
+  ua_step_t S;
+  S.k = &k[0][0];
   S.ynew = ynew;
+  S.F = &F[0][0];
+  S.work = work;
+  S.ready = 0;
   if (Ts > 0) {
     double ns = ceil(T / Ts - 1e-9);
     n_samples = (long)ns; /* < MAX_COUNT (reject_code) */
@@ -1042,13 +667,10 @@ static void run_adaptive(loop_t *L, real *y, int dop853)
         status = ACROBOT_SIM_STEP_FAILED;
         break;
       }
-      err = dop853 ? dop853_step(L, t, hh, y, k, ynew, u_end) : dopri_step(L, t, hh, y, k, ynew, u_end);
+      err = L->m->step(&L->ode, t, hh, y, &k[0][0], ynew);
+      for (i = 0; i < NU; ++i) u_end[i] = L->u_stage[i];
       if (err <= 1.0) {
-        double fac11 = dop853 ? sqrt(sqrt(sqrt(err))) : pow(err, expo), hnew; /* DOP853: err^(1/8) */
-        double fac = dop853 ? fac11 : fac11 / pow(facold, beta);
-        fac = dmax(facc2, dmin(facc1, fac / safe));
-        hnew = hh / fac;
-        facold = dmax(err, 1e-4);
+        double hnew = hh / ua_accept_factor(L->m, err, &facold);
         if (reject_prev) hnew = dmin(hnew, hh);
         reject_prev = 0;
         ++r->steps;
@@ -1073,8 +695,7 @@ static void run_adaptive(loop_t *L, real *y, int dop853)
         t = last ? t_seg : t + hh;
         if (!(last && hh < h)) h = dmin(hnew, T);
       } else {
-        double fac11 = err == err ? (dop853 ? sqrt(sqrt(sqrt(err))) : pow(err, expo)) : facc1 * safe;
-        h = hh / dmin(facc1, fac11 / safe);
+        h = hh / ua_reject_factor(L->m, err);
         reject_prev = 1;
         ++r->rejected_steps;
       }
@@ -1155,7 +776,15 @@ static int run_rows(const acrobot_params_t *p, const acrobot_ctrl_config_t *cfg,
   L.continuous = !(cfg->Ts > 0);
   L.lean = s->monitor_dt < 0;
   L.n = n_plant(&L) + (L.continuous ? NY : 0);
-  seed_rng(L.rng, s->seed);
+  L.ode.f = ode_rhs;
+  L.ode.ctx = &L;
+  L.ode.n = L.n;
+  L.ode.stride = NMAX;
+  L.ode.rtol = (double)s->rtol;
+  L.ode.atol = (double)s->atol;
+  L.m = ua_method(s->integrator); /* not NULL: reject_code has checked the integrator */
+  for (i = 0; i < NU; ++i) L.u_stage[i] = R(0.0);
+  ua_xoshiro_seed(L.rng, s->seed);
   L.t_win = s->duration - s->window;
   L.have_prev = 0;
   L.t_prev = L.t_first = R(0.0);
@@ -1186,7 +815,7 @@ static int run_rows(const acrobot_params_t *p, const acrobot_ctrl_config_t *cfg,
   if (s->integrator == ACROBOT_SIM_RK4) {
     run_rk4(&L, y);
   } else {
-    run_adaptive(&L, y, s->integrator == ACROBOT_SIM_DOP853);
+    run_adaptive(&L, y);
   }
   if (L.lean && res->status == ACROBOT_SIM_OK) res->status = ACROBOT_SIM_UNMONITORED;
   to_reduced(&L, y, x);

@@ -67,6 +67,7 @@
 #include "cart_pole_plant.h"
 #include "cart_pole_ctrl.h"
 #include "cart_pole_batch.h"
+#include "ua_runtime.h"
 
 typedef cart_pole_real_t real;
 typedef cart_pole_ctrl_real_t creal;
@@ -173,19 +174,17 @@ static void closed_loop_rhs(const sim_t *s, cart_pole_ctrl_state_t *cst, real t,
 #endif
 }
 
-/* One RK4 step of [plant; w] from (t, y), whose derivative k1 the caller has evaluated already. */
-static void closed_loop_rk4(const sim_t *s, cart_pole_ctrl_state_t *cst, real t, real h, const real k1[NMAX],
-    real *y)
+/* closed_loop_rhs as the runtime's RK4 calls it (ua_rhs_fn): the system, the controller state, the input. */
+typedef struct {
+  const sim_t *s;
+  cart_pole_ctrl_state_t *cst;
+  real u[NU];
+} loop_ctx_t;
+
+static void ode_rhs(void *ctx, double t, const real *y, real *dy)
 {
-  real k2[NMAX], k3[NMAX], k4[NMAX], tmp[NMAX], u[NU];
-  int i, n = n_plant(s) + NY;
-  for (i = 0; i < n; ++i) tmp[i] = y[i] + CART_POLE_R(0.5) * h * k1[i];
-  closed_loop_rhs(s, cst, t + CART_POLE_R(0.5) * h, tmp, k2, u);
-  for (i = 0; i < n; ++i) tmp[i] = y[i] + CART_POLE_R(0.5) * h * k2[i];
-  closed_loop_rhs(s, cst, t + CART_POLE_R(0.5) * h, tmp, k3, u);
-  for (i = 0; i < n; ++i) tmp[i] = y[i] + h * k3[i];
-  closed_loop_rhs(s, cst, t + h, tmp, k4, u);
-  for (i = 0; i < n; ++i) y[i] += h / CART_POLE_R(6.0) * (k1[i] + CART_POLE_R(2.0) * (k2[i] + k3[i]) + k4[i]);
+  loop_ctx_t *c = (loop_ctx_t *)ctx;
+  closed_loop_rhs(c->s, c->cst, (real)t, y, dy, c->u);
 }
 
 static void write_header(FILE *f)
@@ -482,35 +481,6 @@ static void csv_row(void *ctx, const real row[CART_POLE_SIM_TRAJ_COLS])
   write_row(k->out, k->s, row[0], state, w, after + NY, &m);
 }
 
-/* INTEGRATOR rk4 (0), dopri5[:RTOL[:ATOL]] (CART_POLE_SIM_DOPRI5) or dop853[:RTOL[:ATOL]] (CART_POLE_SIM_DOP853)
- * with the tolerances, or -1 for another text. */
-static int parse_integrator(const char *text, double *rtol, double *atol)
-{
-  char *end;
-  int kind;
-  *rtol = 1e-9;
-  *atol = 1e-12;
-  if (strcmp(text, "rk4") == 0) return 0;
-  if (strncmp(text, "dopri5", 6) == 0) {
-    kind = CART_POLE_SIM_DOPRI5;
-  } else if (strncmp(text, "dop853", 6) == 0) {
-    kind = CART_POLE_SIM_DOP853;
-  } else {
-    return -1;
-  }
-  text += 6;
-  if (*text == '\0') return kind;
-  if (*text != ':') return -1;
-  *rtol = strict_strtod(text + 1, &end);
-  if (end == text + 1) return -1;
-  if (*end == ':') {
-    text = end + 1;
-    *atol = strict_strtod(text, &end);
-    if (end == text) return -1;
-  }
-  return *end == '\0' ? kind : -1;
-}
-
 /* The run by cart_pole_sim_run_stream (adaptive integrator): CSV rows, the JSON line, the exit status. */
 static int run_adaptive(sim_t *s, const real *x0, real duration, real h, int integrator, double rtol, double atol,
     long log_every, long monitor_every, csv_out_t *csv)
@@ -574,7 +544,7 @@ static int run_adaptive(sim_t *s, const real *x0, real duration, real h, int int
   json_number("velocity_residual_max", vmax);
   printf(", \"loop_cpu_s\": %.9g, \"integrator\": \"%s\", \"rtol\": %.17g, \"atol\": %.17g, "
          "\"rhs_evals\": %ld, \"rejected_steps\": %ld, \"u_min\": [", (double)c0 / (double)CLOCKS_PER_SEC,
-         integrator == CART_POLE_SIM_DOP853 ? "dop853" : "dopri5", rtol, atol, res.rhs_evals, res.rejected_steps);
+         ua_method(integrator)->name, rtol, atol, res.rhs_evals, res.rejected_steps);
   for (i = 0; i < NU; ++i) json_item(i, (double)res.u_min[i]);
   printf("], \"u_max\": [");
   for (i = 0; i < NU; ++i) json_item(i, (double)res.u_max[i]);
@@ -598,7 +568,10 @@ int main(int argc, char **argv)
   double u_min[NU], u_max[NU];
   real h, t = CART_POLE_R(0.0), scenario_duration;
   const real *scenario_x0;
-  int sc = 0, adaptive = 0;
+  int sc = 0, adaptive = 0, integrator = UA_RK4;
+  loop_ctx_t lc;
+  ua_ode_t ode;
+  real work[4][NMAX];
   double rtol = 1e-9, atol = 1e-12;
 
   char msg[320];
@@ -644,12 +617,12 @@ int main(int argc, char **argv)
     }
   }
   if (argc > 10) {
-    adaptive = parse_integrator(argv[10], &rtol, &atol);
-    if (adaptive < 0 || !(rtol > 0.0 && rtol < HUGE_VAL) || !(atol > 0.0 && atol < HUGE_VAL)) {
-      snprintf(msg, sizeof msg, "INTEGRATOR must be rk4, dopri5[:RTOL[:ATOL]] or dop853[:RTOL[:ATOL]] with "
-               "tolerances > 0, got '%.40s'", argv[10]);
+    if (ua_integrator_parse(argv[10], &integrator, &rtol, &atol) != 0) {
+      snprintf(msg, sizeof msg, "INTEGRATOR must be %s with tolerances > 0, got '%.40s'", ua_integrator_list(),
+               argv[10]);
       return refuse("bad_arguments", msg);
     }
+    adaptive = ua_method(integrator)->adaptive ? integrator : 0;
   }
   scenario_x0 = scenario_x0s[sc];
   scenario_duration = scenario_durations[sc];
@@ -713,6 +686,13 @@ int main(int argc, char **argv)
     return run_adaptive(&s, scenario_x0, scenario_duration, h, adaptive, rtol, atol, log_every, monitor_every, &csv);
   }
   n = n_plant(&s);
+  lc.s = &s;
+  lc.cst = &cst;
+  ode.f = ode_rhs;
+  ode.ctx = &lc;
+  ode.n = n + NY;
+  ode.stride = NMAX;
+  ode.rtol = ode.atol = 0.0; /* fixed step */
 #if SIM_CONSTRAINED
   if (s.full) {
     cart_pole_reduced_to_full(&s.p, scenario_x0, y);
@@ -795,7 +775,7 @@ int main(int argc, char **argv)
       cart_pole_reduced_rk4_step(&s.p, y, u, h, y);
 #endif
     } else {
-      closed_loop_rk4(&s, &cst, t, h, k1, y);
+      ua_rk4_step(&ode, t, h, k1, y, &work[0][0]);
     }
   }
   c0 = clock() - c0;

@@ -72,6 +72,7 @@
 #include <time.h>
 
 #include "swing_plant.h"
+#include "ua_runtime.h"
 #include "swing_ctrl.h"
 
 typedef swing_real_t real;
@@ -122,22 +123,6 @@ typedef struct {
   law_switch_t switches[MAX_EVENTS];
   int n_impulses, n_switches;
 } sim_t;
-
-static uint64_t rng_next(uint64_t *s)
-{
-  uint64_t z = (*s += UINT64_C(0x9E3779B97F4A7C15));
-  z = (z ^ (z >> 30)) * UINT64_C(0xBF58476D1CE4E5B9);
-  z = (z ^ (z >> 27)) * UINT64_C(0x94D049BB133111EB);
-  return z ^ (z >> 31);
-}
-
-/* A standard normal sample (Box-Muller, one of the pair); u1 in (0, 1], u2 in [0, 1): 53-bit uniforms. */
-static double rng_gauss(uint64_t *s)
-{
-  const double u1 = ((double)(rng_next(s) >> 11) + 1.0) * (1.0 / 9007199254740992.0);
-  const double u2 = (double)(rng_next(s) >> 11) * (1.0 / 9007199254740992.0);
-  return sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2);
-}
 
 static int index_of(const char *const *names, int n, const char *name)
 {
@@ -556,7 +541,7 @@ int main(int argc, char **argv)
     }
     for (i = 0; i < NX; ++i) {
       meas[i] = (double)x[i] + s.bias[i];
-      if (s.noise[i] > 0.0) meas[i] += s.noise[i] * rng_gauss(&s.seed);
+      if (s.noise[i] > 0.0) meas[i] += s.noise[i] * ua_splitmix64_gaussian(&s.seed);
       xm[i] = (creal)meas[i];
     }
     if (s.law != 0) s.cfg.law = s.law;

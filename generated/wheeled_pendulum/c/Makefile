@@ -20,8 +20,8 @@ DEFS = -DWHEELED_PENDULUM_FLOAT
 WARN += -Wdouble-promotion -Wconversion
 endif
 CFLAGS = $(WARN) $(OPT) $(DEFS)
-HEADERS = wheeled_pendulum_batch.h wheeled_pendulum_ctrl.h wheeled_pendulum_plant.h wheeled_pendulum_real.h
-LIB_SRCS = wheeled_pendulum_batch.c wheeled_pendulum_ctrl.c wheeled_pendulum_plant.c
+HEADERS = ua_config.h ua_dop853_tableau.h ua_runtime.h wheeled_pendulum_batch.h wheeled_pendulum_ctrl.h wheeled_pendulum_plant.h wheeled_pendulum_real.h
+LIB_SRCS = ua_dop853.c ua_dopri5.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c wheeled_pendulum_batch.c wheeled_pendulum_ctrl.c wheeled_pendulum_plant.c
 empty :=
 space := $(empty) $(empty)
 B = $(subst $(space),\$(space),$(BUILD))
