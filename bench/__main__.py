@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from underact.base import cli, fmt, golden, project
-from underact.bench import check, closed_loop, derivation, equal_accuracy, kernels, kinds, report, timing
+from underact.bench import check, closed_loop, derivation, equal_accuracy, indirect_call, kernels, kinds, report, timing
 from underact.bench import sweep as bench_sweep
 from underact.bench.cheader import prototype, read_layout
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
@@ -40,6 +40,8 @@ TARGETS: dict[str, float | None] = {
     "reduced_rhs_vs_sympy_cse": 0.7, "reduced_rhs_vs_casadi": 0.4, "full_dynamics_vs_sympy_cse": None,
     "full_dynamics_vs_casadi": None, "ctrl_step_vs_sympy_cse": 0.8, "ctrl_step_vs_casadi": None,
     "sim_speedup_vs_scipy": 1000.0, "derive_vs_lagranges": 0.5,
+    # issue 20: the C runtime's RK4 (right-hand side through a function pointer) over the plant's inlined RK4
+    "rk4_indirect_vs_direct": None,
     # issue 13: speed-ups of the closed loop at equal final-state error (1e-10), bench.equal_accuracy
     "closed_loop_vs_casadi_cvodes": 10.0, "closed_loop_vs_scipy": 1000.0,
     # issue 13: a model's first declared sweep through the sweep stage (bench.sweep): 10^4 runs in <= 60 s on 2
@@ -120,7 +122,7 @@ def _kind_context(model: ModelArtefact, design: DesignArtefact, spec: Any, src: 
 
 
 def closed_loop_section(model: ModelArtefact, design: DesignArtefact, src: Path, work: Path, *, cfg: Config,
-                        rhs_ns: float | None) -> dict[str, Any] | None:
+                        rhs_ns: float | None, cc: str, opt: str) -> dict[str, Any] | None:
     """The closed loop of a state-feedback model (a kind with a continuous law); None for the others."""
     mod = kinds.module(design.kind)
     if mod is None or not hasattr(mod, "continuous_law") or design.continuous is None:
@@ -136,6 +138,10 @@ def closed_loop_section(model: ModelArtefact, design: DesignArtefact, src: Path,
         floor_s = 4 * cl.steps_c * rhs_ns * 1e-9
         doc["floor_s"] = floor_s
         doc["speedup_bound"] = cl.scipy_s / floor_s
+    # issue 20: the runtime's RK4 through a function pointer against the plant's inlined one (bench.indirect_call)
+    doc["indirect_rhs"] = indirect_call.measure(spec, model.name, src, work / "indirect", cc=cc, opt=opt,
+                                                total_steps=20_000 if cfg.tiny else 2_000_000,
+                                                repeats=3 if cfg.tiny else 7)
     return doc
 
 
@@ -183,6 +189,7 @@ def ratios_of(name: str, m: dict[str, Any], tiny: bool) -> tuple[dict[str, float
             head[f"{name}.{r}"] = every[f"{name}.{r}"]
     if m.get("closed_loop") is not None:
         head[f"{name}.sim_speedup_vs_scipy"] = None if tiny else m["closed_loop"]["speedup"]
+        head[f"{name}.rk4_indirect_vs_direct"] = None if tiny else m["closed_loop"]["indirect_rhs"]["ratio"]
     if m.get("equal_accuracy") is not None:
         for k, v in m["equal_accuracy"]["ratios"].items():
             head[f"{name}.{k}"] = None if tiny else v
@@ -241,7 +248,7 @@ def bench(names: list[str], *, generated: Path, cc: str, opt: str, tiny: bool, l
         rhs = next((k["ns_median"] for k in m["kernels"] if k["kernel"] == "reduced_rhs"
                     and k["variant"] == "underact"), None)
         cl = None if design is None else closed_loop_section(model, design, src, out / "work" / name / "closed_loop",
-                                                             cfg=cfg, rhs_ns=rhs)
+                                                             cfg=cfg, rhs_ns=rhs, cc=cc, opt=opt)
         if cl is not None:
             m["closed_loop"] = cl
         eq = None if design is None else equal_accuracy_section(model, design, src, out / "work" / name / "equal",

@@ -38,11 +38,6 @@ def diverge_limits(n_coordinates: int, n_rates: int, kept: Sequence[int] | None)
             (DIVERGE_LIMIT if i < n_coordinates else DIVERGE_RATE_LIMIT) for i in range(n)]
 
 
-def sim_csv_helpers() -> str:
-    """The simulation drivers' atomic CSV output (``sim_csv.c.in``: temporary file, rename once complete)."""
-    return resources.files("underact.codegen").joinpath("templates", "sim_csv.c.in").read_text(encoding="utf-8")
-
-
 def template(name: str) -> string.Template:
     """A template of ``codegen/templates`` (``string.Template``: a missing key raises, nothing is silent)."""
     return string.Template(resources.files("underact.codegen").joinpath("templates", name).read_text(encoding="utf-8"))

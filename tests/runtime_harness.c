@@ -4,6 +4,7 @@
  *                                  step and dense output against exp), the error ratio of halved steps, a root
  *                                  located on a known function, the first outputs of the noise generators
  *   runtime_harness SEED CALLS     random calls of every runtime function (integrator names and tolerances,
+ *                                  integers and numbers as the drivers read them, status words,
  *                                  steps of random linear systems with non-finite entries among them, dense
  *                                  output at random points, event location, noise) for the sanitizers and
  *                                  valgrind; one JSON line with the counts
@@ -108,6 +109,9 @@ static int check(void)
 {
   const char *names[UA_NINTEGRATORS];
   double e1[UA_NINTEGRATORS], e2[UA_NINTEGRATORS], de[UA_NINTEGRATORS], errn[UA_NINTEGRATORS];
+  static const char *const words[12] = {"ok", "unmonitored", "contact_lost", "diverged", "step_failed",
+                                        "controller_error", "no_control", "bad_arguments", "bad_parameters",
+                                        "too_long", "io_error", "unknown_word"};
   double root = 0.3125, located, g;
   unsigned long xs[4];
   uint64_t sm = 42;
@@ -137,7 +141,10 @@ static int check(void)
   for (i = 0; i < 3; ++i) printf("%s%.17g", i ? ", " : "", ua_xoshiro_uniform(xs));
   printf("], \"splitmix64\": [");
   for (i = 0; i < 3; ++i) printf("%s%.17g", i ? ", " : "", (double)ua_splitmix64_next(&sm));
-  printf("], \"gaussian\": %.17g, \"real_bytes\": %d}\n", ua_splitmix64_gaussian(&sm), (int)sizeof(ua_real));
+  printf("], \"gaussian\": %.17g, \"real_bytes\": %d, \"exits\": {", ua_splitmix64_gaussian(&sm),
+         (int)sizeof(ua_real));
+  for (i = 0; i < 12; ++i) printf("%s\"%s\": %d", i ? ", " : "", words[i], ua_status_exit(words[i]));
+  printf("}}\n");
   return 0;
 }
 
@@ -152,6 +159,14 @@ static void fuzz_parse(unsigned long *s, long *accepted)
   for (i = 0; i < n; ++i) {
     const char *p = pieces[(int)(unit(s) * 17.0) % 17];
     if (strlen(text) + strlen(p) < sizeof text) strcat(text, p);
+  }
+  {
+    long v;
+    char *end;
+    if (ua_parse_long(text, -5, 5, &v) == 0 && !(v >= -5 && v <= 5)) exit(1);
+    (void)ua_strict_strtod(text, &end);
+    if (end < text || end > text + strlen(text)) exit(1);
+    (void)ua_status_exit(text);
   }
   if (ua_integrator_parse(text, &integrator, &rtol, &atol) == 0) {
     if (ua_method(integrator) == NULL || !(rtol > 0.0 && rtol < HUGE_VAL && atol > 0.0 && atol < HUGE_VAL)) {

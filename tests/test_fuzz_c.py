@@ -178,7 +178,7 @@ class Builds:
         # the state-feedback driver links the closed-loop runner of <p>_batch.c (its INTEGRATOR argument); the
         # drivers and the runner integrate with the C runtime (ua_*.c)
         batch = [f"{model}_batch"] if (snap.src / f"{model}_batch.c").is_file() else []
-        batch += [f.stem for f in runtime_sources(snap.src) if f.is_file()]
+        batch += _runtime_units(snap.src)
         for name in (f"{model}_plant", f"{model}_ctrl", *batch, f"fuzz_{model}", f"{model}_sim"):
             objs[name] = out / f"{name}.o"
             _run_cc([cc, *flags, "-c", str(snap.src / f"{name}.c"), "-o", str(objs[name])])
@@ -481,12 +481,17 @@ _batch_lock = threading.Lock()
 _batch_exes: dict[tuple[str, str, str], Path] = {}
 
 
+def _runtime_units(src: Path) -> list[str]:
+    """The C runtime's sources in a generated folder (ua_*.c), by stem: the drivers and the runner link them."""
+    return [f.stem for f in runtime_sources(src) if f.is_file()]
+
+
 def _batch_exe(builds: Builds, model: str, cc: str, build: str) -> Path:
     """The batch harness of ``model`` built with ``cc`` (``plain``: gcc -O1 -g, for valgrind) and the real type;
     the sanitized ones link the objects of the module's sanitized builds (compiled once for every test here)."""
     key = (model, cc, build)
-    objs = [] if cc == "plain" else [str(builds.scratch / model / f"san-{cc}-{build}" / f"{n}.o") for n in (
-        f"{model}_plant", f"{model}_ctrl", f"{model}_batch")]
+    units = (f"{model}_plant", f"{model}_ctrl", f"{model}_batch", *_runtime_units(builds.snapshot(model).src))
+    objs = [] if cc == "plain" else [str(builds.scratch / model / f"san-{cc}-{build}" / f"{n}.o") for n in units]
     if objs:
         _result(builds.sanitized(model, cc, build))
     with _batch_lock:
@@ -499,8 +504,7 @@ def _batch_exe(builds: Builds, model: str, cc: str, build: str) -> Path:
             exe = builds.scratch / model / f"fuzz-batch-{cc}-{build}"
             flags = [*WARN, *([f"-D{model.upper()}_FLOAT"] if build == "float" else []), f"-I{src}",
                      *(("-g", "-O1") if cc == "plain" else SANITIZE)]
-            sources = [str(harness)] + (objs or [str(src / f"{n}.c") for n in (f"{model}_plant", f"{model}_ctrl",
-                                                                                f"{model}_batch")])
+            sources = [str(harness)] + (objs or [str(src / f"{n}.c") for n in units])
             _run_cc(["gcc" if cc == "plain" else cc, *flags, *sources, "-o", str(exe), "-lm"])
             _batch_exes[key] = exe
         return _batch_exes[key]
@@ -578,13 +582,13 @@ def test_batch_harness_finds_a_broken_capacity(tmp_path: Path) -> None:
                        encoding="utf-8")
     (src / f"fuzz_batch_{model}.c").write_text(fh.batch_harness_source(fh.load_api(src, model)), encoding="utf-8")
     exe = tmp_path / "fz"
-    _run_cc(["gcc", *WARN, f"-I{src}", "-g", "-O1", *(str(src / f"{n}.c") for n in (
-        f"{model}_plant", f"{model}_ctrl", f"{model}_batch", f"fuzz_batch_{model}")), "-o", str(exe), "-lm"])
+    units = (f"{model}_plant", f"{model}_ctrl", f"{model}_batch", *_runtime_units(src), f"fuzz_batch_{model}")
+    _run_cc(["gcc", *WARN, f"-I{src}", "-g", "-O1", *(str(src / f"{n}.c") for n in units), "-o", str(exe), "-lm"])
     res = _run([str(exe), "1", "3000"], timeout=120)
     # without sanitizers: the contract error, or malloc's own abort on the overrun heap block
     assert res.returncode != 0 or json.loads(res.stdout)["contract_errors"] > 0
     if not sanitizer_missing("gcc", tmp_path):
-        _run_cc(["gcc", *WARN, f"-I{src}", *SANITIZE, *(str(src / f"{n}.c") for n in (
-            f"{model}_plant", f"{model}_ctrl", f"{model}_batch", f"fuzz_batch_{model}")), "-o", str(exe), "-lm"])
+        _run_cc(["gcc", *WARN, f"-I{src}", *SANITIZE, *(str(src / f"{n}.c") for n in units), "-o", str(exe),
+                 "-lm"])
         res = _run([str(exe), "1", "3000"], timeout=120, env=SAN_ENV)
         assert sanitizer_report(res.stderr), "a write past the trajectory went unseen by ASan"

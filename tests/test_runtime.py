@@ -132,6 +132,10 @@ def test_closed_form_anchors(real: str, tmp_path: Path) -> None:
     u1, u2 = ((a >> 11) + 1.0) / 9007199254740992.0, (b >> 11) / 9007199254740992.0
     assert doc["gaussian"] == math.sqrt(-2.0 * math.log(u1)) * math.cos(6.283185307179586 * u2)
     assert doc["real_bytes"] == (4 if real == "float" else 8)
+    # one status vocabulary: every kind's driver exits by ua_status_exit
+    assert doc["exits"] == {"ok": 0, "unmonitored": 0, "contact_lost": 3, "diverged": 3, "step_failed": 3,
+                            "controller_error": 3, "no_control": 3, "bad_arguments": 2, "bad_parameters": 2,
+                            "too_long": 2, "io_error": 1, "unknown_word": 3}
 
 
 @pytest.mark.parametrize(("cc", "real"), [(c, r) for c in ("gcc", "clang") for r in ("double", "float")])

@@ -30,7 +30,7 @@ from underact.base import text
 from underact.codegen import actuator, indices
 from underact.codegen.artefacts import DesignArtefact
 from underact.codegen.controller import lit, variant_symbol
-from underact.codegen.emit_common import sim_csv_helpers, template
+from underact.codegen.emit_common import template
 from underact.codegen.errors import ArtefactError
 from underact.codegen.kinds import KindContext, identity, index_blocks
 from underact.codegen.printer import RealCPrinter, real_literal
@@ -226,5 +226,4 @@ def _sim(ctx: KindContext, lw: tuple[tuple[str, int], ...], variant_labels: list
         param_fields="\n".join(f'  if (strcmp(name, "{text.c_string(n)}") == 0) return &p->{n};' for n in params),
         option_fields="\n".join(f'  if (strcmp(name, "{n}") == 0) return &c->{n};' for n in OPTION_FIELDS),
         csv_header=text.c_string(",".join(csv_columns(ctx))),
-        csv_helpers=sim_csv_helpers(),
     )

@@ -15,7 +15,6 @@ from underact.codegen.emit_common import (
     DIVERGE_RATE_LIMIT,
     csv_columns,
     diverge_limits,
-    sim_csv_helpers,
     template,
 )
 from underact.codegen.kinds import KindContext
@@ -64,7 +63,6 @@ def sim_driver(ctx: KindContext, *, laws: Sequence[tuple[str, int]], integrators
         diverge_limit=real_literal(DIVERGE_LIMIT), diverge_rate_limit=real_literal(DIVERGE_RATE_LIMIT),
         diverge_table=_diverge_table(ctx), csv_header=text.c_string(",".join(cols)),
         normal=normal, tangential=1 - normal,
-        csv_helpers=sim_csv_helpers(),
     )
 
 

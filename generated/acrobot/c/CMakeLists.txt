@@ -9,7 +9,7 @@ project(acrobot C)
 
 option(ACROBOT_FLOAT "float build of plant and controller" OFF)
 
-add_library(acrobot acrobot_batch.c acrobot_ctrl.c acrobot_plant.c ua_dop853.c ua_dopri5.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c)
+add_library(acrobot acrobot_batch.c acrobot_ctrl.c acrobot_plant.c ua_dop853.c ua_dopri5.c ua_driver.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c)
 target_include_directories(acrobot PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(acrobot PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 if(ACROBOT_FLOAT)

@@ -21,7 +21,7 @@ WARN += -Wdouble-promotion -Wconversion
 endif
 CFLAGS = $(WARN) $(OPT) $(DEFS)
 HEADERS = acrobot_batch.h acrobot_ctrl.h acrobot_plant.h acrobot_real.h ua_config.h ua_dop853_tableau.h ua_runtime.h
-LIB_SRCS = acrobot_batch.c acrobot_ctrl.c acrobot_plant.c ua_dop853.c ua_dopri5.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c
+LIB_SRCS = acrobot_batch.c acrobot_ctrl.c acrobot_plant.c ua_dop853.c ua_dopri5.c ua_driver.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c
 empty :=
 space := $(empty) $(empty)
 B = $(subst $(space),\$(space),$(BUILD))

@@ -9,7 +9,7 @@ project(ball_beam C)
 
 option(BALL_BEAM_FLOAT "float build of plant and controller" OFF)
 
-add_library(ball_beam ball_beam_batch.c ball_beam_ctrl.c ball_beam_plant.c ua_dop853.c ua_dopri5.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c)
+add_library(ball_beam ball_beam_batch.c ball_beam_ctrl.c ball_beam_plant.c ua_dop853.c ua_dopri5.c ua_driver.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c)
 target_include_directories(ball_beam PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(ball_beam PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 if(BALL_BEAM_FLOAT)

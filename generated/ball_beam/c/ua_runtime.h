@@ -21,9 +21,13 @@
  *   UA_RK4     classical fixed-step Runge-Kutta of order 4 (ua_rk4.c)
  *   UA_DOPRI5  Dormand-Prince 5(4), adaptive, dense output of order 4 (ua_dopri5.c)
  *   UA_DOP853  Dormand-Prince 8(5,3), adaptive, dense output of order 7 (ua_dop853.c)
- * Event location on the dense output (ua_event.c), the noise generators (ua_rng.c). */
+ * Event location on the dense output (ua_event.c), the noise generators (ua_rng.c), and what every kind's
+ * simulation driver shares: the status words and exit codes, JSON output, strict numbers, the CSV file
+ * (ua_driver.c). */
 #ifndef UA_RUNTIME_H
 #define UA_RUNTIME_H
+
+#include <stdio.h>
 
 #include "ua_config.h"
 
@@ -124,5 +128,40 @@ double ua_xoshiro_gaussian(unsigned long s[4]);
 uint64_t ua_splitmix64_next(uint64_t *s);
 double ua_splitmix64_gaussian(uint64_t *s);
 #endif
+
+/* What every kind's simulation driver shares (ua_driver.c). One status vocabulary: each driver prints one JSON
+ * line {"status": WORD, ...} and exits with ua_status_exit(WORD):
+ *   0  ok, unmonitored (finished; unmonitored: a constrained run checked at the end only)
+ *   3  contact_lost, diverged, step_failed, controller_error, no_control (the run ended early or did not control)
+ *   2  bad_arguments, bad_parameters, too_long (refused before integrating; the reason also on stderr)
+ *   1  io_error (an output file that cannot be written; nothing written)
+ * A word not in the table exits 3. */
+int ua_status_exit(const char *status);
+
+/* The text as a JSON string, without quotes, backslashes and control characters. */
+void ua_json_text(const char *text);
+
+/* ', "key": v' (null when v is not finite) / the array entry i ('v' or ', v'; null when not finite). */
+void ua_json_number(const char *key, double v);
+void ua_json_item(int i, double v);
+
+/* A number as strtod reads it, without leading white space (which strtod would skip); end as strtod's. */
+double ua_strict_strtod(const char *text, char **end);
+
+/* A decimal long, refusing leading white space, trailing text and values outside [lo, hi]: 0, or -1. */
+int ua_parse_long(const char *text, long lo, long hi, long *out);
+
+/* The CSV file, written atomically: to a temporary file beside the target (its name + ".tmp-" + the process
+ * id), renamed onto it by ua_csv_commit once complete (0, or -1 with the temporary file removed); ua_csv_abort
+ * drops it. The target is never left half-written. c->f is NULL while nothing is open. */
+typedef struct {
+  FILE *f;
+  const char *target;
+  char tmp[4096];
+} ua_csv_t;
+
+int ua_csv_open(ua_csv_t *c, const char *target);
+int ua_csv_commit(ua_csv_t *c);
+void ua_csv_abort(ua_csv_t *c);
 
 #endif /* UA_RUNTIME_H */

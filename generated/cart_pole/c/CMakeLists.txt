@@ -9,7 +9,7 @@ project(cart_pole C)
 
 option(CART_POLE_FLOAT "float build of plant and controller" OFF)
 
-add_library(cart_pole cart_pole_batch.c cart_pole_ctrl.c cart_pole_plant.c ua_dop853.c ua_dopri5.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c)
+add_library(cart_pole cart_pole_batch.c cart_pole_ctrl.c cart_pole_plant.c ua_dop853.c ua_dopri5.c ua_driver.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c)
 target_include_directories(cart_pole PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(cart_pole PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 if(CART_POLE_FLOAT)

@@ -21,7 +21,7 @@ WARN += -Wdouble-promotion -Wconversion
 endif
 CFLAGS = $(WARN) $(OPT) $(DEFS)
 HEADERS = cart_pole_batch.h cart_pole_ctrl.h cart_pole_plant.h cart_pole_real.h ua_config.h ua_dop853_tableau.h ua_runtime.h
-LIB_SRCS = cart_pole_batch.c cart_pole_ctrl.c cart_pole_plant.c ua_dop853.c ua_dopri5.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c
+LIB_SRCS = cart_pole_batch.c cart_pole_ctrl.c cart_pole_plant.c ua_dop853.c ua_dopri5.c ua_driver.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c
 empty :=
 space := $(empty) $(empty)
 B = $(subst $(space),\$(space),$(BUILD))

@@ -50,15 +50,7 @@
  * Exit status: 0 ok or unmonitored, 3 contact_lost or diverged, 2 bad_arguments, bad_parameters or too_long, 1
  * io_error.
  */
-#if defined(__unix__) || defined(__APPLE__)
-#define _POSIX_C_SOURCE 200809L /* getpid (the temporary CSV's name) and SIGXFSZ */
-#include <unistd.h>
-#define SIM_POSIX 1
-#else
-#define SIM_POSIX 0
-#endif
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -277,56 +269,16 @@ static double norm2(const real *v, int n)
 }
 #endif
 
-/* A JSON number, or null when it is not finite (nothing measured, or a NaN). */
-static void json_number(const char *key, double v)
-{
-  if (v == v && v - v == 0.0) {
-    printf(", \"%s\": %.17g", key, v);
-  } else {
-    printf(", \"%s\": null", key);
-  }
-}
-
-/* One entry of a JSON array: a number, or null when it is not finite (nothing recorded, or an overflow). */
-static void json_item(int i, double v)
-{
-  if (v == v && v - v == 0.0) {
-    printf("%s%.17g", i ? ", " : "", v);
-  } else {
-    printf("%snull", i ? ", " : "");
-  }
-}
-
-/* A JSON string: the text without quotes, backslashes and control characters. */
-static void json_text(const char *text)
-{
-  putchar('"');
-  for (; *text != '\0'; ++text) {
-    if (*text != '"' && *text != '\\' && (unsigned char)*text >= 0x20) putchar(*text);
-  }
-  putchar('"');
-}
-
 /* A refused command line: the JSON status line, "error: message" on stderr; the exit status 2 (1: io_error). */
 static int refuse(const char *status, const char *message)
 {
   printf("{\"status\": ");
-  json_text(status);
+  ua_json_text(status);
   printf(", \"t_end\": 0, \"steps\": 0, \"message\": ");
-  json_text(message);
+  ua_json_text(message);
   printf("}\n");
   fprintf(stderr, "error: %s\n", message);
-  return strcmp(status, "io_error") == 0 ? 1 : 2;
-}
-
-/* A number as strtod reads it, without leading white space (which strtod would skip); end as strtod's. */
-static double strict_strtod(const char *text, char **end)
-{
-  if (*text == '\0' || *text == ' ' || (*text >= '\t' && *text <= '\r')) {
-    *end = (char *)(size_t)text; /* no number here */
-    return 0.0;
-  }
-  return strtod(text, end);
+  return ua_status_exit(status);
 }
 
 /* DISTURBANCE: exactly NU finite numbers separated by commas (or a single 0: none) into d; 0 or -1. */
@@ -338,7 +290,7 @@ static int parse_disturbance(const char *text, real d[NU])
   for (i = 0; i < NU; ++i) d[i] = (real)0.0;
   if (strcmp(text, "0") == 0) return 0;
   for (i = 0; i < NU; ++i) {
-    v = strict_strtod(text, &end);
+    v = ua_strict_strtod(text, &end);
     if (end == text || !(v == v && v - v == 0.0)) return -1;
     d[i] = (real)v;
     if (!(d[i] - d[i] == 0)) return -1; /* outside the range of the plant's real type */
@@ -348,111 +300,6 @@ static int parse_disturbance(const char *text, real d[NU])
     }
   }
   return *end == '\0' ? 0 : -1;
-}
-
-/* A long command-line integer, refusing trailing text and values outside [lo, hi]. */
-static int parse_long(const char *text, long lo, long hi, long *out)
-{
-  char *end;
-  long v;
-  if (*text == ' ' || (*text >= '\t' && *text <= '\r')) return -1;
-  v = strtol(text, &end, 10);
-  if (end == text || *end != '\0' || v < lo || v > hi) return -1;
-  *out = v;
-  return 0;
-}
-
-/* The CSV file, written atomically: to a temporary file beside the target (its name + ".tmp-" + the process id),
- * renamed onto the target by csv_commit once complete, removed by csv_abort (and by csv_commit when a write
- * failed). SIGXFSZ is ignored, so that a file size limit makes a write fail (and the run report io_error) instead of
- * killing the process with the file cut. The target is never left half-written. */
-typedef struct {
-  FILE *f;
-  const char *target;
-  char tmp[4096];
-} csv_out_t;
-
-static int csv_open(csv_out_t *c, const char *target)
-{
-  unsigned long id;
-  c->f = NULL;
-  c->target = target;
-  if (strlen(target) + 32 > sizeof c->tmp) return -1;
-#if SIM_POSIX
-  id = (unsigned long)getpid();
-#else
-  id = (unsigned long)time(NULL) ^ ((unsigned long)clock() << 16);
-#endif
-#ifdef SIGXFSZ
-  (void)signal(SIGXFSZ, SIG_IGN);
-#endif
-  snprintf(c->tmp, sizeof c->tmp, "%s.tmp-%lu", target, id);
-  c->f = fopen(c->tmp, "w");
-  return c->f != NULL ? 0 : -1;
-}
-
-#if !SIM_POSIX
-/* Copy the complete temporary file onto the target: 0, or -1. For a C library without a working rename (newlib's
- * semihosting on the emulated MCU): the temporary file is complete and checked before the target is opened. */
-static int csv_copy(const char *from, const char *to)
-{
-  char buf[512];
-  size_t n;
-  int bad = 0;
-  FILE *in = fopen(from, "r");
-  FILE *out;
-  if (in == NULL) return -1;
-  out = fopen(to, "w");
-  if (out == NULL) {
-    (void)fclose(in);
-    return -1;
-  }
-  while ((n = fread(buf, 1, sizeof buf, in)) > 0) {
-    if (fwrite(buf, 1, n, out) != n) {
-      bad = 1;
-      break;
-    }
-  }
-  bad = ferror(in) != 0 || bad;
-  bad = (fclose(in) != 0) || bad;
-  bad = (fflush(out) != 0) || ferror(out) != 0 || bad;
-  bad = (fclose(out) != 0) || bad;
-  return bad ? -1 : 0;
-}
-#endif
-
-/* Close, check and rename onto the target: 0, or -1 (the temporary file removed). On POSIX the rename is atomic
- * and the target is untouched on failure; elsewhere, where rename may not replace a file or may not exist, the
- * target is replaced (removed, then renamed) or, failing that, the complete temporary file is copied onto it. */
-static int csv_commit(csv_out_t *c)
-{
-  int bad;
-  if (c->f == NULL) return 0;
-  bad = fflush(c->f) != 0 || ferror(c->f) != 0;
-  bad = (fclose(c->f) != 0) || bad;
-  c->f = NULL;
-  if (!bad && rename(c->tmp, c->target) == 0) return 0;
-#if !SIM_POSIX
-  if (!bad) {
-    (void)remove(c->target);
-    if (rename(c->tmp, c->target) == 0) return 0;
-    if (csv_copy(c->tmp, c->target) == 0) {
-      (void)remove(c->tmp);
-      return 0;
-    }
-  }
-#endif
-  (void)remove(c->tmp);
-  return -1;
-}
-
-/* Drop the temporary file: the target stays as it was. */
-static void csv_abort(csv_out_t *c)
-{
-  if (c->f == NULL) return;
-  (void)fclose(c->f);
-  c->f = NULL;
-  (void)remove(c->tmp);
 }
 
 /* Where the adaptive run's trajectory rows go: the CSV, with the monitored quantities recomputed per row. */
@@ -483,7 +330,7 @@ static void csv_row(void *ctx, const real row[PIVOTED_BALL_BEAM_SIM_TRAJ_COLS])
 
 /* The run by pivoted_ball_beam_sim_run_stream (adaptive integrator): CSV rows, the JSON line, the exit status. */
 static int run_adaptive(sim_t *s, const real *x0, real duration, real h, int integrator, double rtol, double atol,
-    long log_every, long monitor_every, csv_out_t *csv)
+    long log_every, long monitor_every, ua_csv_t *csv)
 {
   FILE *out = csv->f;
   static const char *const names[] = {"ok", "contact_lost", "diverged", "rejected", "step_failed", "unmonitored"};
@@ -512,7 +359,7 @@ static int run_adaptive(sim_t *s, const real *x0, real duration, real h, int int
   c0 = clock() - c0;
   if (st == PIVOTED_BALL_BEAM_SIM_REJECTED) {
     char msg[200];
-    csv_abort(csv);
+    ua_csv_abort(csv);
     if (res.reject_code == PIVOTED_BALL_BEAM_SIM_BAD_RTOL) {
       snprintf(msg, sizeof msg, "RTOL %g is below 10 eps of the plant's real type (%g); give a larger RTOL", rtol,
                10.0 * (double)PIVOTED_BALL_BEAM_EPS);
@@ -527,7 +374,7 @@ static int run_adaptive(sim_t *s, const real *x0, real duration, real h, int int
     }
     return refuse("bad_arguments", msg);
   }
-  if (csv_commit(csv) != 0) return refuse("io_error", "cannot write the CSV file (the disk full or a file size "
+  if (ua_csv_commit(csv) != 0) return refuse("io_error", "cannot write the CSV file (the disk full or a file size "
                                           "limit?); nothing was written");
 #if SIM_CONTACT
   fn = (double)res.fn_min;
@@ -538,18 +385,18 @@ static int run_adaptive(sim_t *s, const real *x0, real duration, real h, int int
   vmax = (double)res.velocity_residual_max;
 #endif
   printf("{\"status\": \"%s\", \"t_end\": %.17g, \"steps\": %ld", names[st], (double)res.t_end, res.steps);
-  json_number("fn_min", fn);
-  json_number("mu_required", mu);
-  json_number("residual_max", rmax);
-  json_number("velocity_residual_max", vmax);
+  ua_json_number("fn_min", fn);
+  ua_json_number("mu_required", mu);
+  ua_json_number("residual_max", rmax);
+  ua_json_number("velocity_residual_max", vmax);
   printf(", \"loop_cpu_s\": %.9g, \"integrator\": \"%s\", \"rtol\": %.17g, \"atol\": %.17g, "
          "\"rhs_evals\": %ld, \"rejected_steps\": %ld, \"u_min\": [", (double)c0 / (double)CLOCKS_PER_SEC,
          ua_method(integrator)->name, rtol, atol, res.rhs_evals, res.rejected_steps);
-  for (i = 0; i < NU; ++i) json_item(i, (double)res.u_min[i]);
+  for (i = 0; i < NU; ++i) ua_json_item(i, (double)res.u_min[i]);
   printf("], \"u_max\": [");
-  for (i = 0; i < NU; ++i) json_item(i, (double)res.u_max[i]);
+  for (i = 0; i < NU; ++i) ua_json_item(i, (double)res.u_max[i]);
   printf("]}\n");
-  return st == PIVOTED_BALL_BEAM_SIM_OK || st == PIVOTED_BALL_BEAM_SIM_UNMONITORED ? 0 : 3;
+  return ua_status_exit(names[st]);
 }
 
 int main(int argc, char **argv)
@@ -575,7 +422,7 @@ int main(int argc, char **argv)
   double rtol = 1e-9, atol = 1e-12;
 
   char msg[320];
-  csv_out_t csv;
+  ua_csv_t csv;
   csv.f = NULL;
   if (argc < 5 || argc > 11) {
     fprintf(stderr, "%s\n", USAGE);
@@ -596,7 +443,7 @@ int main(int argc, char **argv)
   for (i = 0; i < PIVOTED_BALL_BEAM_CTRL_NVARIANTS; ++i) {
     if (strcmp(argv[3], variant_names[i]) == 0) variant = i;
   }
-  if (argc > 5 && parse_long(argv[5], 1, 1000000000L, &log_every) != 0) {
+  if (argc > 5 && ua_parse_long(argv[5], 1, 1000000000L, &log_every) != 0) {
     snprintf(msg, sizeof msg, "LOG_EVERY must be an integer in [1, 1e9], got '%.40s'", argv[5]);
     return refuse("bad_arguments", msg);
   }
@@ -644,7 +491,7 @@ int main(int argc, char **argv)
   }
   if (argc > 7) {
     char *end;
-    double ts = strict_strtod(argv[7], &end);
+    double ts = ua_strict_strtod(argv[7], &end);
     if (end == argv[7] || *end != '\0' || !(ts >= 0.0 && ts <= (double)scenario_duration)) {
       snprintf(msg, sizeof msg, "SAMPLE_TIME must be a number in [0, %g] s, got '%.40s'", (double)scenario_duration,
                argv[7]);
@@ -652,7 +499,7 @@ int main(int argc, char **argv)
     }
     if (ts > 0.0) s.cfg.Ts = (creal)ts;
   }
-  if (argc > 8 && parse_long(argv[8], 0, 1000000000L, &monitor_every) != 0) {
+  if (argc > 8 && ua_parse_long(argv[8], 0, 1000000000L, &monitor_every) != 0) {
     snprintf(msg, sizeof msg, "MONITOR_EVERY must be an integer in [0, 1e9], got '%.40s'", argv[8]);
     return refuse("bad_arguments", msg);
   }
@@ -675,7 +522,7 @@ int main(int argc, char **argv)
     return refuse("too_long", msg);
   }
   if (strcmp(argv[4], "-") != 0) {
-    if (csv_open(&csv, argv[4]) != 0) {
+    if (ua_csv_open(&csv, argv[4]) != 0) {
       snprintf(msg, sizeof msg, "cannot write %.200s", argv[4]);
       return refuse("io_error", msg);
     }
@@ -784,7 +631,7 @@ int main(int argc, char **argv)
    * only: a contact lost and regained in between would go unseen, so the run cannot be called ok. */
   if (monitor_every == 0 && status[0] == 'o') status = "unmonitored";
 #endif
-  if (csv_commit(&csv) != 0) return refuse("io_error", "cannot write the CSV file (the disk full or a file size "
+  if (ua_csv_commit(&csv) != 0) return refuse("io_error", "cannot write the CSV file (the disk full or a file size "
                                            "limit?); nothing was written");
 #if !SIM_CONTACT
   fn_min = HUGE_VAL * 0.0; /* NaN: the model has no contact (printed as null) */
@@ -795,14 +642,14 @@ int main(int argc, char **argv)
   vres_max = res_max;
 #endif
   printf("{\"status\": \"%s\", \"t_end\": %.17g, \"steps\": %ld", status, t_end, k);
-  json_number("fn_min", fn_min);
-  json_number("mu_required", mu);
-  json_number("residual_max", res_max);
-  json_number("velocity_residual_max", vres_max);
+  ua_json_number("fn_min", fn_min);
+  ua_json_number("mu_required", mu);
+  ua_json_number("residual_max", res_max);
+  ua_json_number("velocity_residual_max", vres_max);
   printf(", \"loop_cpu_s\": %.9g, \"u_min\": [", (double)c0 / (double)CLOCKS_PER_SEC);
-  for (i = 0; i < NU; ++i) json_item(i, u_min[i]);
+  for (i = 0; i < NU; ++i) ua_json_item(i, u_min[i]);
   printf("], \"u_max\": [");
-  for (i = 0; i < NU; ++i) json_item(i, u_max[i]);
+  for (i = 0; i < NU; ++i) ua_json_item(i, u_max[i]);
   printf("]}\n");
-  return (status[0] == 'o' || status[0] == 'u') ? 0 : 3;
+  return ua_status_exit(status);
 }

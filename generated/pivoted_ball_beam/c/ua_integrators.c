@@ -11,7 +11,6 @@
  * fac_lo, fac_hi), safety 0.9, no growth right after a rejection (the caller's); DOP853 takes err^(1/8) as
  * three square roots). */
 #include <math.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "ua_runtime.h"
@@ -34,16 +33,6 @@ const char *ua_integrator_list(void)
   return "rk4, dopri5[:RTOL[:ATOL]] or dop853[:RTOL[:ATOL]]";
 }
 
-/* A number as strtod reads it, without leading white space (which strtod would skip); end as strtod's. */
-static double strict_strtod(const char *text, char **end)
-{
-  if (*text == '\0' || *text == ' ' || (*text >= '\t' && *text <= '\r')) {
-    *end = (char *)(size_t)text; /* no number here */
-    return 0.0;
-  }
-  return strtod(text, end);
-}
-
 int ua_integrator_parse(const char *text, int *integrator, double *rtol, double *atol)
 {
   char *end;
@@ -60,11 +49,11 @@ int ua_integrator_parse(const char *text, int *integrator, double *rtol, double 
   text += len;
   if (*text == '\0') return 0;
   if (!ua_methods[i]->adaptive) return -1;
-  *rtol = strict_strtod(text + 1, &end);
+  *rtol = ua_strict_strtod(text + 1, &end);
   if (end == text + 1) return -1;
   if (*end == ':') {
     text = end + 1;
-    *atol = strict_strtod(text, &end);
+    *atol = ua_strict_strtod(text, &end);
     if (end == text) return -1;
   }
   if (*end != '\0') return -1;

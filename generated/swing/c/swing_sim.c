@@ -54,17 +54,9 @@
  * onto it once complete: OUT.csv is never left half-written (a write that fails, a full disk or a file size limit
  * included, removes the temporary file and reports io_error).
  */
-#if defined(__unix__) || defined(__APPLE__)
-#define _POSIX_C_SOURCE 200809L /* getpid (the temporary CSV's name) and SIGXFSZ */
-#include <unistd.h>
-#define SIM_POSIX 1
-#else
-#define SIM_POSIX 0
-#endif
 #include <float.h>
 #include <limits.h>
 #include <math.h>
-#include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -293,25 +285,16 @@ static int variant_of(const char *setting, int variant)
   return (int)v;
 }
 
-static void json_text(const char *text)
-{
-  putchar('"');
-  for (; *text != '\0'; ++text) {
-    if (*text != '"' && *text != '\\' && (unsigned char)*text >= 0x20) putchar(*text);
-  }
-  putchar('"');
-}
-
 static void report(const char *status, const char *scenario, double t_end, long steps, long samples,
                    long rejected, const char *message)
 {
   printf("{\"status\": ");
-  json_text(status);
+  ua_json_text(status);
   printf(", \"scenario\": ");
-  json_text(scenario);
+  ua_json_text(scenario);
   printf(", \"t_end\": %.17g, \"steps\": %ld, \"samples\": %ld, \"rejected\": %ld, \"message\": ",
          isfinite(t_end) ? t_end : 0.0, steps, samples, rejected);
-  json_text(message);
+  ua_json_text(message);
   printf("}\n");
   if (strcmp(status, "ok") != 0 && message[0] != '\0') fprintf(stderr, "%s: %s\n", status, message);
 }
@@ -328,90 +311,6 @@ static int params_refused(const swing_params_t *p, const char *scenario, const c
   fprintf(stderr, "error: %s\n", err);
   report("bad_parameters", scenario, 0.0, 0, 0, 0, err);
   return 2;
-}
-
-/* The CSV file, written atomically: to a temporary file beside the target (its name + ".tmp-" + the process id),
- * renamed onto the target by csv_commit once complete, removed by csv_abort (and by csv_commit when a write
- * failed). SIGXFSZ is ignored, so that a file size limit makes a write fail (and the run report io_error) instead of
- * killing the process with the file cut. The target is never left half-written. */
-typedef struct {
-  FILE *f;
-  const char *target;
-  char tmp[4096];
-} csv_out_t;
-
-static int csv_open(csv_out_t *c, const char *target)
-{
-  unsigned long id;
-  c->f = NULL;
-  c->target = target;
-  if (strlen(target) + 32 > sizeof c->tmp) return -1;
-#if SIM_POSIX
-  id = (unsigned long)getpid();
-#else
-  id = (unsigned long)time(NULL) ^ ((unsigned long)clock() << 16);
-#endif
-#ifdef SIGXFSZ
-  (void)signal(SIGXFSZ, SIG_IGN);
-#endif
-  snprintf(c->tmp, sizeof c->tmp, "%s.tmp-%lu", target, id);
-  c->f = fopen(c->tmp, "w");
-  return c->f != NULL ? 0 : -1;
-}
-
-#if !SIM_POSIX
-/* Copy the complete temporary file onto the target: 0, or -1. For a C library without a working rename (newlib's
- * semihosting on the emulated MCU): the temporary file is complete and checked before the target is opened. */
-static int csv_copy(const char *from, const char *to)
-{
-  char buf[512];
-  size_t n;
-  int bad = 0;
-  FILE *in = fopen(from, "r");
-  FILE *out;
-  if (in == NULL) return -1;
-  out = fopen(to, "w");
-  if (out == NULL) {
-    (void)fclose(in);
-    return -1;
-  }
-  while ((n = fread(buf, 1, sizeof buf, in)) > 0) {
-    if (fwrite(buf, 1, n, out) != n) {
-      bad = 1;
-      break;
-    }
-  }
-  bad = ferror(in) != 0 || bad;
-  bad = (fclose(in) != 0) || bad;
-  bad = (fflush(out) != 0) || ferror(out) != 0 || bad;
-  bad = (fclose(out) != 0) || bad;
-  return bad ? -1 : 0;
-}
-#endif
-
-/* Close, check and rename onto the target: 0, or -1 (the temporary file removed). On POSIX the rename is atomic
- * and the target is untouched on failure; elsewhere, where rename may not replace a file or may not exist, the
- * target is replaced (removed, then renamed) or, failing that, the complete temporary file is copied onto it. */
-static int csv_commit(csv_out_t *c)
-{
-  int bad;
-  if (c->f == NULL) return 0;
-  bad = fflush(c->f) != 0 || ferror(c->f) != 0;
-  bad = (fclose(c->f) != 0) || bad;
-  c->f = NULL;
-  if (!bad && rename(c->tmp, c->target) == 0) return 0;
-#if !SIM_POSIX
-  if (!bad) {
-    (void)remove(c->target);
-    if (rename(c->tmp, c->target) == 0) return 0;
-    if (csv_copy(c->tmp, c->target) == 0) {
-      (void)remove(c->tmp);
-      return 0;
-    }
-  }
-#endif
-  (void)remove(c->tmp);
-  return -1;
 }
 
 static int finite_state(const real x[NX])
@@ -440,7 +339,7 @@ int main(int argc, char **argv)
   char err[320] = "";
   const char *scenario = argc > 1 ? argv[1] : scenario_names[0];
   const char *csv = argc > 2 ? argv[2] : "-";
-  csv_out_t csv_out;
+  ua_csv_t csv_out;
   FILE *out = NULL;
   int sc, i, j, variant = 0, default_law, rc;
   double h, hp_d, n_d;
@@ -454,7 +353,7 @@ int main(int argc, char **argv)
     printf("{\"scenarios\": [");
     for (i = 0; i < NSC; ++i) {
       if (i > 0) fputs(", ", stdout);
-      json_text(scenario_names[i]);
+      ua_json_text(scenario_names[i]);
     }
     printf("]}\n");
     return 0;
@@ -521,7 +420,7 @@ int main(int argc, char **argv)
   }
   n = (long)n_d;
   if (strcmp(csv, "-") != 0) {
-    if (csv_open(&csv_out, csv) != 0) {
+    if (ua_csv_open(&csv_out, csv) != 0) {
       report("io_error", scenario, 0.0, 0, 0, 0, "cannot open the CSV file");
       return 1;
     }
@@ -573,7 +472,7 @@ int main(int argc, char **argv)
       break;
     }
   }
-  if (out != NULL && csv_commit(&csv_out) != 0) {
+  if (out != NULL && ua_csv_commit(&csv_out) != 0) {
     report("io_error", scenario, (double)k * h, steps, k, rejected, "cannot write the CSV file (the disk full or "
            "a file size limit?); nothing was written");
     return 1;
@@ -582,5 +481,5 @@ int main(int argc, char **argv)
   if (strcmp(status, "ok") == 0 && closed > 0 && closed_rejected == closed) status = "no_control";
   report(status, scenario, (double)k * h, steps, k, rejected,
          strcmp(status, "no_control") == 0 ? "the controller rejected every closed-loop sample" : "");
-  return strcmp(status, "ok") == 0 ? 0 : 3;
+  return ua_status_exit(status);
 }

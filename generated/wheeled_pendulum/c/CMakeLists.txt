@@ -9,7 +9,7 @@ project(wheeled_pendulum C)
 
 option(WHEELED_PENDULUM_FLOAT "float build of plant and controller" OFF)
 
-add_library(wheeled_pendulum ua_dop853.c ua_dopri5.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c wheeled_pendulum_batch.c wheeled_pendulum_ctrl.c wheeled_pendulum_plant.c)
+add_library(wheeled_pendulum ua_dop853.c ua_dopri5.c ua_driver.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c wheeled_pendulum_batch.c wheeled_pendulum_ctrl.c wheeled_pendulum_plant.c)
 target_include_directories(wheeled_pendulum PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(wheeled_pendulum PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 if(WHEELED_PENDULUM_FLOAT)

@@ -21,7 +21,7 @@ WARN += -Wdouble-promotion -Wconversion
 endif
 CFLAGS = $(WARN) $(OPT) $(DEFS)
 HEADERS = ua_config.h ua_dop853_tableau.h ua_runtime.h wheeled_pendulum_batch.h wheeled_pendulum_ctrl.h wheeled_pendulum_plant.h wheeled_pendulum_real.h
-LIB_SRCS = ua_dop853.c ua_dopri5.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c wheeled_pendulum_batch.c wheeled_pendulum_ctrl.c wheeled_pendulum_plant.c
+LIB_SRCS = ua_dop853.c ua_dopri5.c ua_driver.c ua_event.c ua_integrators.c ua_rk4.c ua_rng.c wheeled_pendulum_batch.c wheeled_pendulum_ctrl.c wheeled_pendulum_plant.c
 empty :=
 space := $(empty) $(empty)
 B = $(subst $(space),\$(space),$(BUILD))
