@@ -38,6 +38,14 @@ def diverge_limits(n_coordinates: int, n_rates: int, kept: Sequence[int] | None)
             (DIVERGE_LIMIT if i < n_coordinates else DIVERGE_RATE_LIMIT) for i in range(n)]
 
 
+def template_parts(*names: str) -> string.Template:
+    """One generated file's template kept in parts: their concatenation, in order.
+
+    Each part is a template of ``codegen/templates`` under 400 lines with one responsibility.
+    """
+    return string.Template("".join(template(n).template for n in names))
+
+
 def template(name: str) -> string.Template:
     """A template of ``codegen/templates`` (``string.Template``: a missing key raises, nothing is silent)."""
     return string.Template(resources.files("underact.codegen").joinpath("templates", name).read_text(encoding="utf-8"))

@@ -208,3 +208,10 @@ def test_integrator_values_are_the_runtimes(tmp_path: Path) -> None:
     vals = [int(v) for v in subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split()]
     assert vals[:3] == vals[3:6] == [Integrator.RK4, Integrator.DOPRI5, Integrator.DOP853]
     assert vals[6] == len(Integrator)
+
+
+def test_every_template_is_under_400_lines() -> None:
+    """Issue 20's figure: templates keep what depends on the model, the rest is the runtime's (< 400 lines each)."""
+    paths = [*(ROOT / "codegen" / "templates").glob("*.in"), *(ROOT / "fmu" / "templates").glob("*.in")]
+    long = {p.name: n for p in paths if (n := len(p.read_text(encoding="utf-8").splitlines())) >= 400}
+    assert not long, long

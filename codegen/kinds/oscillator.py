@@ -30,7 +30,7 @@ from underact.base import text
 from underact.codegen import actuator, indices
 from underact.codegen.artefacts import DesignArtefact
 from underact.codegen.controller import lit, variant_symbol
-from underact.codegen.emit_common import template
+from underact.codegen.emit_common import template, template_parts
 from underact.codegen.errors import ArtefactError
 from underact.codegen.kinds import KindContext, identity, index_blocks
 from underact.codegen.printer import RealCPrinter, real_literal
@@ -207,9 +207,9 @@ def _sim(ctx: KindContext, lw: tuple[tuple[str, int], ...], variant_labels: list
     servo = actuator.servoed(m)
     params = [q.name for q in m.parameters]
     x_op = ctx.design_doc["operating_point"]["x"]
-    return template("oscillator_sim.c.in").substitute(
+    return template_parts("oscillator_sim.c.in", "oscillator_sim_main.c.in").substitute(
         prefix=p, PREFIX=P, NX=len(states), NA=len(servo.actuators), NU=len(m.u), NSC=len(scs), NLAWS=len(modes),
-        provenance=ctx.prov("underact.codegen.kinds.oscillator", "oscillator_sim.c.in"),
+        provenance=ctx.prov("underact.codegen.kinds.oscillator", "oscillator_sim.c.in + oscillator_sim_main.c.in"),
         ol_frequency=real_literal(float(ctx.design_doc["controller"]["command"]["open_loop"]["frequency_hz"])),
         ol_amplitude=real_literal(float(ctx.design_doc["controller"]["command"]["open_loop"]["amplitude"])),
         two_pi=real_literal(2 * math.pi),

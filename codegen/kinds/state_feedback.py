@@ -16,9 +16,13 @@ from underact.codegen.emit_common import (
     csv_columns,
     diverge_limits,
     template,
+    template_parts,
 )
 from underact.codegen.kinds import KindContext
 from underact.codegen.printer import real_literal
+
+#: ``<p>_batch.c`` in three templates: the loop and its check points; input checks and the runs; the entry points.
+BATCH_PARTS = ("state_feedback_batch.c.in", "state_feedback_batch_runs.c.in", "state_feedback_batch_api.c.in")
 
 
 def _lit(macro: str, v: float) -> str:
@@ -44,9 +48,10 @@ def sim_driver(ctx: KindContext, *, laws: Sequence[tuple[str, int]], integrators
     x0 = ",\n".join("  {" + ", ".join(_lit(c.macro, v) for v in sc.x0) + "}" for sc in scs)
     normal = spec.normal_index if spec.normal_index is not None else 0
     cols = csv_columns(m, spec, integrators=integrators, reference=reference)
-    return template("state_feedback_sim.c.in").substitute(
+    return template_parts("state_feedback_sim.c.in", "state_feedback_sim_main.c.in").substitute(
         prefix=p, PREFIX=P, NU=len(m.u),
-        provenance=ctx.prov("underact.codegen.kinds.state_feedback", "state_feedback_sim.c.in"),
+        provenance=ctx.prov("underact.codegen.kinds.state_feedback",
+                            "state_feedback_sim.c.in + state_feedback_sim_main.c.in"),
         feature_defines="\n".join(f"#define {k} {int(v)}" for k, v in features.items()),
         plant_list="full | reduced" if constrained else "reduced",
         law_list=text.c_comment(" | ".join(n for n, _ in laws)), NLAWS=len(laws),
@@ -142,8 +147,8 @@ def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
                         f"{'full' if constrained else 'reduced'} plant, RK4; adaptive tolerances rtol 1e-9, atol "
                         "1e-12; the metrics over the whole run; check points every h; no noise, no disturbance, "
                         "no trajectory"),
-        f"{p}_batch.c": template("state_feedback_batch.c.in").substitute(
-            common, provenance=ctx.prov("underact.codegen.kinds.state_feedback", "state_feedback_batch.c.in"),
+        f"{p}_batch.c": template_parts(*BATCH_PARTS).substitute(
+            common, provenance=ctx.prov("underact.codegen.kinds.state_feedback", " + ".join(BATCH_PARTS)),
             feature_defines="\n".join(f"#define {k} {int(v)}" for k, v in features.items()), tables=tables,
             error_code=error_code, result_init="\n".join(init), settings_defaults="\n".join(defaults),
             gains_get=_flat_copy(blocks, into_config=False), gains_set=_flat_copy(blocks, into_config=True),
