@@ -8,9 +8,9 @@ eighth-order solution's weights (stage 12 is f(t + h, ynew), the next step's sta
 output's three extra stages. :data:`E5` and :data:`E3` weigh stages 0..12 for the fifth- and third-order error
 estimates; :data:`D` gives the dense output's coefficient vectors 3..6 over the 16 stages.
 
-:func:`tableau_header` writes the runtime's ``codegen/runtime/ua_dop853_tableau.h``: per row the nonzero weights
-and their stages only (the zero weights dropped, the sum in stage order), which is what makes a DOP853 step cost
-little besides its right-hand sides.
+:func:`tableau_header` writes the runtime's ``codegen/runtime/ua_dop853_tableau.h``: one loop per stage over the
+state's entries with the stage's nonzero weights as literals (the zero weights dropped, the sum in stage order),
+which is what makes a DOP853 step cost little besides its right-hand sides.
 """
 
 from __future__ import annotations
@@ -105,14 +105,26 @@ D: tuple[tuple[float, ...], ...] = (
 )
 
 
-def _row(weights: Sequence[float]) -> str:
-    """One ``ua_d8_row_t`` initialiser: the count, indices and values of the nonzero weights, in stage order."""
-    terms = [(j, float(w)) for j, w in enumerate(weights) if w != 0.0]
-    if not terms:
-        return "{0, {0}, {0.0}}"
-    idx = ", ".join(str(j) for j, _ in terms)
-    val = ", ".join(repr(w) for _, w in terms)
-    return f"{{{len(terms)}, {{{idx}}}, {{{val}}}}}"
+def _sum(weights: Sequence[float], lead: str, indent: str) -> str:
+    """``lead`` then ``w0 * (double)k[i] + w3 * (double)k[3 * w + i] ...`` over the nonzero weights, in stage order.
+
+    ``k`` is the runtime's flat stage array (row j at ``j * w``). Continued on lines that start with ``indent``; no
+    line (with the closing ``));``) longer than 116 columns.
+    """
+    terms = [(j, wt) for j, wt in enumerate(weights) if wt != 0.0]
+    out, line = [], lead
+    for n, (j, wt) in enumerate(terms):
+        lit = repr(abs(float(wt)))
+        sign = ("-" if wt < 0 else "") if n == 0 else (" - " if wt < 0 else " + ")
+        row = "i" if j == 0 else ("w + i" if j == 1 else f"{j} * w + i")
+        piece = f"{sign}{lit} * (double)k[{row}]"
+        if len(line) + len(piece) + 3 > 116 and line.strip() != lead.strip():
+            out.append(line)
+            line = indent + piece.lstrip()
+        else:
+            line += piece
+    out.append(line)
+    return "\n".join(out)
 
 
 def _wrap(text: str, indent: str) -> list[str]:
@@ -121,38 +133,56 @@ def _wrap(text: str, indent: str) -> list[str]:
 
 
 def tableau_header() -> str:
-    """The C header ``codegen/runtime/ua_dop853_tableau.h``: the stage times and the nonzero weights by row.
+    """The C header ``codegen/runtime/ua_dop853_tableau.h``: the stage times and the stage sums, unrolled.
 
-    Rows 0..15 are :data:`A` (row 12 the eighth-order solution, rows 13..15 the dense output's stages), row 16
-    :data:`E5`, row 17 :data:`E3`, rows 18..21 :data:`D`. ``ua_dop853.c`` sums each row over its nonzero weights
-    in stage order, the first term first (the arithmetic of the unrolled sums this table replaced).
+    ``ua_d8_stage`` (stages 1..15: :data:`A`; 12 the eighth-order solution, 13..15 the dense output's),
+    ``ua_d8_errors`` (:data:`E5`, :data:`E3`) and ``ua_d8_dense_tail`` (:data:`D`): one loop per stage over the
+    state's entries with the stage's nonzero weights as literals, in stage order.
     """
-    rows = [*A, E5, E3, *D]
+    cases = []
+    for st in range(1, 16):
+        stage = _sum(A[st], "      out[i] = (ua_real)((double)y[i] + h * (", "          ") + "));"
+        cases += [f"  case {st}:", "    for (i = 0; i < n; ++i) {", stage, "    }", "    break;"]
+    dense = [_sum(D[r], f"    F[{3 + r} * w + i] = h * (", "        ") + ");" for r in range(4)]
     lines = [
         "/* underact C runtime: the coefficients of the Dormand-Prince 8(5,3) pair (DOP853), as Hairer's dop853 and",
-        " * SciPy's dop853_coefficients hold them, written by underact.codegen.dop853.tableau_header (tests/",
-        " * test_runtime.py checks that this file is what it writes). Do not edit by hand. */",
+        " * SciPy's dop853_coefficients hold them, as unrolled sums over the nonzero weights in stage order; written",
+        " * by underact.codegen.dop853.tableau_header (tests/test_runtime.py checks that this file is what it",
+        " * writes). Do not edit by hand. k: the stages, row j at j * w. */",
         "#ifndef UA_DOP853_TABLEAU_H",
         "#define UA_DOP853_TABLEAU_H",
-        "",
-        "/* A row of weights over the stages: the nonzero ones only, in stage order. */",
-        "typedef struct {",
-        "  int n;",
-        "  int j[16];",
-        "  double w[16];",
-        "} ua_d8_row_t;",
         "",
         "/* Stage times (fractions of the step). */",
         *_wrap("static const double ua_d8_c[16] = {" + ", ".join(repr(float(v)) for v in C) + "};", "  "),
         "",
-        "/* Rows 0..15: the stages' weights (12: the solution; 13..15: dense output); 16: the fifth-order error",
-        " * estimate; 17: the third-order one; 18..21: the dense output's coefficient vectors 3..6. */",
-        "#define UA_D8_E5 16",
-        "#define UA_D8_E3 17",
-        "#define UA_D8_D 18",
-        f"static const ua_d8_row_t ua_d8_rows[{len(rows)}] = {{",
+        "/* Stage st (1..15; 12: the eighth-order solution) of a step: y + h sum_j A[st][j] k[j]. */",
+        "static void ua_d8_stage(int st, int n, int w, double h, const ua_real *y, const ua_real *k, ua_real *out)",
+        "{",
+        "  int i;",
+        "  switch (st) {",
+        *cases,
+        "  default:",
+        "    break;",
+        "  }",
+        "}",
+        "",
+        "/* The fifth- and third-order error estimates of entry i over the stages 0..12 (before the scaling). */",
+        "static void ua_d8_errors(int i, int w, const ua_real *k, double *e5, double *e3)",
+        "{",
+        _sum(E5, "  *e5 = ", "      ") + ";",
+        _sum(E3, "  *e3 = ", "      ") + ";",
+        "}",
+        "",
+        "/* The dense output's coefficient vectors 3..6: h sum_j D[r][j] k[j] over the 16 stages. */",
+        "static void ua_d8_dense_tail(int n, int w, double h, const ua_real *k, double *F)",
+        "{",
+        "  int i;",
+        "  for (i = 0; i < n; ++i) {",
+        *dense,
+        "  }",
+        "}",
+        "",
+        "#endif /* UA_DOP853_TABLEAU_H */",
+        "",
     ]
-    for r, weights in enumerate(rows):
-        lines += _wrap(f"  {_row(weights)}{',' if r + 1 < len(rows) else ''} /* {r} */", "   ")
-    lines += ["};", "", "#endif /* UA_DOP853_TABLEAU_H */", ""]
     return "\n".join(lines)

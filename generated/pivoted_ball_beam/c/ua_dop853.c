@@ -17,21 +17,10 @@
 
 static double dmax(double a, double b) { return a > b ? a : b; }
 
-/* Row r of the tableau over the stages k at entry i: the nonzero weights in stage order, the first term first. */
-static double row_sum(int r, const ua_real *k, int w, int i)
-{
-  const ua_d8_row_t *row = &ua_d8_rows[r];
-  double d = row->w[0] * (double)k[row->j[0] * w + i];
-  int m;
-  for (m = 1; m < row->n; ++m) d += row->w[m] * (double)k[row->j[m] * w + i];
-  return d;
-}
-
 /* Stage st's argument y + h sum_j A[st][j] k[j] (st 1..15; 12: the eighth-order solution) into out. */
 static void stage(const ua_ode_t *o, int st, double h, const ua_real *y, const ua_real *k, ua_real *out)
 {
-  int i;
-  for (i = 0; i < o->n; ++i) out[i] = (ua_real)((double)y[i] + h * row_sum(st, k, o->stride, i));
+  ua_d8_stage(st, o->n, o->stride, h, y, k, out);
 }
 
 /* The stages k[1..11] of a step of size h from (t, y) with k[0] = f(t, y); ynew = the eighth-order solution,
@@ -49,7 +38,8 @@ static double dop853_step(const ua_ode_t *o, double t, double h, const ua_real *
   stage(o, 12, h, y, k, ynew);
   o->f(o->ctx, t + h, ynew, k + 12 * w);
   for (i = 0; i < n; ++i) {
-    double a5 = row_sum(UA_D8_E5, k, w, i), a3 = row_sum(UA_D8_E3, k, w, i), sk;
+    double a5, a3, sk;
+    ua_d8_errors(i, w, k, &a5, &a3);
     sk = o->atol + o->rtol * dmax(fabs((double)y[i]), fabs((double)ynew[i]));
     e5 += (a5 / sk) * (a5 / sk);
     e3 += (a3 / sk) * (a3 / sk);
@@ -63,7 +53,7 @@ static double dop853_step(const ua_ode_t *o, double t, double h, const ua_real *
  * F0 = dy, F1 = h k0 - dy, F2 = 2 dy - h (k12 + k0), F3..F6 = h sum_j D[r][j] k[j] (dy = ynew - y). */
 static void dop853_prepare(const ua_ode_t *o, ua_step_t *S)
 {
-  int i, r, st, n = o->n, w = o->stride;
+  int i, st, n = o->n, w = o->stride;
   double h = S->h;
   for (st = 13; st < 16; ++st) {
     stage(o, st, h, S->y, S->k, S->work);
@@ -74,8 +64,8 @@ static void dop853_prepare(const ua_ode_t *o, ua_step_t *S)
     S->F[i] = dy;
     S->F[w + i] = h * k0 - dy;
     S->F[2 * w + i] = 2.0 * dy - h * ((double)S->k[12 * w + i] + k0);
-    for (r = 0; r < 4; ++r) S->F[(3 + r) * w + i] = h * row_sum(UA_D8_D + r, S->k, w, i);
   }
+  ua_d8_dense_tail(n, w, h, S->k, S->F);
   S->ready = 1;
 }
 
