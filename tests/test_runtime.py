@@ -215,3 +215,12 @@ def test_every_template_is_under_400_lines() -> None:
     paths = [*(ROOT / "codegen" / "templates").glob("*.in"), *(ROOT / "fmu" / "templates").glob("*.in")]
     long = {p.name: n for p in paths if (n := len(p.read_text(encoding="utf-8").splitlines())) >= 400}
     assert not long, long
+
+
+def test_each_integrator_is_one_file_and_one_value(tmp_path: Path) -> None:
+    """The recipe of codegen/runtime/README.md: every UA_* value has its row, its C file and its page entry."""
+    doc = _json([str(_build(tmp_path, cc="gcc", real="double", flags=("-O0",))), "check"])
+    readme = (RUNTIME / "README.md").read_text(encoding="utf-8")
+    for row in doc["integrators"]:
+        assert (RUNTIME / f"ua_{row['name']}.c").is_file(), row
+        assert f"`ua_{row['name']}.c`" in readme, row

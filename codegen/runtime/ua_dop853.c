@@ -79,5 +79,5 @@ static void dop853_dense(const ua_ode_t *o, const ua_step_t *S, double theta, ua
   }
 }
 
-const ua_method_t ua_dop853_method = {"dop853", 1, dop853_step, dop853_prepare, dop853_dense, 12, 0.125, 0.0,
+const ua_method_t ua_dop853_method = {"dop853", 1, 0, dop853_step, dop853_prepare, dop853_dense, 12, 0.125, 0.0,
                                       1.0 / 6.0, 1.0 / 0.333, 1};

@@ -196,19 +196,6 @@ static void ode_rhs(void *ctx, double t, const real *y, real *dy)
   closed_loop_rhs(L, (real)t, y, dy, L->u_stage);
 }
 
-/* One RK4 step of the plant with the held input (the plant's own step function). */
-static void plant_rk4(loop_t *L, real h, real *y)
-{
-  L->res->rhs_evals += 4;
-#if SIM_CONSTRAINED
-  if (L->full) {
-    ball_beam_full_rk4_step(L->p, &L->bg, y, L->u, h, y);
-    return;
-  }
-#endif
-  ball_beam_reduced_rk4_step(L->p, y, L->u, h, y);
-}
-
 /* One controller sample at t (noise added to the measurement), the held input updated. */
 static void sample(loop_t *L, real t, const real *y)
 {
@@ -405,7 +392,7 @@ static int reject_code(const ball_beam_params_t *p, const ball_beam_ctrl_config_
     for (i = 0; i < NX; ++i) {
       if (s->noise_std[i] > 0) return BALL_BEAM_SIM_NOISE_CONTINUOUS;
     }
-  } else if (s->integrator == BALL_BEAM_SIM_RK4) {
+  } else if (!ua_method(s->integrator)->adaptive) {
     double r = (double)cfg->Ts / (double)s->h + 0.5;
     long ratio = r < 1e9 ? (long)r : 0;
     if (ratio < 1 || fabs((double)ratio * (double)s->h - (double)cfg->Ts) > 1e-4 * (double)cfg->Ts) {
@@ -413,11 +400,11 @@ static int reject_code(const ball_beam_params_t *p, const ball_beam_ctrl_config_
     }
   }
   /* Counts in double before any becomes a long: none may exceed what a long counts (or a double indexes). */
-  if (s->integrator == BALL_BEAM_SIM_RK4 && !(floor((double)s->duration / (double)s->h + 0.5) < MAX_COUNT)) {
+  if (!ua_method(s->integrator)->adaptive && !(floor((double)s->duration / (double)s->h + 0.5) < MAX_COUNT)) {
     return BALL_BEAM_SIM_TOO_LONG;
   }
   if (cfg->Ts > 0 && !(ceil((double)s->duration / (double)cfg->Ts) < MAX_COUNT)) return BALL_BEAM_SIM_TOO_LONG;
-  if (s->integrator != BALL_BEAM_SIM_RK4 && s->monitor_dt > 0
+  if (ua_method(s->integrator)->adaptive && s->monitor_dt > 0
       && !(ceil((double)s->duration / (double)s->monitor_dt) < MAX_COUNT)) {
     return BALL_BEAM_SIM_TOO_LONG; /* the adaptive run's check points */
   }
@@ -429,7 +416,7 @@ static double traj_spacing(const ball_beam_sim_settings_t *s)
 {
   double e;
   if (!(s->traj_dt > 0)) return 0.0;
-  if (s->integrator != BALL_BEAM_SIM_RK4) return (double)s->traj_dt;
+  if (ua_method(s->integrator)->adaptive) return (double)s->traj_dt;
   e = floor((double)s->traj_dt / (double)s->h + 0.5);
   return (e < 1.0 ? 1.0 : e) * (double)s->h;
 }
@@ -446,9 +433,10 @@ static int traj_code(const ball_beam_sim_settings_t *s, double cap)
 }
 
 /* ---------------------------------------------------------------------------------------------------------- */
-/* Fixed-step RK4: the simulation driver's loop (MONITOR_EVERY = 1), step for step. */
+/* A fixed-step run (L->m->fixed: RK4): the simulation driver's loop (MONITOR_EVERY = 1), step for step; a sampled
+ * controller's input held over each step. */
 
-static void run_rk4(loop_t *L, real *y)
+static void run_fixed(loop_t *L, real *y)
 {
   const ball_beam_sim_settings_t *s = L->s;
   ball_beam_sim_result_t *r = L->res;
@@ -481,11 +469,8 @@ static void run_rk4(loop_t *L, real *y)
     }
     if (row) emit_row(L, t, y, u);
     if (k == n_steps) break;
-    if (!L->continuous) {
-      plant_rk4(L, h, y);
-    } else {
-      ua_rk4_step(&L->ode, t, h, k1, y, &work[0][0]);
-    }
+    if (!L->continuous) closed_loop_rhs(L, t, y, k1, u); /* the plant's derivative under the held input */
+    L->m->fixed(&L->ode, t, h, k1, y, &work[0][0]);
     ++r->steps;
   }
 }
@@ -797,7 +782,7 @@ static int run_rows(const ball_beam_params_t *p, const ball_beam_ctrl_config_t *
   for (i = 0; i < (NE ? NE : 1); ++i) L.e2_prev[i] = L.e2_int[i] = 0.0;
   L.traj_next = 0;
   L.traj_every = 1;
-  if (s->traj_dt > 0 && s->integrator == BALL_BEAM_SIM_RK4) {
+  if (s->traj_dt > 0 && !L.m->adaptive) {
     double e = traj_spacing(s) / (double)s->h + 0.5; /* >= 1; rows at most n_steps + 1 */
     L.traj_every = e < MAX_COUNT ? (long)e : (long)MAX_COUNT;
   }
@@ -818,8 +803,8 @@ static int run_rows(const ball_beam_params_t *p, const ball_beam_ctrl_config_t *
   for (i = 0; i < NX; ++i) y[i] = s->x0[i];
 #endif
   for (i = n_plant(&L); i < NMAX; ++i) y[i] = R(0.0);
-  if (s->integrator == BALL_BEAM_SIM_RK4) {
-    run_rk4(&L, y);
+  if (!L.m->adaptive) {
+    run_fixed(&L, y);
   } else {
     run_adaptive(&L, y);
   }

@@ -77,5 +77,5 @@ static void dopri5_dense(const ua_ode_t *o, const ua_step_t *S, double theta, ua
   }
 }
 
-const ua_method_t ua_dopri5_method = {"dopri5", 1, dopri5_step, 0, dopri5_dense, 6, 0.2 - 0.04 * 0.75, 0.04, 0.1,
+const ua_method_t ua_dopri5_method = {"dopri5", 1, 0, dopri5_step, 0, dopri5_dense, 6, 0.2 - 0.04 * 0.75, 0.04, 0.1,
                                       5.0, 0};

@@ -74,14 +74,16 @@ typedef struct {
   int ready;
 } ua_step_t;
 
-/* An integrator: its name on a command line, whether it is adaptive, and for the adaptive pairs the step (the
- * stages k[1..], ynew, the error norm), the dense output (prepare may evaluate more stages), the index of the
+/* An integrator: its name on a command line, whether it is adaptive; for a fixed-step method its step (y in
+ * place, k1 = f(t, y) given, work of 4 n entries); for the adaptive pairs the step (the stages k[1..], ynew, the
+ * error norm), the dense output (prepare may evaluate more stages), the index of the
  * stage that is f(t + h, ynew) (the next step's k[0]) and the step-size control constants of Hairer's codes:
  * h_new = h / clamp(err^expo / facold^beta / 0.9, fac_lo, fac_hi), i.e. the step grows at most 1 / fac_lo
  * and shrinks at most 1 / fac_hi times. */
 typedef struct {
   const char *name;
   int adaptive;
+  void (*fixed)(const ua_ode_t *o, ua_real t, ua_real h, const ua_real *k1, ua_real *y, ua_real *work);
   double (*step)(const ua_ode_t *o, double t, double h, const ua_real *y, ua_real *k, ua_real *ynew);
   void (*dense_prepare)(const ua_ode_t *o, ua_step_t *S);
   void (*dense)(const ua_ode_t *o, const ua_step_t *S, double theta, ua_real *out);

@@ -166,17 +166,26 @@ static void closed_loop_rhs(const sim_t *s, pivoted_ball_beam_ctrl_state_t *cst,
 #endif
 }
 
-/* closed_loop_rhs as the runtime's RK4 calls it (ua_rhs_fn): the system, the controller state, the input. */
+/* The right-hand sides the runtime's fixed-step integrator calls (ua_rhs_fn): the continuous closed loop
+ * (closed_loop_rhs: the system, the controller state, the input it computes), and the plant under a held input. */
 typedef struct {
   const sim_t *s;
   pivoted_ball_beam_ctrl_state_t *cst;
   real u[NU];
+  const real *held;
 } loop_ctx_t;
 
 static void ode_rhs(void *ctx, double t, const real *y, real *dy)
 {
   loop_ctx_t *c = (loop_ctx_t *)ctx;
   closed_loop_rhs(c->s, c->cst, (real)t, y, dy, c->u);
+}
+
+static void held_rhs(void *ctx, double t, const real *y, real *dy)
+{
+  loop_ctx_t *c = (loop_ctx_t *)ctx;
+  (void)t;
+  plant_rhs(c->s, y, c->held, dy);
 }
 
 static void write_header(FILE *f)
@@ -536,7 +545,8 @@ int main(int argc, char **argv)
   n = n_plant(&s);
   lc.s = &s;
   lc.cst = &cst;
-  ode.f = ode_rhs;
+  lc.held = u;
+  ode.f = s.cfg.Ts > 0 ? held_rhs : ode_rhs;
   ode.ctx = &lc;
   ode.n = n + NY;
   ode.stride = NMAX;
@@ -612,19 +622,8 @@ int main(int argc, char **argv)
 #endif
     }
     if (k == n_steps) break;
-    if (s.cfg.Ts > 0) {
-#if SIM_CONSTRAINED
-      if (s.full) {
-        pivoted_ball_beam_full_rk4_step(&s.p, &s.bg, y, u, h, y);
-      } else {
-        pivoted_ball_beam_reduced_rk4_step(&s.p, y, u, h, y);
-      }
-#else
-      pivoted_ball_beam_reduced_rk4_step(&s.p, y, u, h, y);
-#endif
-    } else {
-      ua_rk4_step(&ode, t, h, k1, y, &work[0][0]);
-    }
+    if (s.cfg.Ts > 0) plant_rhs(&s, y, u, k1); /* the plant's derivative under the held input */
+    ua_method(integrator)->fixed(&ode, t, h, k1, y, &work[0][0]);
   }
   c0 = clock() - c0;
 #if SIM_CONSTRAINED

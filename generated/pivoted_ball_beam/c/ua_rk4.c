@@ -23,4 +23,4 @@ void ua_rk4_step(const ua_ode_t *o, ua_real t, ua_real h, const ua_real *k1, ua_
   for (i = 0; i < n; ++i) y[i] += h / six * (k1[i] + two * (k2[i] + k3[i]) + k4[i]);
 }
 
-const ua_method_t ua_rk4_method = {"rk4", 0, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0.0, 0};
+const ua_method_t ua_rk4_method = {"rk4", 0, ua_rk4_step, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0.0, 0};
