@@ -50,6 +50,9 @@
  * Exit status: 0 ok or unmonitored, 3 contact_lost or diverged, 2 bad_arguments, bad_parameters or too_long, 1
  * io_error.
  */
+#if defined(__unix__) || defined(__APPLE__)
+#define _POSIX_C_SOURCE 200809L /* snprintf in a C90 build too (POSIX.1-2008 declares it) */
+#endif
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
