@@ -141,12 +141,20 @@ def test_every_variant_was_checked_against_numpy(tiny: tuple[Path, dict]) -> Non
 def test_ratios_are_keyed_by_model(tiny: tuple[Path, dict]) -> None:
     doc = tiny[1]
     want = {f"{m}.{k}_vs_{v}" for m, ks in KERNELS.items() for k in ks for v in ("sympy_cse", "casadi")}
-    closed = ("sim_speedup_vs_scipy", "closed_loop_vs_casadi_cvodes", "closed_loop_vs_scipy")
+    closed = ("sim_speedup_vs_scipy", "closed_loop_vs_casadi_cvodes", "closed_loop_vs_scipy", "rk4_indirect_vs_direct")
     want |= {f"{m}.{k}" for m in STATE_FEEDBACK for k in closed}
     assert set(doc["ratios"]) == want
     assert set(doc["targets"]) == want
     assert all(doc["ratios"][f"{m}.{k}"] is None for m in STATE_FEEDBACK for k in closed)  # tiny: shorter horizon
     assert f"{SERVO}.full_dynamics_vs_numpy" in doc["ratios_all_kernels"]
+
+
+def test_indirect_call_is_measured_on_the_same_arithmetic(tiny: tuple[Path, dict]) -> None:
+    """bench.indirect_call: the runtime's RK4 through its pointer and the plant's inlined RK4 end in the same state."""
+    for m in STATE_FEEDBACK:
+        ind = tiny[1]["models"][m]["closed_loop"]["indirect_rhs"]
+        assert ind["identical"] and ind["finite"] and ind["steps"] >= 20_000, (m, ind)
+        assert ind["direct_s"] > 0 and ind["indirect_s"] > 0 and ind["ratio"] > 0, (m, ind)
 
 
 def test_check_catches_a_variant_that_differs(built: tuple[kernels.Kernels, timing.Built]) -> None:
