@@ -8,9 +8,9 @@ eighth-order solution's weights (stage 12 is f(t + h, ynew), the next step's sta
 output's three extra stages. :data:`E5` and :data:`E3` weigh stages 0..12 for the fifth- and third-order error
 estimates; :data:`D` gives the dense output's coefficient vectors 3..6 over the 16 stages.
 
-:func:`stage_sums` writes the C of ``<p>_batch.c``'s ``d8_stage``, ``d8_errors`` and ``d8_dense_d``: one loop per
-stage over the state's entries with the stage's nonzero weights as literals (the zero weights dropped, the sum in
-stage order), which is what makes a DOP853 step cost little besides its right-hand sides.
+:func:`tableau_header` writes the runtime's ``codegen/runtime/ua_dop853_tableau.h``: one loop per stage over the
+state's entries with the stage's nonzero weights as literals (the zero weights dropped, the sum in stage order),
+which is what makes a DOP853 step cost little besides its right-hand sides.
 """
 
 from __future__ import annotations
@@ -106,16 +106,18 @@ D: tuple[tuple[float, ...], ...] = (
 
 
 def _sum(weights: Sequence[float], lead: str, indent: str) -> str:
-    """``lead`` then ``w0 * (double)k[0][i] + w3 * (double)k[3][i] ...`` over the nonzero weights.
+    """``lead`` then ``w0 * (double)k[i] + w3 * (double)k[3 * w + i] ...`` over the nonzero weights, in stage order.
 
-    Continued on lines that start with ``indent``; no line (with the closing ``));``) longer than 116 columns.
+    ``k`` is the runtime's flat stage array (row j at ``j * w``). Continued on lines that start with ``indent``; no
+    line (with the closing ``));``) longer than 116 columns.
     """
-    terms = [(j, w) for j, w in enumerate(weights) if w != 0.0]
+    terms = [(j, wt) for j, wt in enumerate(weights) if wt != 0.0]
     out, line = [], lead
-    for n, (j, w) in enumerate(terms):
-        lit = repr(abs(float(w)))
-        sign = ("-" if w < 0 else "") if n == 0 else (" - " if w < 0 else " + ")
-        piece = f"{sign}{lit} * (double)k[{j}][i]"
+    for n, (j, wt) in enumerate(terms):
+        lit = repr(abs(float(wt)))
+        sign = ("-" if wt < 0 else "") if n == 0 else (" - " if wt < 0 else " + ")
+        row = "i" if j == 0 else ("w + i" if j == 1 else f"{j} * w + i")
+        piece = f"{sign}{lit} * (double)k[{row}]"
         if len(line) + len(piece) + 3 > 116 and line.strip() != lead.strip():
             out.append(line)
             line = indent + piece.lstrip()
@@ -125,19 +127,36 @@ def _sum(weights: Sequence[float], lead: str, indent: str) -> str:
     return "\n".join(out)
 
 
-def stage_sums() -> str:
-    """The C of ``d8_stage``, ``d8_errors`` and ``d8_dense_tail`` (see the module docstring)."""
+def _wrap(text: str, indent: str) -> list[str]:
+    """``text`` broken at commas into lines of at most 116 columns, continuations starting with ``indent``."""
+    return textwrap.wrap(text, 116, subsequent_indent=indent, break_long_words=False, break_on_hyphens=False)
+
+
+def tableau_header() -> str:
+    """The C header ``codegen/runtime/ua_dop853_tableau.h``: the stage times and the stage sums, unrolled.
+
+    ``ua_d8_stage`` (stages 1..15: :data:`A`; 12 the eighth-order solution, 13..15 the dense output's),
+    ``ua_d8_errors`` (:data:`E5`, :data:`E3`) and ``ua_d8_dense_tail`` (:data:`D`): one loop per stage over the
+    state's entries with the stage's nonzero weights as literals, in stage order.
+    """
     cases = []
     for st in range(1, 16):
-        stage = _sum(A[st], "      out[i] = (real)((double)y[i] + h * (", "          ") + "));"
+        stage = _sum(A[st], "      out[i] = (ua_real)((double)y[i] + h * (", "          ") + "));"
         cases += [f"  case {st}:", "    for (i = 0; i < n; ++i) {", stage, "    }", "    break;"]
-    dense = []
-    for r in range(4):
-        dense.append(_sum(D[r], f"    F[{3 + r}][i] = h * (", "        ") + ");")
-    return "\n".join([
-        "/* Stage st (1..15; 12: the eighth-order solution) of a DOP853 step: y + h sum_j A[st][j] k[j] over the",
-        " * nonzero weights, in stage order. */",
-        "static void d8_stage(int st, int n, double h, const real *y, real k[KMAX][NMAX], real *out)",
+    dense = [_sum(D[r], f"    F[{3 + r} * w + i] = h * (", "        ") + ");" for r in range(4)]
+    lines = [
+        "/* underact C runtime: the coefficients of the Dormand-Prince 8(5,3) pair (DOP853), as Hairer's dop853 and",
+        " * SciPy's dop853_coefficients hold them, as unrolled sums over the nonzero weights in stage order; written",
+        " * by underact.codegen.dop853.tableau_header (tests/test_runtime.py checks that this file is what it",
+        " * writes). Do not edit by hand. k: the stages, row j at j * w. */",
+        "#ifndef UA_DOP853_TABLEAU_H",
+        "#define UA_DOP853_TABLEAU_H",
+        "",
+        "/* Stage times (fractions of the step). */",
+        *_wrap("static const double ua_d8_c[16] = {" + ", ".join(repr(float(v)) for v in C) + "};", "  "),
+        "",
+        "/* Stage st (1..15; 12: the eighth-order solution) of a step: y + h sum_j A[st][j] k[j]. */",
+        "static void ua_d8_stage(int st, int n, int w, double h, const ua_real *y, const ua_real *k, ua_real *out)",
         "{",
         "  int i;",
         "  switch (st) {",
@@ -148,25 +167,22 @@ def stage_sums() -> str:
         "}",
         "",
         "/* The fifth- and third-order error estimates of entry i over the stages 0..12 (before the scaling). */",
-        "static void d8_errors(int i, real k[KMAX][NMAX], double *e5, double *e3)",
+        "static void ua_d8_errors(int i, int w, const ua_real *k, double *e5, double *e3)",
         "{",
         _sum(E5, "  *e5 = ", "      ") + ";",
         _sum(E3, "  *e3 = ", "      ") + ";",
         "}",
         "",
         "/* The dense output's coefficient vectors 3..6: h sum_j D[r][j] k[j] over the 16 stages. */",
-        "static void d8_dense_tail(int n, double h, real k[KMAX][NMAX], double F[7][NMAX])",
+        "static void ua_d8_dense_tail(int n, int w, double h, const ua_real *k, double *F)",
         "{",
         "  int i;",
         "  for (i = 0; i < n; ++i) {",
         *dense,
         "  }",
         "}",
-    ])
-
-
-def stage_times() -> str:
-    """The C table of the stage times ``d8_c``."""
-    body = ", ".join(repr(float(v)) for v in C)
-    return "\n".join(textwrap.wrap(f"static const double d8_c[16] = {{{body}}};", 116, subsequent_indent="  ",
-                                    break_long_words=False, break_on_hyphens=False))
+        "",
+        "#endif /* UA_DOP853_TABLEAU_H */",
+        "",
+    ]
+    return "\n".join(lines)

@@ -38,9 +38,12 @@ def diverge_limits(n_coordinates: int, n_rates: int, kept: Sequence[int] | None)
             (DIVERGE_LIMIT if i < n_coordinates else DIVERGE_RATE_LIMIT) for i in range(n)]
 
 
-def sim_csv_helpers() -> str:
-    """The simulation drivers' atomic CSV output (``sim_csv.c.in``: temporary file, rename once complete)."""
-    return resources.files("underact.codegen").joinpath("templates", "sim_csv.c.in").read_text(encoding="utf-8")
+def template_parts(*names: str) -> string.Template:
+    """One generated file's template kept in parts: their concatenation, in order.
+
+    Each part is a template of ``codegen/templates`` under 400 lines with one responsibility.
+    """
+    return string.Template("".join(template(n).template for n in names))
 
 
 def template(name: str) -> string.Template:
