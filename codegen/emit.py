@@ -13,14 +13,16 @@ import difflib
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import sympy as sp
 
 from underact.base import text
-from underact.codegen import indices, kinds, plant
+from underact.codegen import indices, kinds, layout, manifest, plant
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from underact.codegen.emit_common import math_macros, provenance, template
-from underact.codegen.functions import prototype, render
+from underact.codegen.functions import CFunction, prototype, render
+from underact.codegen.layout import HeaderLayout
 from underact.codegen.plant import CNames
 from underact.codegen.printer import RealCPrinter, real_literal
 from underact.codegen.spec import CodegenSpec, spec_of
@@ -36,16 +38,14 @@ class Inputs:
     design_label: str
 
 
-def _param_lines(model: ModelArtefact, c: CNames) -> tuple[str, str, str, list[str]]:
-    fields = "\n".join(f"  {c.real} {p.name}; /* {text.c_comment(f'{p.unit}: {p.meaning}')} */"
-                       for p in model.parameters)
+def _param_lines(model: ModelArtefact, c: CNames) -> tuple[str, str, list[str]]:
     defaults = "\n".join(f"  p->{p.name} = {'-' if p.numeric < 0 else ''}{c.macro}R({real_literal(abs(p.numeric))});"
                          for p in model.parameters)
     syms = set(model.parameter_symbols)
     derived = [p for p in model.parameters if p.value.free_symbols & syms]
     printer = RealCPrinter(names={s: f"p->{s.name}" for s in syms}, macro_prefix=c.macro)
     body = "\n".join(f"  p->{p.name} = {printer.doprint(p.value)};" for p in derived) or "  (void)p;"
-    return fields, defaults, body, [p.name for p in derived]
+    return defaults, body, [p.name for p in derived]
 
 
 #: The sign assumptions a parameter symbol may carry, strongest first: SymPy's name, C comparison, its text.
@@ -87,7 +87,27 @@ def _param_checks(model: ModelArtefact, c: CNames) -> tuple[str, str, str]:
     return "\n".join(body) or "  (void)p;", "\n".join(lines), names
 
 
-def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> dict[str, str]:
+def plant_layout(inp: Inputs, spec: CodegenSpec, c: CNames, fns: list[CFunction], ncache: int) -> HeaderLayout:
+    """What ``<p>_plant.h`` declares, as data: rendered into it (the structs) and into the manifest."""
+    m = inp.model
+    P, p = c.macro.rstrip("_"), c.prefix
+    nq, nl, nx = len(m.q), m.matrix("A").rows, len(m.x) + len(m.xd)
+    structs = [layout.params_struct(p, [(q.name, text.c_comment(f"{q.unit}: {q.meaning}")) for q in m.parameters],
+                                    ncache)]
+    if spec.constrained:
+        structs.append(layout.baumgarte_struct(p))
+    functions = layout.plant_functions(p, nx=nx, nu=len(m.u), nz=2 * nq, nl=nl, constrained=spec.constrained,
+                                       contact=spec.constrained and spec.contact_frame is not None)
+    functions += [layout.from_cfunction(f) for f in fns if not f.static]
+    functions += layout.from_identity(indices.plant_identity(p, P).functions)
+    constants = {f"{P}_NQ": nq, f"{P}_NXC": len(m.x), f"{P}_NU": len(m.u), f"{P}_NX": nx, f"{P}_NY": len(m.outputs),
+                 f"{P}_NPARAMS": len(m.parameters)}
+    if spec.constrained:
+        constants |= {f"{P}_NLAMBDA": nl, f"{P}_NZ": 2 * nq, f"{P}_NRES": 2 * nl}
+    return HeaderLayout(f"{p}_plant.h", structs=tuple(structs), functions=tuple(functions), constants=constants)
+
+
+def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> tuple[dict[str, str], HeaderLayout]:
     m = inp.model
     P, p = c.macro.rstrip("_"), c.prefix
     nq, nl = len(m.q), m.matrix("A").rows
@@ -100,7 +120,7 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> dict[str, str]:
     param_entries = indices.parameters(m)  # refuses a unit or meaning that would end the fields' C comments
     fns, inv = plant.plant_program(m, spec, c)
     ncache = len(inv.constants)
-    fields, defaults, derived, derived_names = _param_lines(m, c)
+    defaults, derived, derived_names = _param_lines(m, c)
     checks, check_doc, check_names = _param_checks(m, c)
     sizes = [f"#define {P}_NQ {nq}      /* generalised coordinates q */",
              f"#define {P}_NXC {len(m.x)}     /* coordinates of the reduced state: "
@@ -129,9 +149,11 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> dict[str, str]:
     identity = indices.plant_identity(p, P)
     common = dict(prefix=p, PREFIX=P, NZ=2 * nq, NX=nx, NU=len(m.u), NL=nl, NRES=2 * nl,
                   frame=spec.contact_frame or "")
+    lay = plant_layout(inp, spec, c, fns, ncache)
     parts_h, parts_c, types_h = "", "", ""
     if spec.constrained:
-        bd = dict(common, baumgarte_doc=repr(spec.baumgarte_per_step), baumgarte_tau=f"{1 / spec.baumgarte_per_step:g}",
+        bd = dict(common, baumgarte_struct=lay.structs[1].c(),
+                  baumgarte_doc=repr(spec.baumgarte_per_step), baumgarte_tau=f"{1 / spec.baumgarte_per_step:g}",
                   baumgarte_c=real_literal(spec.baumgarte_per_step))
         types_h = template("plant_constrained_types.h.in").substitute(bd)
         parts_h = template("plant_constrained.h.in").substitute(bd)
@@ -147,10 +169,10 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> dict[str, str]:
             ctrl_float_macros=math_macros(c.ctrl_macro, "f"), ctrl_double_macros=math_macros(c.ctrl_macro, "")),
         f"{p}_plant.h": template("plant.h.in").substitute(
             common, provenance=prov("underact.codegen.plant", "plant.h.in"), sizes="\n".join(sizes),
-            param_fields=fields,
+            params_struct=lay.structs[0].c(),
             index_defines="\n\n".join(blocks), identity_decls=identity.declarations(),
             derived_names=", ".join(derived_names) or "none", NCACHE=max(ncache, 1),
-            ncache_doc=f"{ncache} parameter-only subexpressions: {p}_params_update_cache", check_doc=check_doc,
+            check_doc=check_doc,
             constrained_types=types_h, constrained_decls=parts_h,
             prototypes="\n".join(prototype(f) for f in fns if not f.static)),
         f"{p}_plant.c": template("plant.c.in").substitute(
@@ -161,7 +183,7 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> dict[str, str]:
             NCACHE=max(ncache, 1), NCACHE_USED=ncache, constrained_defs=parts_c, param_checks=checks,
             NPARAMS=len(m.parameters), NNAMES=max(len(m.parameters), 1), param_names=check_names,
             NAME_SIZE=max((len(q.name) for q in m.parameters), default=0) + 1),
-    }
+    }, lay
 
 
 def generate(inp: Inputs) -> dict[str, str]:
@@ -175,8 +197,10 @@ def generate(inp: Inputs) -> dict[str, str]:
         return provenance(m, inp.model_label, d.sha256, inp.design_label, module=module, template_name=tmpl,
                           comment=comment)
 
-    files = _plant_files(inp, spec, c)
-    files.update(kinds.module(d.kind).emit(kinds.KindContext(model=m, design=d, spec=spec, c=c, prov=prov)))
+    files, plant_lay = _plant_files(inp, spec, c)
+    ctx = kinds.KindContext(model=m, design=d, spec=spec, c=c, prov=prov)
+    kind = kinds.module(d.kind)
+    files.update(kind.emit(ctx))
     headers = " ".join(sorted(f for f in files if f.endswith(".h")))
     lib = " ".join(sorted(f for f in files if f.endswith(".c") and f != f"{p}_sim.c"))
     files["Makefile"] = template("Makefile.in").substitute(
@@ -185,7 +209,23 @@ def generate(inp: Inputs) -> dict[str, str]:
     files["CMakeLists.txt"] = template("CMakeLists.txt.in").substitute(
         prefix=p, PREFIX=P, provenance_make=prov("underact.codegen.emit", "CMakeLists.txt.in", "cmake"),
         lib_sources=lib)
+    files[manifest.NAME] = _manifest(ctx, kind, (plant_lay, *kind.layout(ctx)), files)
     return files
+
+
+def _manifest(ctx: kinds.KindContext, kind: Any, headers: tuple[HeaderLayout, ...], files: dict[str, str]) -> str:
+    """``manifest.json`` of the generated ``files`` (:mod:`underact.codegen.manifest`)."""
+    m, d = ctx.model, ctx.design
+    macros = dict((v, n) for n, v in kinds.laws(d))
+    named = [*getattr(kind, "LAWS", ()), *(kind.extra_laws(d) if hasattr(kind, "extra_laws") else ())]
+    laws = [(str(n), macros[int(v)], int(v)) for n, v in named if int(v) in macros]
+    order = manifest.variant_order(d)
+    variants = [(lab, mac, i, ts) for (mac, i), (lab, ts) in zip(kinds.variants(d), order, strict=True)]
+    plants = ["full", "reduced"] if ctx.spec.constrained else ["reduced"]
+    return manifest.build(model=m.name, kind=d.kind, model_sha256=m.sha256, design_sha256=d.sha256, headers=headers,
+                          laws=laws, variants=variants, plants=plants, scenarios=[s.name for s in ctx.spec.scenarios],
+                          files=files, provenance=[line.removeprefix("# ") for line in ctx.prov(
+                              "underact.codegen.manifest", "(none)", "make").splitlines()])
 
 
 def read_inputs(model_path: Path, design_path: Path, *, root: Path | None = None) -> Inputs:

@@ -8,13 +8,14 @@ driver shared with ``lqr`` (:mod:`underact.codegen.kinds.state_feedback`).
 from __future__ import annotations
 
 from underact.base import text
-from underact.codegen import controller, indices, outliers
+from underact.codegen import controller, indices, layout_ctrl, outliers
 from underact.codegen.artefacts import DesignArtefact
 from underact.codegen.emit_common import template
 from underact.codegen.errors import ArtefactError
 from underact.codegen.functions import CFunction, prototype, render
 from underact.codegen.kinds import KindContext, feedforward, identity, index_blocks
-from underact.codegen.kinds.state_feedback import batch_files, sim_driver
+from underact.codegen.kinds.state_feedback import batch_files, batch_layout, sim_driver
+from underact.codegen.layout import HeaderLayout
 from underact.codegen.printer import real_literal
 
 #: The laws of this kind: name on the driver's command line → C law number.
@@ -36,6 +37,33 @@ def variant_macros(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
 def extra_laws(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
     """Laws beyond :data:`LAWS` that this design has: 46+FF when design.json has a feed-forward (firmware runs it)."""
     return (("46+FF", feedforward.LAW_NUMBERS["46+FF"]),) if "feedforward" in design.doc else ()
+
+
+def _ctrl_layout(ctx: KindContext, cfns: list[CFunction], ff: feedforward.FeedForward | None,
+                 nk: int) -> HeaderLayout:
+    m, spec, c = ctx.model, ctx.spec, ctx.c
+    P, p = c.macro.rstrip("_"), c.prefix
+    nx = len(m.x) + len(m.xd)
+    ffl = None if ff is None else (controller.feedforward_omega_field(m, spec), 2 * ff.harmonics + 1)
+    return layout_ctrl.lq_servo(
+        p, P, nx=nx, nu=len(m.u), ny=len(m.outputs), nk=nk,
+        ref_fields=[(s.name, text.c_comment(f"{unit}: {meaning}"))
+                    for s, _, unit, meaning in spec.reference_parameters],
+        ff=ffl, cfunctions=cfns, identity=indices.ctrl_identity(p, P, extra=_IDENTITY_EXTRA(P)).functions)
+
+
+def _IDENTITY_EXTRA(P: str) -> tuple[tuple[str, str, str], ...]:
+    return (("ny", f"{P}_CTRL_NY", "the number of servo outputs y and integrators w"),)
+
+
+def layout(ctx: KindContext) -> tuple[HeaderLayout, ...]:
+    """What ``<p>_ctrl.h`` and ``<p>_batch.h`` declare, as data (the manifest's)."""
+    m, d, spec, c = ctx.model, ctx.design, ctx.spec, ctx.c
+    nx, nu = len(m.x) + len(m.xd), len(m.u)
+    cfns = [controller.reference(m, spec, c), controller.output_map(m, c)]
+    ff = feedforward.load(m, d, n_x=nx, n_u=nu)
+    nk = max(controller.reference_trig(m, spec).size, 1)
+    return _ctrl_layout(ctx, cfns, ff, nk), batch_layout(ctx, integrators=True)
 
 
 def emit(ctx: KindContext) -> dict[str, str]:
@@ -72,13 +100,14 @@ def emit(ctx: KindContext) -> dict[str, str]:
     tables = (controller.gain_tables(d, c) + "\n\n/* The operating state and the largest |x - x_eq| of a real sample "
               "(design.json outlier_bounds). */\n" + outliers.table(c, "x_eq", [float(v) for v in d.x_op]) + "\n"
               + outliers.table(c, "x_bound", bound))
-    ids = identity(ctx, extra=(("ny", f"{P}_CTRL_NY", "the number of servo outputs y and integrators w"),))
+    ids = identity(ctx, extra=_IDENTITY_EXTRA(P))
     files = {
         f"{p}_ctrl.h": template("lq_servo_ctrl.h.in").substitute(
             cc, provenance=ctx.prov("underact.codegen.kinds.lq_servo", "lq_servo_ctrl.h.in"),
             variant_defines=variant_defines,
             ref_fields=ref_fields, integrator_doc="w_{k+1} = w_k + Ts (r(t_k) - y(x_k)) (eq. 39, forward Euler)",
             prototypes="\n".join(prototype(f) for f in cfns), **ids, **ffs,
+            **layout_ctrl.ctrl_text(_ctrl_layout(ctx, cfns, ff, max(trig.size, 1))),
             bound_doc=outliers.doc(names, d.kept, bound, field="x_bound"),
             index_defines=index_blocks(ctx, extra=(
                 ("Y", indices.outputs(m), f"Index of each servo output in y ({P}_CTRL_NY)."),

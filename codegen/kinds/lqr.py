@@ -8,12 +8,13 @@ state-feedback driver shared with ``lq_servo``.
 from __future__ import annotations
 
 from underact.base import text
-from underact.codegen import indices, outliers
+from underact.codegen import indices, layout_ctrl, outliers
 from underact.codegen.artefacts import DesignArtefact
 from underact.codegen.controller import lit, variant_symbol
 from underact.codegen.emit_common import template
 from underact.codegen.kinds import KindContext, identity, index_blocks
-from underact.codegen.kinds.state_feedback import batch_files, sim_driver
+from underact.codegen.kinds.state_feedback import batch_files, batch_layout, sim_driver
+from underact.codegen.layout import HeaderLayout
 from underact.codegen.printer import real_literal
 
 LAWS = (("lqr", 0),)
@@ -55,6 +56,19 @@ def _tables(ctx: KindContext) -> str:
             f"/* Index in x of each design state. */\nstatic const int {p}_ctrl_kept[{nk}] = {{{kept}}};")
 
 
+def _identity_extra(P: str) -> tuple[tuple[str, str, str], ...]:
+    return (("nk", f"{P}_CTRL_NK", "the number of design states (columns of K)"),)
+
+
+def layout(ctx: KindContext) -> tuple[HeaderLayout, ...]:
+    """What ``<p>_ctrl.h`` and ``<p>_batch.h`` declare, as data (the manifest's)."""
+    m, d, c = ctx.model, ctx.design, ctx.c
+    P, p = c.macro.rstrip("_"), c.prefix
+    ctrl = layout_ctrl.lqr(p, P, nx=len(m.x) + len(m.xd), nu=len(m.u), nk=len(d.kept),
+                           identity=indices.ctrl_identity(p, P, extra=_identity_extra(P)).functions)
+    return ctrl, batch_layout(ctx, integrators=False)
+
+
 def emit(ctx: KindContext) -> dict[str, str]:
     """``<p>_ctrl.h``, ``<p>_ctrl.c`` and ``<p>_sim.c``."""
     m, d, c = ctx.model, ctx.design, ctx.c
@@ -71,13 +85,13 @@ def emit(ctx: KindContext) -> dict[str, str]:
               bound_doc=outliers.doc(names, d.kept, outliers.bounds(d, names), field="x_bound"))
     xs = indices.reduced_state(m)
     kept = [indices.Entry(xs[i].name, k, xs[i].unit, xs[i].meaning) for k, i in enumerate(d.kept)]
-    ids = identity(ctx, extra=(("nk", f"{P}_CTRL_NK", "the number of design states (columns of K)"),))
+    ids = identity(ctx, extra=_identity_extra(P))
     blocks = index_blocks(ctx, extra=(("XK", kept, f"Index of each design state in the columns of K and in x_eq "
                                                    f"({P}_CTRL_NK)."),))
     files = {
         f"{p}_ctrl.h": template("lqr_ctrl.h.in").substitute(
             cc, provenance=ctx.prov("underact.codegen.kinds.lqr", "lqr_ctrl.h.in"), variant_defines=variant_defines,
-            index_defines=blocks, **ids),
+            index_defines=blocks, **ids, **layout_ctrl.ctrl_text(layout(ctx)[0])),
         f"{p}_ctrl.c": template("lqr_ctrl.c.in").substitute(
             cc, provenance=ctx.prov("underact.codegen.kinds.lqr", "lqr_ctrl.c.in"), tables=_tables(ctx), **ids),
         f"{p}_sim.c": sim_driver(ctx, laws=LAWS, integrators=False, reference=False),

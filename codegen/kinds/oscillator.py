@@ -27,12 +27,13 @@ from typing import Any
 import sympy as sp
 
 from underact.base import text
-from underact.codegen import actuator, indices
+from underact.codegen import actuator, indices, layout_ctrl
 from underact.codegen.artefacts import DesignArtefact
 from underact.codegen.controller import lit, variant_symbol
 from underact.codegen.emit_common import sim_csv_helpers, template
 from underact.codegen.errors import ArtefactError
 from underact.codegen.kinds import KindContext, identity, index_blocks
+from underact.codegen.layout import HeaderLayout
 from underact.codegen.printer import RealCPrinter, real_literal
 from underact.derive import spec_json
 
@@ -144,6 +145,25 @@ def _settings(ctx: KindContext, law_names: list[str]) -> list[tuple[str, str, st
     return out
 
 
+def _bound_doc(ctl: dict[str, Any]) -> str:
+    bound = measurement_bound(ctl)
+    if bound is None:
+        return "the largest finite real: the model declares no bound (only a NaN or infinite y is rejected)"
+    return f"{real_literal(bound)}, the model's option measurement_bound (in y's units)"
+
+
+def layout(ctx: KindContext) -> tuple[HeaderLayout, ...]:
+    """What ``<p>_ctrl.h`` declares, as data (the manifest's); the kind has no batch API."""
+    m, c = ctx.model, ctx.c
+    P, p = c.macro.rstrip("_"), c.prefix
+    ctl = _check(ctx)
+    obs = ctl["observer"]
+    return (layout_ctrl.oscillator(
+        p, P, nx=len(m.x) + len(m.xd), nu=1, bound_doc=_bound_doc(ctl),
+        observed_doc=text.c_comment(" + ".join(f"{w:g} {k}" for k, w in obs["observe"].items())),
+        identity=indices.ctrl_identity(p, P).functions),)
+
+
 def emit(ctx: KindContext) -> dict[str, str]:
     """``<p>_ctrl.h``, ``<p>_ctrl.c`` and ``<p>_sim.c``."""
     m, c = ctx.model, ctx.c
@@ -182,7 +202,7 @@ def emit(ctx: KindContext) -> dict[str, str]:
             index_defines=index_blocks(ctx, commands=[command]),
             state_doc=text.c_comment(", ".join(s.name for s in states)), command_doc=text.c_comment(cmd["coordinate"]),
             observed_doc=text.c_comment(" + ".join(f"{w:g} {k}" for k, w in obs["observe"].items())),
-            bound_doc=bound_doc,
+            bound_doc=bound_doc, **layout_ctrl.ctrl_text(layout(ctx)[0]),
             variant_defines="\n".join(f"#define {P}_CTRL_{variant_symbol(lab)} {i}  /* Ts = {real_literal(t)} s */"
                                       for i, (lab, t) in enumerate(zip(variant_labels, ts, strict=True))),
             law_defines="\n".join(f"#define {P}_LAW_{n} {v if v >= 0 else f'({v})'}" for n, v in lw)),

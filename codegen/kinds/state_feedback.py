@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from underact.base import text
-from underact.codegen import dop853
+from underact.codegen import dop853, layout_batch
 from underact.codegen.emit_common import (
     DIVERGE_LIMIT,
     DIVERGE_RATE_LIMIT,
@@ -20,6 +20,7 @@ from underact.codegen.emit_common import (
     template,
 )
 from underact.codegen.kinds import KindContext
+from underact.codegen.layout import HeaderLayout
 from underact.codegen.printer import real_literal
 
 
@@ -79,6 +80,41 @@ def _flat_copy(blocks: Sequence[tuple[str, int, int]], *, into_config: bool) -> 
     return "\n".join(lines)
 
 
+def batch_shape(ctx: KindContext, *, integrators: bool) -> layout_batch.BatchShape:
+    """The sizes of the batch API: errors (the servo's r - y, or x - x_eq of the design states), flat gains, rows."""
+    m, d, spec = ctx.model, ctx.design, ctx.spec
+    nx, nu, ny = len(m.x) + len(m.xd), len(m.u), len(m.outputs) if integrators else 0
+    constrained = spec.constrained
+    ng = nu * nx + nu * ny if integrators else nu * len(d.kept)
+    return layout_batch.BatchShape(
+        nx=nx, nu=nu, ny=ny, ne=ny if integrators else len(d.kept), ng=ng,
+        traj_cols=1 + (2 * len(m.q) if constrained else 0) + nx + ny + nu, constrained=constrained,
+        contact=constrained and spec.contact_frame is not None, contact_frame=text.c_comment(spec.contact_frame or ""))
+
+
+def batch_layout(ctx: KindContext, *, integrators: bool) -> HeaderLayout:
+    """What ``<p>_batch.h`` declares, as data (rendered into it by :func:`batch_text`, and into the manifest)."""
+    c, m = ctx.c, ctx.model
+    P, p = c.macro.rstrip("_"), c.prefix
+    s = batch_shape(ctx, integrators=integrators)
+    es = layout_batch.enums(p, P, diverge=real_literal(DIVERGE_LIMIT), diverge_rate=real_literal(DIVERGE_RATE_LIMIT),
+                            nparams=len(m.parameters))
+    return HeaderLayout(f"{p}_batch.h",
+                        structs=(layout_batch.settings_struct(p, P, s), layout_batch.result_struct(p, P, s)),
+                        enums=tuple(es.values()), functions=tuple(layout_batch.functions(p, s)),
+                        constants={f"{P}_SIM_NE": s.ne, f"{P}_SIM_NG": s.ng, f"{P}_SIM_TRAJ_COLS": s.traj_cols})
+
+
+def batch_text(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
+    """The placeholders of state_feedback_batch.h.in that :func:`batch_layout` fills."""
+    lay = batch_layout(ctx, integrators=integrators)
+    es = {e.key: e for e in lay.enums}
+    settings, result = lay.structs
+    return {"plant_defines": es["sim_plant"].c(), "integrator_defines": es["sim_integrator"].c(),
+            "status_defines": es["sim_status"].c(), "reject_defines": es["sim_reject"].c(),
+            "settings_struct": settings.c(), "result_struct": result.c()}
+
+
 def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
     """``<p>_batch.h`` and ``<p>_batch.c``: single and batched closed loops, RK4 or adaptive DOPRI5 / DOP853.
 
@@ -108,22 +144,16 @@ def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
             f"  for (i = 0; i < NE; ++i) e[i] = (double)x[{p}_sim_kept[i]] - (double)L->cfg->x_eq[i];"])
         tables = (f"/* Index in x of each design state (design.json). */\n"
                   f"static const int {p}_sim_kept[{ne}] = {{{', '.join(str(i) for i in d.kept)}}};\n")
-    ng = sum(r * k for _, r, k in blocks)
+    shape = batch_shape(ctx, integrators=integrators)
+    ng = shape.ng
     gain_doc = ", ".join(f"{name} ({r}x{k}, row-major)" for name, r, k in blocks)
     cols = ["t"] + ([f"z ({2 * len(m.q)})"] if constrained else []) + [f"x ({nx})"] \
         + ([f"w ({len(m.outputs)})"] if integrators else []) + [f"u ({nu})"]
-    traj_cols = 1 + (2 * len(m.q) if constrained else 0) + nx + (len(m.outputs) if integrators else 0) + nu
-    fields, init = [], []
-    if integrators:
-        fields.append(f"  {c.real} w_final[{len(m.outputs)}];  /* the servo integrators at t_end */")
+    traj_cols = shape.traj_cols
+    init = []
     if contact:
-        fields += [f"  {c.real} fn_min;              /* least normal force in frame "
-                   f"'{text.c_comment(spec.contact_frame or '')}' */",
-                   f"  {c.real} mu_max;              /* largest |tangential / normal| force ratio there */"]
         init += ["  res->fn_min = (real)HUGE_VAL;", "  res->mu_max = R(0.0);"]
     if constrained:
-        fields += [f"  {c.real} residual_max;        /* largest |psi| (position-level constraint residual) */",
-                   f"  {c.real} velocity_residual_max; /* largest |A q'| */"]
         init += ["  res->residual_max = R(0.0);", "  res->velocity_residual_max = R(0.0);"]
     if integrators:
         init.append("  for (i = 0; i < NY; ++i) res->w_final[i] = R(0.0);")
@@ -140,7 +170,7 @@ def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
         f"{p}_batch.h": template("state_feedback_batch.h.in").substitute(
             common, provenance=ctx.prov("underact.codegen.kinds.state_feedback", "state_feedback_batch.h.in"),
             NPARAMS=len(m.parameters), error_doc=text.c_comment(error_doc), gain_doc=gain_doc, traj_doc=", ".join(cols),
-            result_fields="\n".join(fields),
+            **batch_text(ctx, integrators=integrators),
             default_doc=f"scenario '{text.c_comment(sc.name)}' (x0, duration {sc.duration:g} s, h {sc.step:g} s), "
                         f"{'full' if constrained else 'reduced'} plant, RK4; adaptive tolerances rtol 1e-9, atol "
                         "1e-12; the metrics over the whole run; check points every h; no noise, no disturbance, "

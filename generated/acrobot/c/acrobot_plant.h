@@ -53,16 +53,16 @@ extern "C" {
  * directly, call acrobot_params_update_derived (or, to keep the derived ones as set, _params_update_cache):
  * the plant functions read the parameter-only subexpressions they need from `cache`. */
 typedef struct {
-  acrobot_real_t I1; /* kg m^2: inertia of link 1 about its centre, m1 l1²/12 */
-  acrobot_real_t I2; /* kg m^2: inertia of link 2 about its centre, m2 l2²/12 */
-  acrobot_real_t g; /* m/s^2: gravitational acceleration */
-  acrobot_real_t l1; /* m: length of link 1 (shoulder to elbow) */
-  acrobot_real_t l2; /* m: length of link 2 */
-  acrobot_real_t lc1; /* m: shoulder to the centre of mass of link 1 */
-  acrobot_real_t lc2; /* m: elbow to the centre of mass of link 2 */
-  acrobot_real_t m1; /* kg: mass of link 1 */
-  acrobot_real_t m2; /* kg: mass of link 2 */
-  acrobot_real_t cache[12]; /* 12 parameter-only subexpressions: acrobot_params_update_cache */
+  acrobot_real_t I1;                    /* kg m^2: inertia of link 1 about its centre, m1 l1²/12 */
+  acrobot_real_t I2;                    /* kg m^2: inertia of link 2 about its centre, m2 l2²/12 */
+  acrobot_real_t g;                     /* m/s^2: gravitational acceleration */
+  acrobot_real_t l1;                    /* m: length of link 1 (shoulder to elbow) */
+  acrobot_real_t l2;                    /* m: length of link 2 */
+  acrobot_real_t lc1;                   /* m: shoulder to the centre of mass of link 1 */
+  acrobot_real_t lc2;                   /* m: elbow to the centre of mass of link 2 */
+  acrobot_real_t m1;                    /* kg: mass of link 1 */
+  acrobot_real_t m2;                    /* kg: mass of link 2 */
+  acrobot_real_t cache[12];             /* 12 parameter-only subexpressions: acrobot_params_update_cache */
 } acrobot_params_t;
 
 /* The model's parameter values. */

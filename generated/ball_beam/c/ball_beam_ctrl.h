@@ -67,21 +67,21 @@ extern "C" {
 #define BALL_BEAM_LAW46FF_MID 462
 #define BALL_BEAM_CTRL_FF_NH 4
 
-/* What ball_beam_ctrl_step returns (its return type is int, the same for every controller kind). A rejected
- * sample changes nothing in the state and writes the last accepted command to u (u_g before the first), so the
- * samples after it give exactly the commands they would have given had it never arrived. When more than one
- * applies, the first of REJECTED_TIME, REJECTED_MEASUREMENT, NO_PERIOD is returned. */
+/* What ball_beam_ctrl_step returns (its return type is int, the same for every controller kind). A rejected sample
+ * changes nothing in the state and writes the last accepted command to u (u_g before the first), so the samples
+ * after it give exactly the commands they would have given had it never arrived. When more than one applies, the
+ * first of REJECTED_TIME, REJECTED_MEASUREMENT, NO_PERIOD is returned. */
 typedef enum {
   /* accepted: u computed, the state advanced */
   BALL_BEAM_CTRL_OK = 0,
-  /* rejected: an entry of x is NaN or infinite, or beyond its outlier bound (!(|x_i - x_eq_i| <= x_bound_i): a
-   * NaN bound rejects every sample), or x is so large that u or an advanced integrator would not be finite */
+  /* rejected: an entry of x is NaN or infinite, or beyond its outlier bound (!(|x_i - x_eq_i| <= x_bound_i): a NaN
+   * bound rejects every sample), or x is so large that u or an advanced integrator would not be finite */
   BALL_BEAM_CTRL_REJECTED_MEASUREMENT = 1,
   /* rejected: t is NaN or infinite, or earlier than the last accepted sample's t by more than cfg->Ts / 2 (by
    * anything when cfg->Ts <= 0); a repeated t and jitter within half a period are accepted */
   BALL_BEAM_CTRL_REJECTED_TIME = 2,
-  /* a command was clipped: never returned by this kind, which has no command limits (the value is common to
-   * every kind) */
+  /* a command was clipped: never returned by this kind, which has no command limits (the value is common to every
+   * kind) */
   BALL_BEAM_CTRL_SATURATED = 3,
   /* accepted, but cfg->Ts <= 0 (or NaN): u computed and held, the reference advanced, the integrators not */
   BALL_BEAM_CTRL_NO_PERIOD = -1
@@ -106,35 +106,35 @@ typedef enum {
 typedef struct {
   ball_beam_ctrl_real_t K_F[3][8];
   ball_beam_ctrl_real_t K_I[3][3];
-  ball_beam_ctrl_real_t u_g[3];      /* gravity compensation, eq. 34 */
+  ball_beam_ctrl_real_t u_g[3];         /* gravity compensation, eq. 34 */
   ball_beam_ctrl_real_t Ts;             /* sample time of ball_beam_ctrl_step, s (0 for the continuous design) */
-  ball_beam_ctrl_real_t x_eq[8];     /* operating state: the centre of the outlier bounds */
-  ball_beam_ctrl_real_t x_bound[8];  /* outlier bound of each entry of x (above the struct) */
-  ball_beam_ctrl_real_t ref_amplitude; /* m: amplitude of the α_F reference */
-  ball_beam_ctrl_real_t ref_frequency; /* Hz: frequency of the α_F reference */
-  ball_beam_ctrl_real_t ff_u[3][9];  /* law 46+FF: u_ff = c0 + sum a_k cos(k th) + b_k sin(k th), th = the reference's angle: [c0, a1, b1, ...] */
-  int law;                              /* BALL_BEAM_LAW44 or BALL_BEAM_LAW46 */
+  ball_beam_ctrl_real_t x_eq[8];        /* operating state: the centre of the outlier bounds */
+  ball_beam_ctrl_real_t x_bound[8];     /* outlier bound of each entry of x (above the struct) */
+  ball_beam_ctrl_real_t ref_amplitude;  /* m: amplitude of the α_F reference */
+  ball_beam_ctrl_real_t ref_frequency;  /* Hz: frequency of the α_F reference */
+  ball_beam_ctrl_real_t ff_u[3][9];     /* law 46+FF: u_ff = c0 + sum a_k cos(k th) + b_k sin(k th): [c0, a1, b1,
+                                         * ...] */
+  int law;                              /* BALL_BEAM_LAW44 or BALL_BEAM_LAW46 or a 46+FF law */
 } ball_beam_ctrl_config_t;
 
 /* The controller's state: the servo integrators w = int (r - y) dt (eq. 39), the sines and cosines of the
- * reference's 1 angle(s) th_i(t) at the previous call, and the last accepted sample's command and time.
- * ball_beam_ctrl_step and ball_beam_ctrl_eval advance the sines and cosines from there by the angle-addition
- * formula (the increment's sine and cosine by short polynomials, exact to rounding for |increment| <= 1/16 rad)
- * instead of calling sin and cos, and recompute them by direct calls on the first call, every
- * BALL_BEAM_CTRL_REF_RESYNC calls (so rounding cannot accumulate) and whenever an angle moved by more than
- * 1/16 rad (a jump in t, a changed reference). ball_beam_ctrl_init sets all of it; a sample that
- * ball_beam_ctrl_step rejects changes none of it. */
+ * reference's angle(s) th_i(t) at the previous call, and the last accepted sample's command and time.
+ * ball_beam_ctrl_step and ball_beam_ctrl_eval advance the sines and cosines from there by the angle-addition formula
+ * (the increment's sine and cosine by short polynomials, exact to rounding for |increment| <= 1/16 rad) instead of
+ * calling sin and cos, and recompute them by direct calls on the first call, every BALL_BEAM_CTRL_REF_RESYNC calls
+ * (so rounding cannot accumulate) and whenever an angle moved by more than 1/16 rad (a jump in t, a changed
+ * reference). ball_beam_ctrl_init sets all of it; a sample that ball_beam_ctrl_step rejects changes none of it. */
 typedef struct {
   ball_beam_ctrl_real_t w[3];
   ball_beam_ctrl_real_t ref_angle[1];
   ball_beam_ctrl_real_t ref_sin[1];
   ball_beam_ctrl_real_t ref_cos[1];
-  ball_beam_ctrl_real_t u[3];        /* the last accepted command (u_g before the first) */
+  ball_beam_ctrl_real_t u[3];           /* the last accepted command (u_g before the first) */
   ball_beam_ctrl_real_t t_last;         /* the last accepted sample's t (-BALL_BEAM_CTRL_HUGE before the first);
-                                        * alone it decides which t is too early, the counter plays no part */
+                                         * alone it decides which t is too early, the counter plays no part */
   int ref_age;                          /* calls since the last direct evaluation */
-  long samples;                         /* samples ball_beam_ctrl_step accepted since ball_beam_ctrl_init;
-                                        * saturates at LONG_MAX (never overflows; a count, nothing else) */
+  long samples;                         /* samples ball_beam_ctrl_step accepted since ball_beam_ctrl_init; saturates
+                                         * at LONG_MAX (never overflows; a count, nothing else) */
 } ball_beam_ctrl_state_t;
 
 /* Gains and sample time of design `variant`, feedback law `law`, the model's reference. Returns 0, or -1 (and

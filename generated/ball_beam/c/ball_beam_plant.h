@@ -77,16 +77,16 @@ extern "C" {
  * directly, call ball_beam_params_update_derived (or, to keep the derived ones as set, _params_update_cache):
  * the plant functions read the parameter-only subexpressions they need from `cache`. */
 typedef struct {
-  ball_beam_real_t J_F; /* kg m^2: beam inertia about its centre, m_F l_F²/12 */
-  ball_beam_real_t J_O; /* kg m^2: ball inertia about its centre, m_O r_O²/2 */
-  ball_beam_real_t alpha_F0; /* m: initial contact coordinate α_F(0) on the beam */
-  ball_beam_real_t alpha_O0; /* rad: initial contact angle α_O(0) on the ball */
-  ball_beam_real_t g; /* m/s^2: gravitational acceleration */
-  ball_beam_real_t l_F; /* m: beam length */
-  ball_beam_real_t m_F; /* kg: beam mass */
-  ball_beam_real_t m_O; /* kg: ball mass */
-  ball_beam_real_t r_O; /* m: ball radius */
-  ball_beam_real_t cache[28]; /* 28 parameter-only subexpressions: ball_beam_params_update_cache */
+  ball_beam_real_t J_F;                 /* kg m^2: beam inertia about its centre, m_F l_F²/12 */
+  ball_beam_real_t J_O;                 /* kg m^2: ball inertia about its centre, m_O r_O²/2 */
+  ball_beam_real_t alpha_F0;            /* m: initial contact coordinate α_F(0) on the beam */
+  ball_beam_real_t alpha_O0;            /* rad: initial contact angle α_O(0) on the ball */
+  ball_beam_real_t g;                   /* m/s^2: gravitational acceleration */
+  ball_beam_real_t l_F;                 /* m: beam length */
+  ball_beam_real_t m_F;                 /* kg: beam mass */
+  ball_beam_real_t m_O;                 /* kg: ball mass */
+  ball_beam_real_t r_O;                 /* m: ball radius */
+  ball_beam_real_t cache[28];           /* 28 parameter-only subexpressions: ball_beam_params_update_cache */
 } ball_beam_params_t;
 
 /* The model's parameter values. */
@@ -138,8 +138,8 @@ int ball_beam_nparams(void);
 
 /* Baumgarte gains of the full model: the constraint error e obeys e'' + 2 alpha e' + beta^2 e = 0. */
 typedef struct {
-  ball_beam_real_t alpha; /* 1/s */
-  ball_beam_real_t beta;  /* 1/s */
+  ball_beam_real_t alpha;               /* 1/s */
+  ball_beam_real_t beta;                /* 1/s */
 } ball_beam_baumgarte_t;
 
 /* The documented Baumgarte choice for a fixed step h: alpha = beta = 0.1 / h (critically damped

@@ -44,16 +44,16 @@ extern "C" {
 /* The one feedback law of the lqr kind: u = u_eq - K (x - x_eq) over the design state. */
 #define CART_POLE_LAW_LQR 0
 
-/* What cart_pole_ctrl_step returns (its return type is int, the same for every controller kind). A rejected
- * sample changes nothing in the state and writes the last accepted command to u (u_eq before the first), so the
- * samples after it give exactly the commands they would have given had it never arrived. When more than one
- * applies, the first of REJECTED_TIME, REJECTED_MEASUREMENT, NO_PERIOD, SATURATED is returned. */
+/* What cart_pole_ctrl_step returns (its return type is int, the same for every controller kind). A rejected sample
+ * changes nothing in the state and writes the last accepted command to u (u_eq before the first), so the samples
+ * after it give exactly the commands they would have given had it never arrived. When more than one applies, the
+ * first of REJECTED_TIME, REJECTED_MEASUREMENT, NO_PERIOD, SATURATED is returned. */
 typedef enum {
   /* accepted: u computed and held */
   CART_POLE_CTRL_OK = 0,
-  /* rejected: an entry of x is NaN or infinite, a design state is beyond its outlier bound
-   * (!(|x_i - x_eq_i| <= x_bound_i): a NaN bound rejects every sample), or the command from it is NaN before the
-   * clip or not finite after it (an overflow, a NaN or infinity in cfg) */
+  /* rejected: an entry of x is NaN or infinite, a design state is beyond its outlier bound (!(|x_i - x_eq_i| <=
+   * x_bound_i): a NaN bound rejects every sample), or the command from it is NaN before the clip or not finite after
+   * it (an overflow, a NaN or infinity in cfg) */
   CART_POLE_CTRL_REJECTED_MEASUREMENT = 1,
   /* rejected: t is NaN or infinite, or earlier than the last accepted sample's t by more than cfg->Ts / 2 (by
    * anything when cfg->Ts <= 0); a repeated t and jitter within half a period are accepted */
@@ -78,20 +78,21 @@ typedef enum {
 /* Everything the controller reads; fill it with cart_pole_ctrl_config_init, then change what you like. */
 typedef struct {
   cart_pole_ctrl_real_t K[1][4];
-  cart_pole_ctrl_real_t u_eq[1];     /* operating input */
-  cart_pole_ctrl_real_t x_eq[4];     /* operating state (design entries) */
-  cart_pole_ctrl_real_t x_bound[4];  /* outlier bound of each design entry (above the struct) */
+  cart_pole_ctrl_real_t u_eq[1];        /* operating input */
+  cart_pole_ctrl_real_t x_eq[4];        /* operating state (design entries) */
+  cart_pole_ctrl_real_t x_bound[4];     /* outlier bound of each design entry (above the struct) */
   cart_pole_ctrl_real_t Ts;             /* sample time of cart_pole_ctrl_step, s (0 for the continuous design) */
-  cart_pole_ctrl_real_t u_min[1];    /* each command is clipped to [u_min, u_max] (u_min <= u_max, both */
-  cart_pole_ctrl_real_t u_max[1];    /* finite; by default -+ the largest finite real) */
+  cart_pole_ctrl_real_t u_min[1];       /* each command is clipped to [u_min, u_max] (u_min <= u_max, both finite; by
+                                         * default -+ the largest finite real) */
+  cart_pole_ctrl_real_t u_max[1];
 } cart_pole_ctrl_config_t;
 
-/* The controller's state: the last accepted command (held between samples), the last accepted sample's time
- * and the number of samples accepted. A sample that cart_pole_ctrl_step rejects changes none of it. */
+/* The controller's state: the last accepted command (held between samples), the last accepted sample's time and the
+ * number of samples accepted. A sample that cart_pole_ctrl_step rejects changes none of it. */
 typedef struct {
   cart_pole_ctrl_real_t u[1];
-  cart_pole_ctrl_real_t t_last;         /* -CART_POLE_CTRL_HUGE before the first accepted sample; alone it
-                                        * decides which t is too early (the counter plays no part) */
+  cart_pole_ctrl_real_t t_last;         /* -CART_POLE_CTRL_HUGE before the first accepted sample; alone it decides
+                                         * which t is too early (the counter plays no part) */
   long samples;                         /* saturates at LONG_MAX (never overflows; a count, nothing else) */
 } cart_pole_ctrl_state_t;
 

@@ -51,14 +51,14 @@ extern "C" {
  * directly, call cart_pole_params_update_derived (or, to keep the derived ones as set, _params_update_cache):
  * the plant functions read the parameter-only subexpressions they need from `cache`. */
 typedef struct {
-  cart_pole_real_t I_p; /* kg m^2: pendulum inertia about its centre of mass */
-  cart_pole_real_t M_c; /* kg: cart mass */
-  cart_pole_real_t b_p; /* N m s/rad: viscous damping at the pivot */
-  cart_pole_real_t b_x; /* N s/m: viscous friction of the cart on its track */
-  cart_pole_real_t g; /* m/s^2: gravitational acceleration */
-  cart_pole_real_t l_p; /* m: pivot to the pendulum's centre of mass */
-  cart_pole_real_t m_p; /* kg: pendulum mass (rod with T-fitting) */
-  cart_pole_real_t cache[6]; /* 6 parameter-only subexpressions: cart_pole_params_update_cache */
+  cart_pole_real_t I_p;                 /* kg m^2: pendulum inertia about its centre of mass */
+  cart_pole_real_t M_c;                 /* kg: cart mass */
+  cart_pole_real_t b_p;                 /* N m s/rad: viscous damping at the pivot */
+  cart_pole_real_t b_x;                 /* N s/m: viscous friction of the cart on its track */
+  cart_pole_real_t g;                   /* m/s^2: gravitational acceleration */
+  cart_pole_real_t l_p;                 /* m: pivot to the pendulum's centre of mass */
+  cart_pole_real_t m_p;                 /* kg: pendulum mass (rod with T-fitting) */
+  cart_pole_real_t cache[6];            /* 6 parameter-only subexpressions: cart_pole_params_update_cache */
 } cart_pole_params_t;
 
 /* The model's parameter values. */

@@ -60,19 +60,19 @@ extern "C" {
 
 /* What pivoted_ball_beam_ctrl_step returns (its return type is int, the same for every controller kind). A rejected
  * sample changes nothing in the state and writes the last accepted command to u (u_g before the first), so the
- * samples after it give exactly the commands they would have given had it never arrived. When more than one
- * applies, the first of REJECTED_TIME, REJECTED_MEASUREMENT, NO_PERIOD is returned. */
+ * samples after it give exactly the commands they would have given had it never arrived. When more than one applies,
+ * the first of REJECTED_TIME, REJECTED_MEASUREMENT, NO_PERIOD is returned. */
 typedef enum {
   /* accepted: u computed, the state advanced */
   PIVOTED_BALL_BEAM_CTRL_OK = 0,
-  /* rejected: an entry of x is NaN or infinite, or beyond its outlier bound (!(|x_i - x_eq_i| <= x_bound_i): a
-   * NaN bound rejects every sample), or x is so large that u or an advanced integrator would not be finite */
+  /* rejected: an entry of x is NaN or infinite, or beyond its outlier bound (!(|x_i - x_eq_i| <= x_bound_i): a NaN
+   * bound rejects every sample), or x is so large that u or an advanced integrator would not be finite */
   PIVOTED_BALL_BEAM_CTRL_REJECTED_MEASUREMENT = 1,
   /* rejected: t is NaN or infinite, or earlier than the last accepted sample's t by more than cfg->Ts / 2 (by
    * anything when cfg->Ts <= 0); a repeated t and jitter within half a period are accepted */
   PIVOTED_BALL_BEAM_CTRL_REJECTED_TIME = 2,
-  /* a command was clipped: never returned by this kind, which has no command limits (the value is common to
-   * every kind) */
+  /* a command was clipped: never returned by this kind, which has no command limits (the value is common to every
+   * kind) */
   PIVOTED_BALL_BEAM_CTRL_SATURATED = 3,
   /* accepted, but cfg->Ts <= 0 (or NaN): u computed and held, the reference advanced, the integrators not */
   PIVOTED_BALL_BEAM_CTRL_NO_PERIOD = -1
@@ -93,21 +93,23 @@ typedef enum {
 typedef struct {
   pivoted_ball_beam_ctrl_real_t K_F[1][4];
   pivoted_ball_beam_ctrl_real_t K_I[1][1];
-  pivoted_ball_beam_ctrl_real_t u_g[1];      /* gravity compensation, eq. 34 */
-  pivoted_ball_beam_ctrl_real_t Ts;             /* sample time of pivoted_ball_beam_ctrl_step, s (0 for the continuous design) */
-  pivoted_ball_beam_ctrl_real_t x_eq[4];     /* operating state: the centre of the outlier bounds */
-  pivoted_ball_beam_ctrl_real_t x_bound[4];  /* outlier bound of each entry of x (above the struct) */
+  pivoted_ball_beam_ctrl_real_t u_g[1]; /* gravity compensation, eq. 34 */
+  pivoted_ball_beam_ctrl_real_t Ts;     /* sample time of pivoted_ball_beam_ctrl_step, s (0 for the continuous
+                                         * design) */
+  pivoted_ball_beam_ctrl_real_t x_eq[4]; /* operating state: the centre of the outlier bounds */
+  pivoted_ball_beam_ctrl_real_t x_bound[4]; /* outlier bound of each entry of x (above the struct) */
   pivoted_ball_beam_ctrl_real_t r_amplitude; /* m: amplitude of the reference r(t) */
   pivoted_ball_beam_ctrl_real_t r_frequency; /* Hz: frequency of the reference r(t) */
-  pivoted_ball_beam_ctrl_real_t ff_u[1][7];  /* law 46+FF: u_ff = c0 + sum a_k cos(k th) + b_k sin(k th), th = the reference's angle: [c0, a1, b1, ...] */
-  int law;                              /* PIVOTED_BALL_BEAM_LAW44 or PIVOTED_BALL_BEAM_LAW46 */
+  pivoted_ball_beam_ctrl_real_t ff_u[1][7]; /* law 46+FF: u_ff = c0 + sum a_k cos(k th) + b_k sin(k th): [c0, a1, b1,
+                                             * ...] */
+  int law;                              /* PIVOTED_BALL_BEAM_LAW44 or PIVOTED_BALL_BEAM_LAW46 or a 46+FF law */
 } pivoted_ball_beam_ctrl_config_t;
 
 /* The controller's state: the servo integrators w = int (r - y) dt (eq. 39), the sines and cosines of the
- * reference's 1 angle(s) th_i(t) at the previous call, and the last accepted sample's command and time.
- * pivoted_ball_beam_ctrl_step and pivoted_ball_beam_ctrl_eval advance the sines and cosines from there by the angle-addition
- * formula (the increment's sine and cosine by short polynomials, exact to rounding for |increment| <= 1/16 rad)
- * instead of calling sin and cos, and recompute them by direct calls on the first call, every
+ * reference's angle(s) th_i(t) at the previous call, and the last accepted sample's command and time.
+ * pivoted_ball_beam_ctrl_step and pivoted_ball_beam_ctrl_eval advance the sines and cosines from there by the angle-
+ * addition formula (the increment's sine and cosine by short polynomials, exact to rounding for |increment| <= 1/16
+ * rad) instead of calling sin and cos, and recompute them by direct calls on the first call, every
  * PIVOTED_BALL_BEAM_CTRL_REF_RESYNC calls (so rounding cannot accumulate) and whenever an angle moved by more than
  * 1/16 rad (a jump in t, a changed reference). pivoted_ball_beam_ctrl_init sets all of it; a sample that
  * pivoted_ball_beam_ctrl_step rejects changes none of it. */
@@ -116,12 +118,13 @@ typedef struct {
   pivoted_ball_beam_ctrl_real_t ref_angle[1];
   pivoted_ball_beam_ctrl_real_t ref_sin[1];
   pivoted_ball_beam_ctrl_real_t ref_cos[1];
-  pivoted_ball_beam_ctrl_real_t u[1];        /* the last accepted command (u_g before the first) */
-  pivoted_ball_beam_ctrl_real_t t_last;         /* the last accepted sample's t (-PIVOTED_BALL_BEAM_CTRL_HUGE before the first);
-                                        * alone it decides which t is too early, the counter plays no part */
+  pivoted_ball_beam_ctrl_real_t u[1];   /* the last accepted command (u_g before the first) */
+  pivoted_ball_beam_ctrl_real_t t_last; /* the last accepted sample's t (-PIVOTED_BALL_BEAM_CTRL_HUGE before the
+                                         * first); alone it decides which t is too early, the counter plays no part */
   int ref_age;                          /* calls since the last direct evaluation */
-  long samples;                         /* samples pivoted_ball_beam_ctrl_step accepted since pivoted_ball_beam_ctrl_init;
-                                        * saturates at LONG_MAX (never overflows; a count, nothing else) */
+  long samples;                         /* samples pivoted_ball_beam_ctrl_step accepted since
+                                         * pivoted_ball_beam_ctrl_init; saturates at LONG_MAX (never overflows; a
+                                         * count, nothing else) */
 } pivoted_ball_beam_ctrl_state_t;
 
 /* Gains and sample time of design `variant`, feedback law `law`, the model's reference. Returns 0, or -1 (and

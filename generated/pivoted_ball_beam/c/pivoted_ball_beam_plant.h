@@ -66,16 +66,16 @@ extern "C" {
  * directly, call pivoted_ball_beam_params_update_derived (or, to keep the derived ones as set, _params_update_cache):
  * the plant functions read the parameter-only subexpressions they need from `cache`. */
 typedef struct {
-  pivoted_ball_beam_real_t J_B; /* kg m^2: beam inertia about the pivot, m_B L²/12 */
-  pivoted_ball_beam_real_t J_b; /* kg m^2: ball inertia about its centre, 2/5 m_b r_b² (uniform solid sphere) */
-  pivoted_ball_beam_real_t L; /* m: beam length */
-  pivoted_ball_beam_real_t d; /* m: height of the beam's top surface above the pivot axis */
-  pivoted_ball_beam_real_t g; /* m/s^2: gravitational acceleration */
-  pivoted_ball_beam_real_t m_B; /* kg: beam mass */
-  pivoted_ball_beam_real_t m_b; /* kg: ball mass */
-  pivoted_ball_beam_real_t phi_b0; /* rad: ball angle φ_b when r = 0 and θ = 0 (integration constant) */
-  pivoted_ball_beam_real_t r_b; /* m: ball radius (also its rolling radius: it rolls on the flat top surface) */
-  pivoted_ball_beam_real_t cache[33]; /* 33 parameter-only subexpressions: pivoted_ball_beam_params_update_cache */
+  pivoted_ball_beam_real_t J_B;         /* kg m^2: beam inertia about the pivot, m_B L²/12 */
+  pivoted_ball_beam_real_t J_b;         /* kg m^2: ball inertia about its centre, 2/5 m_b r_b² (uniform solid sphere) */
+  pivoted_ball_beam_real_t L;           /* m: beam length */
+  pivoted_ball_beam_real_t d;           /* m: height of the beam's top surface above the pivot axis */
+  pivoted_ball_beam_real_t g;           /* m/s^2: gravitational acceleration */
+  pivoted_ball_beam_real_t m_B;         /* kg: beam mass */
+  pivoted_ball_beam_real_t m_b;         /* kg: ball mass */
+  pivoted_ball_beam_real_t phi_b0;      /* rad: ball angle φ_b when r = 0 and θ = 0 (integration constant) */
+  pivoted_ball_beam_real_t r_b;         /* m: ball radius (also its rolling radius: it rolls on the flat top surface) */
+  pivoted_ball_beam_real_t cache[33];   /* 33 parameter-only subexpressions: pivoted_ball_beam_params_update_cache */
 } pivoted_ball_beam_params_t;
 
 /* The model's parameter values. */
@@ -126,8 +126,8 @@ int pivoted_ball_beam_nparams(void);
 
 /* Baumgarte gains of the full model: the constraint error e obeys e'' + 2 alpha e' + beta^2 e = 0. */
 typedef struct {
-  pivoted_ball_beam_real_t alpha; /* 1/s */
-  pivoted_ball_beam_real_t beta;  /* 1/s */
+  pivoted_ball_beam_real_t alpha;       /* 1/s */
+  pivoted_ball_beam_real_t beta;        /* 1/s */
 } pivoted_ball_beam_baumgarte_t;
 
 /* The documented Baumgarte choice for a fixed step h: alpha = beta = 0.1 / h (critically damped

@@ -37,29 +37,27 @@ extern "C" {
 #define SWING_LAW_PUMP 1
 #define SWING_LAW_DAMP (-1)
 
-/* What swing_ctrl_step returns (its return type is int, the same for every controller kind). A rejected
- * sample writes the last accepted command to u (before the first: cfg->center, clipped to [u_min, u_max]) and
- * changes nothing in the state, so that the samples after it give exactly the commands they would have given
- * had it never arrived -- with one exception, the reset: when the observer's next state (or the state it starts
- * from) is NaN or infinite, the observer is set back to its configured start (cfg->x0, cfg->x_dot0) and
- * st->resets counted, the sample is rejected with REJECTED_MEASUREMENT and the held command kept. When more than
- * one applies, the first of REJECTED_TIME, REJECTED_MEASUREMENT, SWING_CTRL_UNKNOWN_LAW, NO_PERIOD,
- * SATURATED is returned. */
+/* What swing_ctrl_step returns (its return type is int, the same for every controller kind). A rejected sample
+ * changes nothing in the state and writes the last accepted command to u (the held command before the first), so the
+ * samples after it give exactly the commands they would have given had it never arrived. When more than one applies,
+ * the first of REJECTED_TIME, REJECTED_MEASUREMENT, SWING_CTRL_UNKNOWN_LAW, NO_PERIOD, SATURATED is returned. The
+ * exception is the reset: when the observer's next state (or the state it starts from) is NaN or infinite, the
+ * observer is set back to its configured start (cfg->x0, cfg->x_dot0) and st->resets counted, the sample is rejected
+ * with REJECTED_MEASUREMENT and the held command kept. */
 typedef enum {
   /* accepted: the observer advanced over cfg->Ts, u computed and held */
   SWING_CTRL_OK = 0,
-  /* rejected: an entry of x is NaN or infinite (every entry, observed or not); the observer's input
-   * y = 1 theta_dot is beyond cfg->measurement_bound (a physically impossible sample; a NaN bound refuses
-   * every sample); the command from it is NaN before the clip or not finite after it (a NaN or infinite field
-   * of cfg); or the observer's next state is not finite, which also resets it (see above) */
+  /* rejected: an entry of x is NaN or infinite (every entry, observed or not); the observer's input y = 1 theta_dot
+   * is beyond cfg->measurement_bound (a physically impossible sample; a NaN bound refuses every sample); the command
+   * from it is NaN before the clip or not finite after it (a NaN or infinite field of cfg); or the observer's next
+   * state is not finite, which also resets it (see above) */
   SWING_CTRL_REJECTED_MEASUREMENT = 1,
   /* rejected: t is NaN or infinite, or earlier than the last accepted sample's t by more than cfg->Ts / 2 (by
    * anything when cfg->Ts <= 0); a repeated t and jitter within half a period are accepted */
   SWING_CTRL_REJECTED_TIME = 2,
   /* accepted, and the command was clipped to [u_min, u_max] (the stroke: routine while pumping large swings) */
   SWING_CTRL_SATURATED = 3,
-  /* accepted, but cfg->Ts <= 0 (or NaN): u computed from the observer as it is and held, the observer not
-   * advanced */
+  /* accepted, but cfg->Ts <= 0 (or NaN): u computed from the observer as it is and held, the observer not advanced */
   SWING_CTRL_NO_PERIOD = -1
 } swing_ctrl_status_t;
 
@@ -68,34 +66,33 @@ typedef enum {
  * swing_ctrl_command leaves u untouched. */
 #define SWING_CTRL_UNKNOWN_LAW (-2)
 
-/* Everything the controller reads; fill it with swing_ctrl_config_init, then change what you like. The
- * observer is the van der Pol equation x'' - eps (1 - x'^2) x' + Omega^2 x = K y, y = 1 theta_dot. */
+/* Everything the controller reads; fill it with swing_ctrl_config_init, then change what you like. The observer is
+ * the van der Pol equation x'' - eps (1 - x'^2) x' + Omega^2 x = K y, y = 1 theta_dot. */
 typedef struct {
-  swing_ctrl_real_t Ts;                     /* s: sample time; one Runge-Kutta-Gill step of the observer */
-  swing_ctrl_real_t K;                      /* input gain of the observer */
-  swing_ctrl_real_t eps;                    /* van der Pol damping */
-  swing_ctrl_real_t Omega;                  /* rad/s: natural frequency of the observer */
-  swing_ctrl_real_t gamma;                  /* gain of the command */
-  swing_ctrl_real_t x0;                     /* initial observer state x (and the state of a reset) */
-  swing_ctrl_real_t x_dot0;                 /* initial observer state x' */
-  swing_ctrl_real_t center;                 /* the commanded coordinate's operating value */
-  swing_ctrl_real_t u_min;                  /* the command is clipped to [u_min, u_max] (the stroke) */
+  swing_ctrl_real_t Ts;                 /* s: sample time; one Runge-Kutta-Gill step of the observer */
+  swing_ctrl_real_t K;                  /* input gain of the observer */
+  swing_ctrl_real_t eps;                /* van der Pol damping */
+  swing_ctrl_real_t Omega;              /* rad/s: natural frequency of the observer */
+  swing_ctrl_real_t gamma;              /* gain of the command */
+  swing_ctrl_real_t x0;                 /* initial observer state x (and the state of a reset) */
+  swing_ctrl_real_t x_dot0;             /* initial observer state x' */
+  swing_ctrl_real_t center;             /* the commanded coordinate's operating value */
+  swing_ctrl_real_t u_min;              /* the command is clipped to [u_min, u_max] (the stroke) */
   swing_ctrl_real_t u_max;
-  /* a sample with |y| above measurement_bound is rejected (REJECTED_MEASUREMENT); by default
-   * 83.522452071284391, the model's option measurement_bound (in y's units) */
-  swing_ctrl_real_t measurement_bound;
-  int law;                                      /* SWING_LAW_* */
+  swing_ctrl_real_t measurement_bound;  /* a sample with |y| above it is rejected (REJECTED_MEASUREMENT); by default
+                                         * 83.522452071284391, the model's option measurement_bound (in y's units) */
+  int law;                              /* SWING_LAW_* */
 } swing_ctrl_config_t;
 
-/* The controller's state: the observer's x and x', the last accepted command (held between samples and written
- * on a rejected one), the last accepted sample's time, the number of samples accepted and of observer resets
- * since swing_ctrl_init (both counts stop at LONG_MAX). */
+/* The controller's state: the observer's x and x', the last accepted command (held between samples and written on a
+ * rejected one), the last accepted sample's time, the number of samples accepted and of observer resets since
+ * swing_ctrl_init (both counts stop at LONG_MAX). */
 typedef struct {
   swing_ctrl_real_t z[2];
-  swing_ctrl_real_t u[1];                  /* cfg->center, clipped, before the first accepted sample */
-  swing_ctrl_real_t t_last;                 /* -SWING_CTRL_HUGE before the first accepted sample; alone
-                                                * it decides which t is too early (not the counter) */
-  long samples;                                 /* saturates at LONG_MAX */
+  swing_ctrl_real_t u[1];               /* cfg->center, clipped, before the first accepted sample */
+  swing_ctrl_real_t t_last;             /* -SWING_CTRL_HUGE before the first accepted sample; alone it decides which
+                                         * t is too early (not the counter) */
+  long samples;                         /* saturates at LONG_MAX */
   long resets;
 } swing_ctrl_state_t;
 

@@ -53,15 +53,15 @@ extern "C" {
  * directly, call swing_params_update_derived (or, to keep the derived ones as set, _params_update_cache):
  * the plant functions read the parameter-only subexpressions they need from `cache`. */
 typedef struct {
-  swing_real_t c_theta; /* N m s/rad: viscous damping at the pivot */
-  swing_real_t g; /* m/s^2: gravitational acceleration */
-  swing_real_t l0; /* m: mean rod length l_0 (eq. 8) */
-  swing_real_t m; /* kg: mass of the weight (a point mass) */
-  swing_real_t servo_wn; /* rad/s: servo natural frequency */
-  swing_real_t servo_zeta; /* 1: servo damping ratio */
-  swing_real_t servo_rate; /* m/s: rate limit of the servo's set point */
-  swing_real_t stroke; /* m: half-stroke of the weight about l0 */
-  swing_real_t cache[5]; /* 5 parameter-only subexpressions: swing_params_update_cache */
+  swing_real_t c_theta;                 /* N m s/rad: viscous damping at the pivot */
+  swing_real_t g;                       /* m/s^2: gravitational acceleration */
+  swing_real_t l0;                      /* m: mean rod length l_0 (eq. 8) */
+  swing_real_t m;                       /* kg: mass of the weight (a point mass) */
+  swing_real_t servo_wn;                /* rad/s: servo natural frequency */
+  swing_real_t servo_zeta;              /* 1: servo damping ratio */
+  swing_real_t servo_rate;              /* m/s: rate limit of the servo's set point */
+  swing_real_t stroke;                  /* m: half-stroke of the weight about l0 */
+  swing_real_t cache[5];                /* 5 parameter-only subexpressions: swing_params_update_cache */
 } swing_params_t;
 
 /* The model's parameter values. */

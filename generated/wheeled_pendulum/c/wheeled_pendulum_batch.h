@@ -26,43 +26,45 @@ extern "C" {
  * adaptive steps end exactly at every sample instant. A continuous one (cfg.Ts = 0) is integrated with the plant
  * (the law, and the integrators' w' where the controller has them, at every stage). */
 
-#define WHEELED_PENDULUM_SIM_REDUCED 0       /* plant: the reduced model (eq. 30) */
-#define WHEELED_PENDULUM_SIM_FULL 1          /* plant: the full constrained model (constrained models only) */
-#define WHEELED_PENDULUM_SIM_RK4 0           /* integrator: classical RK4 at the fixed step h */
-#define WHEELED_PENDULUM_SIM_DOPRI5 1        /* integrator: Dormand-Prince 5(4), adaptive, dense output of order 4 */
-#define WHEELED_PENDULUM_SIM_DOP853 2        /* integrator: Dormand-Prince 8(5,3), adaptive, dense output of order 7 (the
-                                     * cheaper one at tight tolerances: rtol <= 1e-8 or so) */
+#define WHEELED_PENDULUM_SIM_REDUCED 0 /* plant: the reduced model (eq. 30) */
+#define WHEELED_PENDULUM_SIM_FULL 1 /* plant: the full constrained model (constrained models only) */
+#define WHEELED_PENDULUM_SIM_RK4 0  /* integrator: classical RK4 at the fixed step h */
+#define WHEELED_PENDULUM_SIM_DOPRI5 1 /* integrator: Dormand-Prince 5(4), adaptive, dense output of order 4 */
+#define WHEELED_PENDULUM_SIM_DOP853 2 /* integrator: Dormand-Prince 8(5,3), adaptive, dense output of order 7 (the
+                                       * cheaper one at tight tolerances: rtol <= 1e-8 or so) */
 
 /* Status of a run (wheeled_pendulum_sim_result_t.status). */
-#define WHEELED_PENDULUM_SIM_OK 0            /* reached the duration */
-#define WHEELED_PENDULUM_SIM_CONTACT_LOST 1  /* the normal force reached 0 at t_end (located inside the step) */
-#define WHEELED_PENDULUM_SIM_DIVERGED 2      /* |x - x0| >= 10.0 in a coordinate or
-                                          1000.0 in a rate (a cyclic coordinate left out of the
-                                          design: only finite), or not finite, at t_end */
-#define WHEELED_PENDULUM_SIM_REJECTED 3      /* refused before integrating: reject_code says why (below) */
-#define WHEELED_PENDULUM_SIM_STEP_FAILED 4   /* adaptive step below 16 eps max(t, 1 ms), or max_steps reached, at t_end */
-#define WHEELED_PENDULUM_SIM_UNMONITORED 5   /* reached the duration with monitor_dt < 0: checked at the end only (a
-                                     * contact lost and regained, or a divergence, in between is not seen) */
+#define WHEELED_PENDULUM_SIM_OK 0   /* reached the duration */
+#define WHEELED_PENDULUM_SIM_CONTACT_LOST 1 /* the normal force reached 0 at t_end (located inside the step) */
+#define WHEELED_PENDULUM_SIM_DIVERGED 2 /* |x - x0| >= 10.0 in a coordinate or 1000.0 in a rate (a cyclic coordinate
+                                         * left out of the design: only finite), or not finite, at t_end */
+#define WHEELED_PENDULUM_SIM_REJECTED 3 /* refused before integrating: reject_code says why (below) */
+#define WHEELED_PENDULUM_SIM_STEP_FAILED 4 /* adaptive step below 16 eps max(t, 1 ms), or max_steps reached, at t_end */
+#define WHEELED_PENDULUM_SIM_UNMONITORED 5 /* reached the duration with monitor_dt < 0: checked at the end only (a
+                                            * contact lost and regained, or a divergence, in between is not seen) */
 
 /* reject_code of a REJECTED run: 1..14 the parameter wheeled_pendulum_params_check refuses (its number), or one of: */
-#define WHEELED_PENDULUM_SIM_BAD_X0 1000         /* an entry of x0 is not finite */
-#define WHEELED_PENDULUM_SIM_BAD_DURATION 1001   /* duration not finite and > 0 */
-#define WHEELED_PENDULUM_SIM_BAD_STEP 1002       /* h not finite and > 0 */
-#define WHEELED_PENDULUM_SIM_BAD_RTOL 1003       /* adaptive: rtol not finite and >= 10 WHEELED_PENDULUM_EPS (the real type's) */
-#define WHEELED_PENDULUM_SIM_BAD_ATOL 1004       /* adaptive: atol not finite and > 0 */
+#define WHEELED_PENDULUM_SIM_BAD_X0 1000 /* an entry of x0 is not finite */
+#define WHEELED_PENDULUM_SIM_BAD_DURATION 1001 /* duration not finite and > 0 */
+#define WHEELED_PENDULUM_SIM_BAD_STEP 1002 /* h not finite and > 0 */
+#define WHEELED_PENDULUM_SIM_BAD_RTOL 1003 /* adaptive: rtol not finite and >= 10 WHEELED_PENDULUM_EPS (the real
+                                            * type's) */
+#define WHEELED_PENDULUM_SIM_BAD_ATOL 1004 /* adaptive: atol not finite and > 0 */
 #define WHEELED_PENDULUM_SIM_BAD_INTEGRATOR 1005 /* integrator neither RK4, DOPRI5 nor DOP853 */
-#define WHEELED_PENDULUM_SIM_BAD_PLANT 1006      /* plant neither REDUCED nor FULL (FULL: constrained models only) */
+#define WHEELED_PENDULUM_SIM_BAD_PLANT 1006 /* plant neither REDUCED nor FULL (FULL: constrained models only) */
 #define WHEELED_PENDULUM_SIM_NOISE_CONTINUOUS 1007 /* noise_std > 0 with cfg.Ts = 0 (noise is applied at samples) */
-#define WHEELED_PENDULUM_SIM_BAD_SETTING 1008    /* noise_std, dist, window, traj_dt not finite and >= 0; monitor_dt not finite */
+#define WHEELED_PENDULUM_SIM_BAD_SETTING 1008 /* noise_std, dist, window, traj_dt not finite and >= 0; monitor_dt not
+                                               * finite */
 #define WHEELED_PENDULUM_SIM_BAD_SAMPLE_TIME 1009 /* cfg.Ts not finite and >= 0, or (RK4) no multiple of h */
-#define WHEELED_PENDULUM_SIM_BAD_CONFIG 1010     /* a gain of cfg is not finite */
-#define WHEELED_PENDULUM_SIM_STALE_CACHE 1011    /* p->cache does not match p (wheeled_pendulum_params_update_cache) */
-#define WHEELED_PENDULUM_SIM_TOO_LONG 1012       /* more RK4 steps (duration / h), samples (duration / cfg.Ts) or
-                                       * adaptive check points (duration / monitor_dt) than
-                                       * WHEELED_PENDULUM_SIM_MAX_COUNT: the counters could not count them */
-#define WHEELED_PENDULUM_SIM_BAD_TRAJ_DT 1013    /* traj_dt > 0 asks for more rows (floor(duration / traj_dt) + 1, RK4:
-                                       * traj_dt rounded to a multiple of h) than the trajectory holds: traj_cap
-                                       * for wheeled_pendulum_sim_run, WHEELED_PENDULUM_SIM_MAX_COUNT for _sim_run_stream */
+#define WHEELED_PENDULUM_SIM_BAD_CONFIG 1010 /* a gain of cfg is not finite */
+#define WHEELED_PENDULUM_SIM_STALE_CACHE 1011 /* p->cache does not match p (wheeled_pendulum_params_update_cache) */
+#define WHEELED_PENDULUM_SIM_TOO_LONG 1012 /* more RK4 steps (duration / h), samples (duration / cfg.Ts) or adaptive
+                                            * check points (duration / monitor_dt) than
+                                            * WHEELED_PENDULUM_SIM_MAX_COUNT: the counters could not count them */
+#define WHEELED_PENDULUM_SIM_BAD_TRAJ_DT 1013 /* traj_dt > 0 asks for more rows (floor(duration / traj_dt) + 1, RK4:
+                                               * traj_dt rounded to a multiple of h) than the trajectory holds:
+                                               * traj_cap for wheeled_pendulum_sim_run,
+                                               * WHEELED_PENDULUM_SIM_MAX_COUNT for _sim_run_stream */
 
 /* The most steps, samples or trajectory rows one run may have: what a long counts and a double indexes exactly
  * (2^31 - 2 where long has 32 bits, 2^53 otherwise). A run asking for more is REJECTED (TOO_LONG, BAD_TRAJ_DT),
@@ -75,40 +77,42 @@ extern "C" {
 
 /* One run's settings (the parameters and the controller config are passed beside it). */
 typedef struct {
-  wheeled_pendulum_real_t x0[9];          /* initial reduced state; integrators start at 0, the full plant at z(x0) */
-  wheeled_pendulum_real_t dist[2];        /* constant disturbance added to the controller's command */
-  wheeled_pendulum_real_t noise_std[9];   /* std of the Gaussian noise added to each entry of x at every sample */
-  wheeled_pendulum_real_t h;                  /* RK4 step; the full plant's Baumgarte scale (wheeled_pendulum_baumgarte_for_step);
-                                      * the adaptive integrators' first step */
-  wheeled_pendulum_real_t rtol, atol;         /* adaptive tolerances on every entry of [plant state; w] */
-  wheeled_pendulum_real_t duration;           /* s */
-  wheeled_pendulum_real_t window;             /* the error metrics cover t >= duration - window */
-  wheeled_pendulum_real_t monitor_dt;         /* adaptive: check points at least this dense inside steps (0: step ends);
-                                      * < 0: only at the end (status UNMONITORED; for timing the integration) */
-  wheeled_pendulum_real_t traj_dt;            /* trajectory row spacing (0: none; RK4: rounded to a multiple of h) */
-  unsigned long seed;               /* the noise generator's seed (xoshiro128**) */
-  long max_steps;                   /* adaptive: accepted + rejected steps before STEP_FAILED (<= 0: 10^7) */
-  int plant;                        /* WHEELED_PENDULUM_SIM_REDUCED or WHEELED_PENDULUM_SIM_FULL */
-  int integrator;                   /* WHEELED_PENDULUM_SIM_RK4, WHEELED_PENDULUM_SIM_DOPRI5 or WHEELED_PENDULUM_SIM_DOP853 */
+  wheeled_pendulum_real_t x0[9];        /* initial reduced state; integrators start at 0, the full plant at z(x0) */
+  wheeled_pendulum_real_t dist[2];      /* constant disturbance added to the controller's command */
+  wheeled_pendulum_real_t noise_std[9]; /* std of the Gaussian noise added to each entry of x at every sample */
+  wheeled_pendulum_real_t h;            /* RK4 step; the full plant's Baumgarte scale
+                                         * (wheeled_pendulum_baumgarte_for_step); the adaptive integrators' first
+                                         * step */
+  wheeled_pendulum_real_t rtol;         /* adaptive relative tolerance on every entry of [plant state; w] */
+  wheeled_pendulum_real_t atol;         /* adaptive absolute tolerance on every entry of [plant state; w] */
+  wheeled_pendulum_real_t duration;     /* s */
+  wheeled_pendulum_real_t window;       /* the error metrics cover t >= duration - window */
+  wheeled_pendulum_real_t monitor_dt;   /* adaptive: check points at least this dense inside steps (0: step ends); <
+                                         * 0: only at the end (status UNMONITORED; for timing the integration) */
+  wheeled_pendulum_real_t traj_dt;      /* trajectory row spacing (0: none; RK4: rounded to a multiple of h) */
+  unsigned long seed;                   /* the noise generator's seed (xoshiro128**) */
+  long max_steps;                       /* adaptive: accepted + rejected steps before STEP_FAILED (<= 0: 10^7) */
+  int plant;                            /* WHEELED_PENDULUM_SIM_REDUCED or WHEELED_PENDULUM_SIM_FULL */
+  int integrator;                       /* WHEELED_PENDULUM_SIM_RK4, WHEELED_PENDULUM_SIM_DOPRI5 or
+                                         * WHEELED_PENDULUM_SIM_DOP853 */
 } wheeled_pendulum_sim_settings_t;
 
 /* One run's outcome. The check points are every RK4 step, every adaptive step end and the dense points monitor_dt
- * asks for, and every sample instant: divergence, contact force and constraint residuals are tested there, the
- * error metrics and extremes accumulated there (RMS by the trapezoidal rule in time). */
+ * asks for, and every sample instant: divergence, contact force and constraint residuals are tested there, the error
+ * metrics and extremes accumulated there (RMS by the trapezoidal rule in time). */
 typedef struct {
-  wheeled_pendulum_real_t x_final[9];     /* reduced state at t_end */
-
-  wheeled_pendulum_real_t err_rms[4];     /* RMS of each error over the window */
-  wheeled_pendulum_real_t err_max[4];     /* max |error| over the window */
-  wheeled_pendulum_real_t u_min[2];       /* extremes of the applied input (disturbance included) */
+  wheeled_pendulum_real_t x_final[9];   /* reduced state at t_end */
+  wheeled_pendulum_real_t err_rms[4];   /* RMS of each error over the window */
+  wheeled_pendulum_real_t err_max[4];   /* max |error| over the window */
+  wheeled_pendulum_real_t u_min[2];     /* extremes of the applied input (disturbance included) */
   wheeled_pendulum_real_t u_max[2];
-  wheeled_pendulum_real_t t_end;              /* the duration, or where the run stopped */
-  long steps;                       /* accepted steps */
-  long rejected_steps;              /* adaptive steps rejected by the error test */
-  long rhs_evals;                   /* plant right-hand side evaluations (the check points' force included) */
-  long traj_rows;                   /* trajectory rows written (wheeled_pendulum_sim_run: at most traj_cap) */
-  int status;                       /* WHEELED_PENDULUM_SIM_OK, ... (above) */
-  int reject_code;                  /* for WHEELED_PENDULUM_SIM_REJECTED (above), else 0 */
+  wheeled_pendulum_real_t t_end;        /* the duration, or where the run stopped */
+  long steps;                           /* accepted steps */
+  long rejected_steps;                  /* adaptive steps rejected by the error test */
+  long rhs_evals;                       /* plant right-hand side evaluations (the check points' force included) */
+  long traj_rows;                       /* trajectory rows written (wheeled_pendulum_sim_run: at most traj_cap) */
+  int status;                           /* WHEELED_PENDULUM_SIM_OK, ... (above) */
+  int reject_code;                      /* for WHEELED_PENDULUM_SIM_REJECTED (above), else 0 */
 } wheeled_pendulum_sim_result_t;
 
 /* Receives each trajectory row (WHEELED_PENDULUM_SIM_TRAJ_COLS entries) of wheeled_pendulum_sim_run_stream, in time order. */

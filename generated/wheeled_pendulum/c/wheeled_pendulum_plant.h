@@ -66,21 +66,22 @@ extern "C" {
  * directly, call wheeled_pendulum_params_update_derived (or, to keep the derived ones as set, _params_update_cache):
  * the plant functions read the parameter-only subexpressions they need from `cache`. */
 typedef struct {
-  wheeled_pendulum_real_t I_xx; /* kg m^2: body roll inertia about its centre of mass (axis along the heading) */
-  wheeled_pendulum_real_t I_yy; /* kg m^2: body pitch inertia about its centre of mass (axis along the axle) */
-  wheeled_pendulum_real_t I_zz; /* kg m^2: body yaw inertia about its centre of mass (axis along the body) */
-  wheeled_pendulum_real_t J_a; /* kg m^2: wheel inertia about the axle, m_w r²/2 */
-  wheeled_pendulum_real_t J_d; /* kg m^2: wheel inertia about a diameter, m_w r²/4 */
-  wheeled_pendulum_real_t d; /* m: half the track width (axle midpoint to each wheel's contact) */
-  wheeled_pendulum_real_t g; /* m/s^2: gravitational acceleration */
-  wheeled_pendulum_real_t h_b; /* m: body height (a uniform box standing on the axle) */
-  wheeled_pendulum_real_t l; /* m: height of the body's centre of mass above the axle */
-  wheeled_pendulum_real_t m_b; /* kg: body mass (pendulum: frame, battery, electronics, motors' stators) */
-  wheeled_pendulum_real_t m_w; /* kg: mass of one wheel (hub, tyre, gearbox output) */
-  wheeled_pendulum_real_t r; /* m: wheel radius */
-  wheeled_pendulum_real_t t_b; /* m: body depth, along the heading */
-  wheeled_pendulum_real_t w_b; /* m: body width, along the axle */
-  wheeled_pendulum_real_t cache[29]; /* 29 parameter-only subexpressions: wheeled_pendulum_params_update_cache */
+  wheeled_pendulum_real_t I_xx;         /* kg m^2: body roll inertia about its centre of mass (axis along the
+                                         * heading) */
+  wheeled_pendulum_real_t I_yy;         /* kg m^2: body pitch inertia about its centre of mass (axis along the axle) */
+  wheeled_pendulum_real_t I_zz;         /* kg m^2: body yaw inertia about its centre of mass (axis along the body) */
+  wheeled_pendulum_real_t J_a;          /* kg m^2: wheel inertia about the axle, m_w r²/2 */
+  wheeled_pendulum_real_t J_d;          /* kg m^2: wheel inertia about a diameter, m_w r²/4 */
+  wheeled_pendulum_real_t d;            /* m: half the track width (axle midpoint to each wheel's contact) */
+  wheeled_pendulum_real_t g;            /* m/s^2: gravitational acceleration */
+  wheeled_pendulum_real_t h_b;          /* m: body height (a uniform box standing on the axle) */
+  wheeled_pendulum_real_t l;            /* m: height of the body's centre of mass above the axle */
+  wheeled_pendulum_real_t m_b;          /* kg: body mass (pendulum: frame, battery, electronics, motors' stators) */
+  wheeled_pendulum_real_t m_w;          /* kg: mass of one wheel (hub, tyre, gearbox output) */
+  wheeled_pendulum_real_t r;            /* m: wheel radius */
+  wheeled_pendulum_real_t t_b;          /* m: body depth, along the heading */
+  wheeled_pendulum_real_t w_b;          /* m: body width, along the axle */
+  wheeled_pendulum_real_t cache[29];    /* 29 parameter-only subexpressions: wheeled_pendulum_params_update_cache */
 } wheeled_pendulum_params_t;
 
 /* The model's parameter values. */
