@@ -148,7 +148,8 @@ def _parse(folder: Path, doc: Any) -> Manifest:
         headers = {n: str(x["header"]) for n, x in (*doc["functions"].items(), *doc["structs"].items())}
         return Manifest(
             folder=folder, model=str(doc["model"]), kind=str(doc["kind"]), inputs=dict(doc["inputs"]),
-            functions=fns, structs=sts, enums=ens, headers=headers, constants={k: int(v) for k, v in doc["constants"].items()},
+            functions=fns, structs=sts, enums=ens, headers=headers,
+            constants={k: int(v) for k, v in doc["constants"].items()},
             laws=tuple((str(x["name"]), str(x["macro"]), int(x["value"])) for x in doc["laws"]),
             variants=tuple((str(x["label"]), str(x["macro"]), int(x["index"]),
                             None if x["Ts"] is None else float(x["Ts"])) for x in doc["variants"]),
