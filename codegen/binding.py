@@ -24,24 +24,13 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from underact.codegen import cstructs, manifest
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact
+from underact.codegen.binding_plant import PlantCalls
 from underact.codegen.errors import BindingError
+from underact.codegen.layout_ctrl import CtrlStatus
 
 _Arr = np.ndarray
-
-
-class CtrlStatus(IntEnum):
-    """What ``<p>_ctrl_step`` returns: ``<p>_ctrl_status_t`` of the generated controller header.
-
-    A rejected sample (``REJECTED_*``) changes no controller state and gives the last accepted command.
-    """
-
-    OK = 0
-    REJECTED_MEASUREMENT = 1  # a NaN or infinite entry of x, one beyond its outlier bound (or a command or
-    #                           integrator that would not be finite)
-    REJECTED_TIME = 2         # a NaN or infinite t, or t earlier than the last accepted one by more than Ts / 2
-    SATURATED = 3             # accepted; a command was clipped (kinds with command limits)
-    NO_PERIOD = -1            # the config's Ts is not positive
 
 
 class Step(NamedTuple):
@@ -75,7 +64,7 @@ def controller_enums(model: ModelArtefact, design: DesignArtefact) -> tuple[type
     return _enums(model.name, design.sha256, kinds.variants(design), kinds.laws(design))
 
 
-class Library:
+class Library(PlantCalls):
     """The plant and controller functions of one compiled model library.
 
     ``design``, when given, is checked against the library (its hash and number of variants) and gives
@@ -102,46 +91,54 @@ class Library:
         self.design = design
         self.Variant: type[IntEnum] | None = None
         self.Law: type[IntEnum] | None = None
-        self._check_identity()
+        self._check_identity()  # the library's own word first: real type, hashes, sizes
+        self.manifest = self._manifest()
         if design is not None:
-            self.Variant, self.Law = controller_enums(model, design)
+            man = self.manifest
+            self.Variant, self.Law = _enums(model.name, design.sha256, tuple(man.enum("ctrl_variant").values().items()),
+                                            tuple(man.enum("ctrl_law").values().items()))
+        p = self.prefix
         real = self._real
-        ncache = max(int(self._fn("params_cache_size")()), 1)  # the compiled library's own layout
-        self._Params = type("Params", (ct.Structure,), {"_fields_": [(p.name, real) for p in model.parameters]
-                                                         + [("cache", real * ncache)]})
-        self._Baum = type("Baumgarte", (ct.Structure,), {"_fields_": [("alpha", real), ("beta", real)]})
-        #: lq_servo controllers have integrators (their config and state are typed below); other kinds are opaque
-        #: buffers of the sizes the library reports.
-        self.servo = hasattr(self._lib, f"{self.prefix}_ctrl_integrand")
+        man = self.manifest
+        self._Params = cstructs.structure(man.struct(f"{p}_params_t"), real=real, name="Params")
+        baum = man.structs.get(f"{p}_baumgarte_t")
+        self._Baum = cstructs.structure(baum, real=real, name="Baumgarte") if baum is not None else None
+        #: lq_servo controllers have integrators (their config and state are typed from the manifest); other
+        #: kinds are opaque buffers of the sizes the library reports.
+        self.servo = f"{p}_ctrl_integrand" in man.functions
+        cfg, state = man.struct(f"{p}_ctrl_config_t"), man.struct(f"{p}_ctrl_state_t")
         if not self.servo:
-            size = self._fn("ctrl_config_size")
-            size.restype = ct.c_size_t
-            ssize = self._fn("ctrl_state_size")
-            ssize.restype = ct.c_size_t
-            self._Config: Any = ct.c_char * int(size())
-            self._State: Any = ct.c_char * int(ssize())
+            self._Config: Any = ct.c_char * int(self._ident("ctrl_config_size", ct.c_size_t))
+            self._State: Any = ct.c_char * int(self._ident("ctrl_state_size", ct.c_size_t))
             return
-        ny, nu, nxx = self.ny, self.nu, self.n_state
-        self._ref_names = self._reference_fields()
-        cfg_fields: list[tuple[str, Any]] = [("K_F", real * nxx * nu), ("K_I", real * ny * nu), ("u_g", real * nu),
-                                             ("Ts", real), ("x_eq", real * nxx), ("x_bound", real * nxx)]
-        cfg_fields += [(n, real) for n in self._ref_names]
-        #: law 46+FF (codegen.kinds.feedforward): its coefficients come before the law in the config.
-        self.feedforward_harmonics = self._feedforward_harmonics(cfg_fields)
-        if self.feedforward_harmonics:
-            cfg_fields += self._feedforward_fields(self.feedforward_harmonics)
-        cfg_fields += [("law", ct.c_int)]
-        self._Config = type("CtrlConfig", (ct.Structure,), {"_fields_": cfg_fields})
-        nk = max(len(self._reference_angles()), 1)
-        self._State = type("CtrlState", (ct.Structure,), {"_fields_": [
-            ("w", real * ny), ("ref_angle", real * nk), ("ref_sin", real * nk), ("ref_cos", real * nk),
-            ("u", real * nu), ("t_last", real), ("ref_age", ct.c_int), ("samples", ct.c_long)]})
+        #: law 46+FF (codegen.kinds.feedforward): N harmonics, ff_u[nu][2N + 1] in the config (0 without 46+FF).
+        ff = next((f for f in cfg.fields if f.name == "ff_u"), None)
+        self.feedforward_harmonics = 0 if ff is None else (ff.dims[1] - 1) // 2
+        self._Config = cstructs.structure(cfg, real=real, ctrl_real=real, name="CtrlConfig")
+        self._State = cstructs.structure(state, real=real, ctrl_real=real, name="CtrlState")
         for what, typ in (("config", self._Config), ("state", self._State)):
-            size = self._fn(f"ctrl_{what}_size")
-            size.restype = ct.c_size_t
-            if ct.sizeof(typ) != int(size()):
-                raise ValueError(f"{path}: the controller {what} struct has {int(size())} bytes, the binding lays out "
-                                 f"{ct.sizeof(typ)}; regenerate the C (`underact codegen`) and rebuild the library")
+            size = int(self._ident(f"ctrl_{what}_size", ct.c_size_t))
+            if ct.sizeof(typ) != size:
+                raise BindingError(f"{path}: the controller {what} struct has {size} bytes, the manifest lays out "
+                                   f"{ct.sizeof(typ)}; regenerate the C (`underact codegen`) and rebuild the library")
+
+    def _manifest(self) -> manifest.Manifest:
+        """The manifest copied beside the library when it was built, refused unless it describes these inputs."""
+        man = manifest.load_built(self.path.parent)
+        where = self.path.parent / manifest.NAME
+        if man.model != self.prefix or man.inputs.get("model.json") != self.model.sha256:
+            raise BindingError(f"{where} describes the C of model {man.model!r} (model.json sha256 "
+                               f"{str(man.inputs.get('model.json'))[:12]}...), not the given {self.prefix!r} "
+                               f"({self.model.sha256[:12]}...); rebuild the library from this model.json's C")
+        if self.design is not None and man.inputs.get("design.json") != self.design.sha256:
+            raise BindingError(f"{where} describes the C of another design.json (sha256 "
+                               f"{str(man.inputs.get('design.json'))[:12]}...), not the given one "
+                               f"({self.design.sha256[:12]}...); rebuild the library from this design.json's C")
+        status = man.enum("ctrl_status").values()
+        if status != {s.name: s.value for s in CtrlStatus}:
+            raise BindingError(f"{where}: the controller's statuses {status} are not the binding's "
+                               f"{ {s.name: s.value for s in CtrlStatus} }; regenerate the C with `underact codegen`")
+        return man
 
     def _ident(self, name: str, restype: Any) -> Any:
         """The value of a no-argument identity function of the library, refused when the library lacks it."""
@@ -208,44 +205,11 @@ class Library:
                                + ", ".join(f"{m.name} = {int(m)}" for m in cls) + ")")
         return int(value)
 
-    def _feedforward_harmonics(self, base: list[tuple[str, Any]]) -> int:
-        """N of law 46+FF's Fourier series: the N whose config layout has the library's size (0 without 46+FF)."""
-        if not hasattr(self._lib, f"{self.prefix}_ctrl_feedforward"):
-            return 0
-        size = self._fn("ctrl_config_size")
-        size.restype = ct.c_size_t
-        for n in range(1, 65):
-            fields = base + self._feedforward_fields(n) + [("law", ct.c_int)]
-            if ct.sizeof(type("C", (ct.Structure,), {"_fields_": fields})) == int(size()):
-                return n
-        raise ValueError(f"{self.path}: no law 46+FF config layout has the library's {int(size())} bytes; regenerate "
-                         "the C (`underact codegen`) and rebuild the library")
-
-    def _feedforward_fields(self, n: int) -> list[tuple[str, Any]]:
-        """The config fields of law 46+FF with n harmonics (ff_omega only when its angle is not the reference's)."""
-        from underact.codegen import controller
-        from underact.codegen.spec import spec_of
-
-        omega = [("ff_omega", self._real)] if controller.feedforward_omega_field(self.model, spec_of(self.model)) \
-            else []
-        return [*omega, ("ff_u", self._real * (2 * n + 1) * self.nu)]
-
     def feedforward(self, cfg: Any, t: float) -> tuple[_Arr, _Arr]:
         """``<model>_ctrl_feedforward``: x_d(t) and u_ff(t) of law 46+FF."""
         xd, uff = self._out(self.n_state), self._out(self.nu)
         self._fn("ctrl_feedforward")(ct.byref(cfg), self._real(t), self._p(xd), self._p(uff))
         return xd.astype(float), uff.astype(float)
-
-    def _reference_fields(self) -> list[str]:
-        from underact.codegen.spec import spec_of
-
-        return [s.name for s, *_ in spec_of(self.model).reference_parameters]
-
-    def _reference_angles(self) -> tuple[Any, ...]:
-        from underact.codegen import controller
-        from underact.codegen.spec import spec_of
-
-        return controller.reference_trig(self.model, spec_of(self.model)).angles
 
     def _fn(self, name: str) -> Any:
         return getattr(self._lib, f"{self.prefix}_{name}")
@@ -299,87 +263,20 @@ class Library:
         """``<model>_params_update_derived``."""
         self._fn("params_update_derived")(ct.byref(p))
 
+    def _baum_type(self) -> Any:
+        if self._Baum is None:
+            raise BindingError(f"model {self.prefix!r} has no constraints: its plant has no {self.prefix}_baumgarte_t")
+        return self._Baum
+
     def baumgarte(self, alpha: float, beta: float) -> Any:
         """A Baumgarte gains struct."""
-        return self._Baum(alpha, beta)
+        return self._baum_type()(alpha, beta)
 
     def baumgarte_for_step(self, h: float) -> Any:
         """The documented choice for step h."""
-        bg = self._Baum()
+        bg = self._baum_type()()
         self._fn("baumgarte_for_step")(self._real(h), ct.byref(bg))
         return bg
-
-    # Plant ------------------------------------------------------------------------------------------------
-    def _call(self, name: str, args: list[Any], n_out: int | list[int]) -> Any:
-        outs = [self._out(n) for n in ([n_out] if isinstance(n_out, int) else n_out)]
-        self._fn(name)(*args, *(self._p(o) for o in outs))
-        res = [o.astype(float) for o in outs]
-        return res[0] if isinstance(n_out, int) else res
-
-    def reduced_rhs(self, p: Any, x: Any, u: Any) -> _Arr:
-        """[ẋ_c; ẍ_c]."""
-        return self._call("reduced_rhs", [ct.byref(p), self._p(self._buf(x, self.n_state)),
-                                          self._p(self._buf(u, self.nu))], self.n_state)
-
-    def reduced_to_full(self, p: Any, x: Any) -> _Arr:
-        """[q; q̇] of a reduced state."""
-        return self._call("reduced_to_full", [ct.byref(p), self._p(self._buf(x, self.n_state))], 2 * self.nq)
-
-    def full_to_reduced(self, p: Any, z: Any) -> _Arr:
-        """[x_c; ẋ_c] of a full state."""
-        return self._call("full_to_reduced", [ct.byref(p), self._p(self._buf(z, 2 * self.nq))], self.n_state)
-
-    def full_dynamics(self, p: Any, bg: Any, z: Any, u: Any) -> tuple[_Arr, _Arr]:
-        """([q̇; q̈], λ)."""
-        zd, lam = self._call("full_dynamics", [ct.byref(p), ct.byref(bg), self._p(self._buf(z, 2 * self.nq)),
-                                               self._p(self._buf(u, self.nu))], [2 * self.nq, self.nl])
-        return zd, lam
-
-    def full_residuals(self, p: Any, z: Any) -> _Arr:
-        """[ψ(q); A q̇]."""
-        return self._call("full_residuals", [ct.byref(p), self._p(self._buf(z, 2 * self.nq))], 2 * self.nl)
-
-    def reduced_residuals(self, p: Any, x: Any) -> _Arr:
-        """[ψ; A q̇] of a reduced state."""
-        return self._call("reduced_residuals", [ct.byref(p), self._p(self._buf(x, self.n_state))], 2 * self.nl)
-
-    def _energy(self, name: str, p: Any, v: Any, n: int) -> float:
-        f = self._fn(name)
-        f.restype = self._real
-        return float(f(ct.byref(p), self._p(self._buf(v, n))))
-
-    def full_energy(self, p: Any, z: Any) -> float:
-        """T + V of a full state."""
-        return self._energy("full_energy", p, z, 2 * self.nq)
-
-    def reduced_energy(self, p: Any, x: Any) -> float:
-        """T + V of a reduced state."""
-        return self._energy("reduced_energy", p, x, self.n_state)
-
-    def force_in_frame(self, frame: str, p: Any, z: Any, lam: Any) -> _Arr:
-        """Rᵀλ in a named frame."""
-        return self._call(f"force_in_{frame}", [ct.byref(p), self._p(self._buf(z, 2 * self.nq)),
-                                                 self._p(self._buf(lam, self.nl))], self.nl)
-
-    def full_contact_force(self, p: Any, bg: Any, z: Any, u: Any) -> _Arr:
-        """Contact force in the contact frame of a full state."""
-        return self._call("full_contact_force", [ct.byref(p), ct.byref(bg), self._p(self._buf(z, 2 * self.nq)),
-                                                 self._p(self._buf(u, self.nu))], self.nl)
-
-    def reduced_contact_force(self, p: Any, x: Any, u: Any) -> _Arr:
-        """Contact force in the contact frame of a reduced state."""
-        return self._call("reduced_contact_force", [ct.byref(p), self._p(self._buf(x, self.n_state)),
-                                                    self._p(self._buf(u, self.nu))], self.nl)
-
-    def reduced_rk4_step(self, p: Any, x: Any, u: Any, h: float) -> _Arr:
-        """One RK4 step of the reduced model."""
-        return self._call("reduced_rk4_step", [ct.byref(p), self._p(self._buf(x, self.n_state)),
-                                               self._p(self._buf(u, self.nu)), self._real(h)], self.n_state)
-
-    def full_rk4_step(self, p: Any, bg: Any, z: Any, u: Any, h: float) -> _Arr:
-        """One RK4 step of the full model."""
-        return self._call("full_rk4_step", [ct.byref(p), ct.byref(bg), self._p(self._buf(z, 2 * self.nq)),
-                                            self._p(self._buf(u, self.nu)), self._real(h)], 2 * self.nq)
 
     # Controller -------------------------------------------------------------------------------------------
     def ctrl_config(self, variant: int, law: int) -> Any:

@@ -43,14 +43,24 @@ class BuildConfig:
 
 
 def make(src: Path, build_dir: Path, config: BuildConfig, *targets: str) -> None:
-    """Run the generated Makefile of ``src`` into ``build_dir``; a failure raises with the compiler's output."""
+    """Run the generated Makefile of ``src`` into ``build_dir``; a failure raises with the compiler's output.
+
+    A folder with a manifest is checked first (:func:`underact.codegen.manifest.load`: a source edited after
+    codegen is refused in one line) and its manifest copied into ``build_dir`` beside the library, where
+    :func:`underact.codegen.manifest.load_built` reads it.
+    """
     if not have_compiler(config.cc):
         raise CompileError(f"compiler {config.cc!r} is not installed (apt-get install -y {config.cc})")
+    from underact.codegen import manifest
+
+    checked = manifest.load(src) if (src / manifest.NAME).is_file() else None  # refuses sources edited by hand
     cmd = ["make", "--no-print-directory", "-C", str(src), f"BUILD={build_dir.resolve()}", f"CC={config.cc}",
            f"OPT={config.opt}", f"FLOAT={1 if config.float_build else 0}", *targets]
     res = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if res.returncode != 0:
         raise CompileError(f"{' '.join(cmd)} failed:\n{res.stdout}\n{res.stderr}")
+    if checked is not None:  # the build's own copy, read by the binding and the batch simulator
+        manifest.copy_into(src, build_dir)
 
 
 def compile_c(sources: list[Path], output: Path, *, cc: str = "gcc", flags: tuple[str, ...] = STRICT,

@@ -223,7 +223,8 @@ def _manifest(ctx: kinds.KindContext, kind: Any, headers: tuple[HeaderLayout, ..
     variants = [(lab, mac, i, ts) for (mac, i), (lab, ts) in zip(kinds.variants(d), order, strict=True)]
     plants = ["full", "reduced"] if ctx.spec.constrained else ["reduced"]
     return manifest.build(model=m.name, kind=d.kind, model_sha256=m.sha256, design_sha256=d.sha256, headers=headers,
-                          laws=laws, variants=variants, plants=plants, scenarios=[s.name for s in ctx.spec.scenarios],
+                          laws=laws, law_macros=kinds.laws(d), variants=variants, plants=plants,
+                          scenarios=[s.name for s in ctx.spec.scenarios],
                           files=files, provenance=[line.removeprefix("# ") for line in ctx.prov(
                               "underact.codegen.manifest", "(none)", "make").splitlines()])
 

@@ -1,14 +1,18 @@
 """The declarations of ``<p>_batch.h`` as data (:mod:`underact.codegen.layout`): its constants, structs, functions.
 
-The plants, integrators, run statuses and reject codes are :class:`~underact.codegen.layout.Enum` values rendered
-as the header's ``#define`` lines and written to the manifest, from which :mod:`underact.sim.batch` builds its
-IntEnums; ``<p>_sim_settings_t`` and ``<p>_sim_result_t`` are :class:`~underact.codegen.layout.Struct` values,
-laid out by the batch simulator from the manifest.
+The plants, integrators and run statuses are the IntEnums :class:`Plant`, :class:`Integrator`, :class:`RunStatus`
+(what :mod:`underact.sim.batch` exports), rendered with the reject codes as the header's ``#define`` lines and
+written to the manifest, which the batch simulator compares with them when it loads a library;
+``<p>_sim_settings_t`` and ``<p>_sim_result_t`` are :class:`~underact.codegen.layout.Struct` values, laid out by
+the batch simulator from the manifest.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from enum import IntEnum
+from typing import Any
 
 from underact.codegen.layout import Enum, Field, Function, Member, Struct, arr, fn, ptr, val
 
@@ -28,24 +32,55 @@ class BatchShape:
     contact_frame: str = ""
 
 
-PLANTS = (Member("REDUCED", 0, "plant: the reduced model (eq. 30)"),
-          Member("FULL", 1, "plant: the full constrained model (constrained models only)"))
-INTEGRATORS = (Member("RK4", 0, "integrator: classical RK4 at the fixed step h"),
-               Member("DOPRI5", 1, "integrator: Dormand-Prince 5(4), adaptive, dense output of order 4"),
-               Member("DOP853", 2, "integrator: Dormand-Prince 8(5,3), adaptive, dense output of order 7 (the "
-                                   "cheaper one at tight tolerances: rtol <= 1e-8 or so)"))
+class Plant(IntEnum):
+    """``<P>_SIM_REDUCED`` / ``<P>_SIM_FULL`` (the full constrained plant, constrained models only)."""
+
+    REDUCED = 0
+    FULL = 1
 
 
-def run_status(P: str, diverge: str, diverge_rate: str) -> tuple[Member, ...]:
-    """The status of a run (``<p>_sim_result_t.status``)."""
-    return (Member("OK", 0, "reached the duration"),
-            Member("CONTACT_LOST", 1, "the normal force reached 0 at t_end (located inside the step)"),
-            Member("DIVERGED", 2, f"|x - x0| >= {diverge} in a coordinate or {diverge_rate} in a rate (a cyclic "
-                                  "coordinate left out of the design: only finite), or not finite, at t_end"),
-            Member("REJECTED", 3, "refused before integrating: reject_code says why (below)"),
-            Member("STEP_FAILED", 4, "adaptive step below 16 eps max(t, 1 ms), or max_steps reached, at t_end"),
-            Member("UNMONITORED", 5, "reached the duration with monitor_dt < 0: checked at the end only (a contact "
-                                     "lost and regained, or a divergence, in between is not seen)"))
+class Integrator(IntEnum):
+    """``<P>_SIM_RK4`` / ``<P>_SIM_DOPRI5`` / ``<P>_SIM_DOP853``."""
+
+    RK4 = 0
+    DOPRI5 = 1   # Dormand-Prince 5(4), dense output of order 4
+    DOP853 = 2   # Dormand-Prince 8(5,3), dense output of order 7: fewer evaluations at tight tolerances
+
+
+class RunStatus(IntEnum):
+    """``<P>_SIM_*`` status of one run (``<p>_sim_result_t.status``)."""
+
+    OK = 0
+    CONTACT_LOST = 1   # the normal force reached 0; t_end is where (located inside the step)
+    DIVERGED = 2       # |x - x0| >= the divergence limit, or a non-finite state; t_end is the check point
+    REJECTED = 3       # the run's input was refused before integrating (reject_code says which field)
+    STEP_FAILED = 4    # the adaptive step size underflowed or max_steps was reached; t_end is where
+    UNMONITORED = 5    # reached the duration with monitor_dt < 0: checked at the end only
+
+
+_PLANT_DOC = {Plant.REDUCED: "plant: the reduced model (eq. 30)",
+              Plant.FULL: "plant: the full constrained model (constrained models only)"}
+_INTEGRATOR_DOC = {Integrator.RK4: "integrator: classical RK4 at the fixed step h",
+                   Integrator.DOPRI5: "integrator: Dormand-Prince 5(4), adaptive, dense output of order 4",
+                   Integrator.DOP853: "integrator: Dormand-Prince 8(5,3), adaptive, dense output of order 7 (the "
+                                      "cheaper one at tight tolerances: rtol <= 1e-8 or so)"}
+
+
+def _members(cls: type[IntEnum], docs: Mapping[Any, str]) -> tuple[Member, ...]:
+    return tuple(Member(m.name, int(m.value), docs[m]) for m in cls)
+
+
+def run_status(diverge: str, diverge_rate: str) -> tuple[Member, ...]:
+    """The status of a run (``<p>_sim_result_t.status``): :class:`RunStatus` with the header's words."""
+    return _members(RunStatus, {
+        RunStatus.OK: "reached the duration",
+        RunStatus.CONTACT_LOST: "the normal force reached 0 at t_end (located inside the step)",
+        RunStatus.DIVERGED: f"|x - x0| >= {diverge} in a coordinate or {diverge_rate} in a rate (a cyclic "
+                            "coordinate left out of the design: only finite), or not finite, at t_end",
+        RunStatus.REJECTED: "refused before integrating: reject_code says why (below)",
+        RunStatus.STEP_FAILED: "adaptive step below 16 eps max(t, 1 ms), or max_steps reached, at t_end",
+        RunStatus.UNMONITORED: "reached the duration with monitor_dt < 0: checked at the end only (a contact lost "
+                               "and regained, or a divergence, in between is not seen)"})
 
 
 def reject_codes(P: str, p: str) -> tuple[Member, ...]:
@@ -73,9 +108,9 @@ def reject_codes(P: str, p: str) -> tuple[Member, ...]:
 def enums(p: str, P: str, *, diverge: str, diverge_rate: str, nparams: int) -> dict[str, Enum]:
     """The constants of ``<p>_batch.h`` by manifest key."""
     return {
-        "sim_plant": Enum("sim_plant", f"{P}_SIM_", PLANTS),
-        "sim_integrator": Enum("sim_integrator", f"{P}_SIM_", INTEGRATORS),
-        "sim_status": Enum("sim_status", f"{P}_SIM_", run_status(P, diverge, diverge_rate),
+        "sim_plant": Enum("sim_plant", f"{P}_SIM_", _members(Plant, _PLANT_DOC)),
+        "sim_integrator": Enum("sim_integrator", f"{P}_SIM_", _members(Integrator, _INTEGRATOR_DOC)),
+        "sim_status": Enum("sim_status", f"{P}_SIM_", run_status(diverge, diverge_rate),
                            doc=f"Status of a run ({p}_sim_result_t.status)."),
         "sim_reject": Enum("sim_reject", f"{P}_SIM_", reject_codes(P, p),
                            doc=f"reject_code of a REJECTED run: 1..{nparams} the parameter {p}_params_check refuses "

@@ -11,6 +11,7 @@ what each value means in a kind is the kind's doc.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from enum import IntEnum
 from typing import Any
 
 from underact.codegen.layout import (
@@ -28,8 +29,25 @@ from underact.codegen.layout import (
     val,
 )
 
-#: ``<p>_ctrl_status_t``: name and value, the same in every kind.
-CTRL_STATUS = (("OK", 0), ("REJECTED_MEASUREMENT", 1), ("REJECTED_TIME", 2), ("SATURATED", 3), ("NO_PERIOD", -1))
+
+class CtrlStatus(IntEnum):
+    """What ``<p>_ctrl_step`` returns: ``<p>_ctrl_status_t``, the same names and values in every kind.
+
+    The header's enum is rendered from this class (:func:`status_enum`), so the two cannot differ; a reader of a
+    manifest compares it with this class. A rejected sample (``REJECTED_*``) changes no controller state and gives
+    the last accepted command.
+    """
+
+    OK = 0
+    REJECTED_MEASUREMENT = 1  # a NaN or infinite entry of x, one beyond its outlier bound (or a command or
+    #                           integrator that would not be finite)
+    REJECTED_TIME = 2         # a NaN or infinite t, or t earlier than the last accepted one by more than Ts / 2
+    SATURATED = 3             # accepted; a command was clipped (kinds with command limits)
+    NO_PERIOD = -1            # the config's Ts is not positive
+
+
+#: ``<p>_ctrl_status_t``: name and value, in the header's order.
+CTRL_STATUS = tuple((s.name, int(s.value)) for s in CtrlStatus)
 
 _TIME = ("rejected: t is NaN or infinite, or earlier than the last accepted sample's t by more than cfg->Ts / 2 (by "
          "anything when cfg->Ts <= 0); a repeated t and jitter within half a period are accepted")

@@ -55,12 +55,14 @@ def variant_order(design: Any) -> list[tuple[str, float | None]]:
 
 
 def build(*, model: str, kind: str, model_sha256: str, design_sha256: str, headers: Sequence[HeaderLayout],
-          laws: Sequence[tuple[str, str, int]], variants: Sequence[tuple[str, str, int, float | None]],
+          laws: Sequence[tuple[str, str, int]], law_macros: Sequence[tuple[str, int]],
+          variants: Sequence[tuple[str, str, int, float | None]],
           plants: Sequence[str], scenarios: Sequence[str], files: Mapping[str, str],
           provenance: Sequence[str]) -> str:
     """The manifest's text for generated ``files`` (name → text; the manifest itself not among them).
 
-    ``laws``: (driver name, macro without the prefix, C number); ``variants``: (label, macro, index, Ts or None);
+    ``laws``: (driver name, macro without the prefix, C number) of the laws the driver names; ``law_macros``:
+    every law macro of the header (without the prefix) and its number; ``variants``: (label, macro, index, Ts or None);
     ``provenance``: the lines every generated file starts with (key ``_provenance``, first of the sorted keys).
     """
     functions: dict[str, Any] = {}
@@ -80,7 +82,7 @@ def build(*, model: str, kind: str, model_sha256: str, design_sha256: str, heade
         constants.update(h.constants or {})
     P = model.upper()
     enums["ctrl_law"] = {"header": f"{model}_ctrl.h", "type": None, "prefix": f"{P}_",
-                         "members": [{"name": m, "value": v} for _, m, v in laws]}
+                         "members": [{"name": m, "value": v} for m, v in law_macros]}
     enums["ctrl_variant"] = {"header": f"{model}_ctrl.h", "type": None, "prefix": f"{P}_CTRL_",
                              "members": [{"name": m, "value": i} for _, m, i, _ in variants]}
     constants[f"{P}_CTRL_NVARIANTS"] = len(variants)
@@ -169,6 +171,48 @@ def _stamp(path: Path) -> tuple[int, int]:
 _CACHE: dict[Path, tuple[tuple[tuple[str, int, int], ...], Manifest]] = {}
 
 
+def copy_into(src: Path, build_dir: Path) -> None:
+    """Copy the (checked) manifest of ``src`` into a build folder, atomically and only when it changed."""
+    from underact.base import golden
+
+    text = (src / NAME).read_bytes()
+    dst = build_dir / NAME
+    if not (dst.is_file() and dst.read_bytes() == text):
+        build_dir.mkdir(parents=True, exist_ok=True)
+        golden.write_all_atomic({dst: text.decode("utf-8")})
+
+
+def load_built(build_dir: Path) -> Manifest:
+    """The manifest a build folder holds (:func:`copy_into`, checked against its sources when it was built).
+
+    A library's own identity (the model.json and design.json hashes it reports) is then compared with the
+    manifest's ``inputs`` by its reader. Raises :class:`ManifestError` without one.
+    """
+    folder = build_dir.resolve()
+    where = folder / NAME
+    if not where.is_file():
+        raise ManifestError(f"{folder} holds no {NAME} beside the library: build it with underact.codegen.build.make "
+                            f"(which copies it from the generated folder) or {_FIX}")
+    key = folder / ".built"
+    cached = _CACHE.get(key)
+    stamp = _stamp(where)
+    if cached is not None and cached[0] == ((NAME, *stamp),):
+        return cached[1]
+    man = _parse(folder, _read(where))
+    _CACHE[key] = (((NAME, *stamp),), man)
+    return man
+
+
+def _read(where: Path) -> dict[str, Any]:
+    try:
+        doc = json.loads(where.read_bytes().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ManifestError(f"{where} cannot be read as JSON ({type(e).__name__}: {e}); {_FIX}") from e
+    if not isinstance(doc, dict):
+        raise ManifestError(f"{where} is not a JSON object; {_FIX}")
+    return doc
+
+
 def load(folder: Path) -> Manifest:
     """The manifest of a generated C folder, checked against every file it lists (and none of its C unlisted).
 
@@ -188,14 +232,7 @@ def load(folder: Path) -> Manifest:
                 return man
         except OSError:
             pass
-    try:
-        raw = where.read_bytes()
-        doc = json.loads(raw.decode("utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise ManifestError(f"{where} cannot be read as JSON ({type(e).__name__}: {e}); {_FIX}") from e
-    if not isinstance(doc, dict):
-        raise ManifestError(f"{where} is not a JSON object; {_FIX}")
-    man = _parse(folder, doc)
+    man = _parse(folder, _read(where))
     for name, want in sorted(man.files.items()):
         path = folder / name
         if not path.is_file():
