@@ -27,7 +27,7 @@ from typing import Any
 from underact.base import cli, fmt, golden, project
 from underact.bench import check, closed_loop, derivation, equal_accuracy, kernels, kinds, report, timing
 from underact.bench import sweep as bench_sweep
-from underact.bench.cheader import prototype, read_layout
+from underact.bench.capi import prototype, read_layout
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from underact.codegen.build import compiler_version, have_compiler
 from underact.codegen.errors import CodegenError
@@ -115,8 +115,7 @@ def _kind_context(model: ModelArtefact, design: DesignArtefact, spec: Any, src: 
     """What a kind's bench plug-in reads: the artefacts, the spec, the C names, layout and step prototype."""
     c = CNames(model.name)
     return kinds.KindContext(model=model, design=design, spec=spec, c=c, layout=read_layout(src, c.prefix),
-                             step=prototype((src / f"{c.prefix}_ctrl.h").read_text(encoding="utf-8"),
-                                            f"{c.prefix}_ctrl_step"))
+                             step=prototype(src, f"{c.prefix}_ctrl_step"))
 
 
 def closed_loop_section(model: ModelArtefact, design: DesignArtefact, src: Path, work: Path, *, cfg: Config,

@@ -18,7 +18,7 @@ import casadi as ca
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from underact.bench.cheader import Layout
+from underact.bench.capi import Layout
 from underact.bench.kernels import Kernel
 from underact.codegen import casadi_backend
 from underact.codegen.functions import CFunction

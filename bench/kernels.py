@@ -23,7 +23,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from underact.bench import cheader, kinds
+from underact.bench import capi, kinds
 from underact.codegen import plant
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact
 from underact.codegen.errors import CodegenError
@@ -69,7 +69,7 @@ class Kernels:
     model: ModelArtefact
     c: CNames
     src: Path
-    layout: cheader.Layout
+    layout: capi.Layout
     kernels: tuple[Kernel, ...]
     skipped: dict[str, str]
 
@@ -144,27 +144,23 @@ def kernels(model: ModelArtefact, design: DesignArtefact | None, src: Path, *, d
     """
     c = CNames(model.name)
     spec = spec_of(model)
-    plant_h = (src / f"{c.prefix}_plant.h").read_text(encoding="utf-8") if (src / f"{c.prefix}_plant.h").is_file() \
-        else ""
-    ctrl_h = (src / f"{c.prefix}_ctrl.h").read_text(encoding="utf-8") if (src / f"{c.prefix}_ctrl.h").is_file() \
-        else ""
-    layout = cheader.read_layout(src, c.prefix)
+    layout = capi.read_layout(src, c.prefix)
     ks: list[Kernel] = []
     skipped: dict[str, str] = {}
-    if cheader.declares(plant_h, f"{c.prefix}_reduced_rhs"):
+    if capi.declares(src, f"{c.prefix}_reduced_rhs"):
         ks.append(reduced_kernel(model, c))
     else:
         skipped["reduced_rhs"] = f"{src.name}/{c.prefix}_plant.h declares no {c.prefix}_reduced_rhs"
     if spec.constrained:
-        if cheader.declares(plant_h, f"{c.prefix}_full_dynamics"):
+        if capi.declares(src, f"{c.prefix}_full_dynamics"):
             ks.append(full_kernel(model, c))
         else:
             skipped["full_dynamics"] = f"{c.prefix}_plant.h declares no {c.prefix}_full_dynamics"
-    reason = _ctrl_reason(design, ctrl_h, c) if design_error is None else design_error
+    reason = _ctrl_reason(design, src, c) if design_error is None else design_error
     plugin = kinds.module(design.kind) if design is not None else None
     if reason is None and design is not None and plugin is not None:
         ctx = kinds.KindContext(model=model, design=design, spec=spec, c=c, layout=layout,
-                                step=cheader.prototype(ctrl_h, f"{c.prefix}_ctrl_step"))
+                                step=capi.prototype(src, f"{c.prefix}_ctrl_step"))
         ks.append(plugin.ctrl_kernel(ctx))
     elif reason is not None:
         skipped["ctrl_step"] = reason
@@ -173,11 +169,11 @@ def kernels(model: ModelArtefact, design: DesignArtefact | None, src: Path, *, d
     return Kernels(model, c, src, layout, tuple(ks), skipped)
 
 
-def _ctrl_reason(design: DesignArtefact | None, ctrl_h: str, c: CNames) -> str | None:
+def _ctrl_reason(design: DesignArtefact | None, src: Path, c: CNames) -> str | None:
     """Why the controller step is not benchmarked, or None when it is."""
     if design is None:
         return "no design.json"
-    if not cheader.declares(ctrl_h, f"{c.prefix}_ctrl_step"):
+    if not capi.declares(src, f"{c.prefix}_ctrl_step"):
         return (f"the generated C of controller kind {design.kind!r} has no {c.prefix}_ctrl_step (the uniform "
                 "controller API of codegen.kinds) yet")
     if kinds.module(design.kind) is None:

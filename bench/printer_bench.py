@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from underact.base import golden, project
-from underact.bench.cheader import read_layout
+from underact.bench.capi import read_layout
 from underact.codegen import casadi_backend, plant
 from underact.codegen.artefacts import ModelArtefact, load_model
 from underact.codegen.build import compile_c, compiler_version

@@ -102,8 +102,15 @@ def _json(path: Path, raw: bytes, stage: str) -> Any:
         raise ArtefactError(str(e)) from e
 
 
+#: model.json files parsed in this process, by (resolved path, size, mtime, SHA-256): a stage that loads the same
+#: file again gets the same object (and :func:`underact.codegen.spec.spec_of` its cached declarations).
+_MODELS: dict[tuple[str, int, int, str], ModelArtefact] = {}
+#: How many times this process parsed a model.json (the cache's misses; tests count them).
+PARSES = {"model.json": 0}
+
+
 def load_model(path: Path) -> ModelArtefact:
-    """Read a model.json.
+    """Read a model.json, parsed once per process and state of the file.
 
     A damaged one (bad JSON, an expression that is not whitelisted srepr, a wrong structure) raises
     :class:`ArtefactError` naming the file.
@@ -111,6 +118,20 @@ def load_model(path: Path) -> ModelArtefact:
     if not path.is_file():
         raise ArtefactError(f"{path} does not exist; run `underact derive` first")
     raw = path.read_bytes()
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns, hashlib.sha256(raw).hexdigest())
+    hit = _MODELS.get(key)
+    if hit is not None:
+        return hit
+    model = _load_model(path, raw)
+    PARSES["model.json"] += 1
+    if len(_MODELS) >= 64:
+        _MODELS.pop(next(iter(_MODELS)))
+    _MODELS[key] = model
+    return model
+
+
+def _load_model(path: Path, raw: bytes) -> ModelArtefact:
     doc = _json(path, raw, "derive")
     if not isinstance(doc, dict):
         raise ArtefactError(f"{path} holds a JSON {type(doc).__name__}, not a model.json object; regenerate it with "

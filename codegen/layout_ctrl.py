@@ -173,6 +173,11 @@ def lqr(p: str, P: str, *, nx: int, nu: int, nk: int, identity: Sequence[tuple[s
                         constants={f"{P}_CTRL_NX": nx, f"{P}_CTRL_NU": nu, f"{P}_CTRL_NK": nk})
 
 
+#: ``<P>_CTRL_UNKNOWN_LAW``: what the oscillator's step returns for a config whose law is none of its laws (not a
+#: ``<p>_ctrl_status_t``).
+OSCILLATOR_UNKNOWN_LAW = -2
+
+
 def oscillator(p: str, P: str, *, nx: int, nu: int, bound_doc: str, observed_doc: str,
                identity: Sequence[tuple[str, str, str, str]]) -> HeaderLayout:
     """The oscillator controller's header (a van der Pol observer and a command law)."""
@@ -221,7 +226,8 @@ def oscillator(p: str, P: str, *, nx: int, nu: int, bound_doc: str, observed_doc
             fn(f"{p}_ctrl_command", "int", ptr(C, "cfg", const=True), arr(cr, "z", 2, const=True), arr(cr, "u", nu))]
     fns += from_identity(identity)
     return HeaderLayout(f"{p}_ctrl.h", structs=(config, state), enums=(status,), functions=tuple(fns),
-                        constants={f"{P}_CTRL_NX": nx, f"{P}_CTRL_NU": nu})
+                        constants={f"{P}_CTRL_NX": nx, f"{P}_CTRL_NU": nu,
+                                   f"{P}_CTRL_UNKNOWN_LAW": OSCILLATOR_UNKNOWN_LAW})
 
 
 def ctrl_text(lay: HeaderLayout) -> dict[str, str]:

@@ -214,11 +214,12 @@ def _read(where: Path) -> dict[str, Any]:
 
 
 def load(folder: Path) -> Manifest:
-    """The manifest of a generated C folder, checked against every file it lists (and none of its C unlisted).
+    """The manifest of a generated C folder, checked against every file it lists.
 
     Raises :class:`ManifestError` (one line: what does not match and how to fix it) for a missing or unreadable
-    manifest, a listed file that is missing or whose SHA-256 differs (edited after codegen), or a C source or
-    header of the folder that the manifest does not list. The result is cached while no file changes.
+    manifest, or a listed file that is missing or whose SHA-256 differs (edited after codegen). Files it does not
+    list (a test's harness beside the sources) are none of its business: the Makefile builds the listed ones. The
+    result is cached while no file changes.
     """
     folder = folder.resolve()
     where = folder / NAME
@@ -241,10 +242,6 @@ def load(folder: Path) -> Manifest:
         if got != want:
             raise ManifestError(f"{path} does not match {where} (sha256 {got[:12]}..., listed {str(want)[:12]}...): "
                                 f"it was changed after codegen; {_FIX}")
-    extra = sorted(p.name for p in folder.iterdir() if p.is_file() and p.suffix in (".c", ".h")
-                   and p.name not in man.files)
-    if extra:
-        raise ManifestError(f"{folder} holds {', '.join(extra)}, which {where} does not list; {_FIX}")
     stamps = tuple((n, *_stamp(folder / n)) for n in (NAME, *sorted(man.files)))
     _CACHE[folder] = (tuple((n, s, t) for n, s, t in stamps), man)
     return man

@@ -81,8 +81,30 @@ def _op_state(model: ModelArtefact) -> list[float]:
     return [float(v) for v in x_eq]
 
 
+#: The declarations of the models of this process, by the artefact object (kept alive here, so ids stay unique).
+_SPECS: dict[int, tuple[ModelArtefact, CodegenSpec]] = {}
+#: How many times :func:`spec_of` parsed a model's declarations (the cache's misses; tests count them).
+PARSES = {"spec": 0}
+
+
 def spec_of(model: ModelArtefact) -> CodegenSpec:
-    """The declarations of ``model`` (model.json), with the defaults filled in."""
+    """The declarations of ``model`` (model.json), with the defaults filled in; parsed once per artefact object.
+
+    Stages hand the :class:`ModelArtefact` on (and :func:`underact.codegen.artefacts.load_model` returns the same
+    object for the same file), so the firmware closed loop, its recording and its metrics share one parse.
+    """
+    hit = _SPECS.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    spec = _spec_of(model)
+    PARSES["spec"] += 1
+    if len(_SPECS) >= 64:
+        _SPECS.pop(next(iter(_SPECS)))
+    _SPECS[id(model)] = (model, spec)
+    return spec
+
+
+def _spec_of(model: ModelArtefact) -> CodegenSpec:
     doc = model.doc
     constrained = model.matrix("A").rows > 0
     x_of_q = load_expr(doc["x_of_q"]) if doc.get("x_of_q") else None

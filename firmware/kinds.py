@@ -8,7 +8,6 @@ recipe gets no firmware yet: :func:`recipe` says so in one line, and the stage r
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -19,7 +18,7 @@ from underact.firmware.targets import NoFirmware
 class DriverRun:
     """One run of a simulation driver: what every recipe is given."""
 
-    driver_text: str   # the driver's C source (its header comment documents its command line)
+    plants: tuple[str, ...]  # the plants the driver simulates (the manifest's, codegen.manifest)
     law: str           # the law's name on the command line
     variant: str       # the design's name on the command line
     csv: str           # where the CSV goes ("-": none)
@@ -39,22 +38,17 @@ class Recipe:
     closed_loop: bool = True  # the driver runs on the target too (double plant, float32 controller)
 
 
-_PLANT = re.compile(r"^\s*\*\s+PLANT\s+(.+?)\s*$", re.MULTILINE)
-
-
-def driver_plant(driver_text: str) -> str:
-    """The plant to simulate, as the driver's header lists them: ``full`` where it has one, else the first."""
-    m = _PLANT.search(driver_text)
-    if m is None:
-        raise NoFirmware("the simulation driver's header lists no PLANT choices; regenerate it with `underact codegen`")
-    plants = [p.strip() for p in m.group(1).split("|")]
+def driver_plant(plants: tuple[str, ...]) -> str:
+    """The plant to simulate, of those the manifest lists: ``full`` where the model has one, else the first."""
+    if not plants:
+        raise NoFirmware("the generated C's manifest lists no plants; regenerate it with `underact codegen`")
     return "full" if "full" in plants else plants[0]
 
 
 def _state_feedback_argv(run: DriverRun) -> list[str]:
     # PLANT LAW VARIANT OUT.csv LOG_EVERY DISTURBANCE SAMPLE_TIME MONITOR_EVERY SCENARIO (state_feedback_sim.c.in):
     # no disturbance, the design's own sample time, monitor every step
-    return [driver_plant(run.driver_text), run.law, run.variant, run.csv, str(run.log_every), "0", "0", "1",
+    return [driver_plant(run.plants), run.law, run.variant, run.csv, str(run.log_every), "0", "0", "1",
             run.scenario]
 
 

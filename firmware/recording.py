@@ -82,8 +82,8 @@ def samples_per_step(target: ControllerTarget, plant_step: float) -> int:
 def driver_run(fw: ModelFirmware, target: ControllerTarget, csv: Path, *, log_every: int) -> DriverRun:
     """The first scenario with the target's design and law."""
     sc = spec_of(fw.model).scenarios[0]
-    text = (fw.c_dir / f"{fw.name}_sim.c").read_text(encoding="utf-8")
-    return DriverRun(driver_text=text, law=target.law_name, variant=target.variant_label, csv=str(csv.resolve()),
+    return DriverRun(plants=fw.manifest.plants, law=target.law_name, variant=target.variant_label,
+                     csv=str(csv.resolve()),
                      log_every=log_every, scenario=sc.name)
 
 

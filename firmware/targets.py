@@ -15,13 +15,13 @@ float) and ``…_f64`` (double).
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from underact.base import artefact
 from underact.codegen import kinds as codegen_kinds
+from underact.codegen import manifest
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from underact.codegen.errors import CodegenError
 from underact.derive import registry
@@ -121,29 +121,12 @@ class ModelFirmware:
     model: ModelArtefact
     design: DesignArtefact
     targets: tuple[ControllerTarget, ...]
+    manifest: manifest.Manifest
 
     @property
     def kind(self) -> str:
         """design.json's controller kind."""
         return self.design.kind
-
-
-_DEFINE = re.compile(r"^#define\s+(\w+)\s+(\d+)\b", re.MULTILINE)
-_DESIGN_SHA = re.compile(r"design\.json sha256 ([0-9a-f]{64})")
-
-
-def header_sizes(header: Path, macro: str) -> dict[str, int]:
-    """``NX``, ``NU``, ``NVARIANTS`` as the generated header defines them (``<P>_CTRL_NX`` …)."""
-    text = header.read_text(encoding="utf-8")
-    defs = dict(_DEFINE.findall(text))
-    out = {}
-    for key in ("NX", "NU", "NVARIANTS"):
-        name = f"{macro}_CTRL_{key}"
-        if name not in defs:
-            raise NoFirmware(f"{header} does not define {name}: it is not the common controller API "
-                             "(codegen.kinds); regenerate it with `underact codegen`")
-        out[key] = int(defs[name])
-    return out
 
 
 def discrete_variant(design: DesignArtefact) -> tuple[int, str, float]:
@@ -153,14 +136,7 @@ def discrete_variant(design: DesignArtefact) -> tuple[int, str, float]:
     Ts); a kind whose design the loader does not parse into gains gets the same order from design.json's own
     ``continuous`` and ``discrete`` keys.
     """
-    doc = design.doc
-    if design.variants:
-        order = [(g.label, g.Ts) for g in design.variants]
-    elif "discrete" in doc or "continuous" in doc:
-        order = [("continuous", None)] if "continuous" in doc else []
-        order += [(f"Ts{k}", float(k)) for k in sorted(doc.get("discrete", {}), key=float)]
-    else:  # a sampled-only kind (oscillator): one variant per declared sample time, in declaration order
-        order = [(f"Ts{float(t)!r}", float(t)) for t in doc.get("controller", {}).get("sample_times", [])]
+    order = manifest.variant_order(design)
     sampled = [(i, label, ts) for i, (label, ts) in enumerate(order) if ts is not None and ts > 0]
     if not sampled:
         raise NoFirmware("design.json has no discrete design (a variant with Ts > 0) to run on the MCU; give the "
@@ -212,28 +188,26 @@ def load(name: str, generated: Path) -> ModelFirmware:
         design = load_design_for(folder / "design.json", model)
     except (CodegenError, ModelError, KeyError, ValueError) as e:
         raise NoFirmware(f"{folder}: {e}") from e
-    header, source = c_dir / f"{name}_ctrl.h", c_dir / f"{name}_ctrl.c"
-    for f in (header, source):
-        if not f.is_file():
-            raise NoFirmware(f"{f} does not exist; run `underact codegen`")
-        quoted = _DESIGN_SHA.findall(f.read_text(encoding="utf-8"))
-        if quoted != [design.sha256]:
-            raise NoFirmware(f"{f} was generated from design.json sha256 {quoted[0] if quoted else 'unknown'}, "
-                             f"not the current {design.sha256}; run `underact codegen`")
-    sizes = header_sizes(header, name.upper())
+    man = manifest.load(c_dir)  # a folder that does not match its manifest is refused (one line), not skipped
+    if man.inputs.get("design.json") != design.sha256:
+        raise NoFirmware(f"{c_dir} was generated from design.json sha256 {man.inputs.get('design.json')}, not the "
+                         f"current {design.sha256}; run `underact codegen`")
+    P = name.upper()
+    sizes = {k: man.constants.get(f"{P}_CTRL_{k}") for k in ("NX", "NU", "NVARIANTS")}
     want = {"NX": len(model.x) + len(model.xd), "NU": len(model.u)}
     for key, n in want.items():
         if sizes[key] != n:
-            raise NoFirmware(f"{header}: {name.upper()}_CTRL_{key} = {sizes[key]}, model.json has {n}; "
+            raise NoFirmware(f"{c_dir / manifest.NAME}: {P}_CTRL_{key} = {sizes[key]}, model.json has {n}; "
                              "run `underact codegen`")
+    nvariants = int(sizes["NVARIANTS"] or 0)
     index, label, ts = discrete_variant(design)
-    if index >= sizes["NVARIANTS"]:
-        raise NoFirmware(f"{header}: {sizes['NVARIANTS']} variants, design {label} would be number {index}; "
+    if index >= nvariants:
+        raise NoFirmware(f"{c_dir / manifest.NAME}: {nvariants} variants, design {label} would be number {index}; "
                          "run `underact codegen`")
-    targets = tuple(ControllerTarget(model=name, kind=kind, c_dir=c_dir, n_in=sizes["NX"], n_out=sizes["NU"],
+    targets = tuple(ControllerTarget(model=name, kind=kind, c_dir=c_dir, n_in=want["NX"], n_out=want["NU"],
                                      variant=index, variant_label=label, sample_time=ts, law_name=law,
                                      law_number=number) for law, number in laws_of(kind, design))
-    return ModelFirmware(name=name, c_dir=c_dir, model=model, design=design, targets=targets)
+    return ModelFirmware(name=name, c_dir=c_dir, model=model, design=design, targets=targets, manifest=man)
 
 
 def discover(generated: Path) -> list[str]:

@@ -1,7 +1,8 @@
 """A seeded fuzz harness for the generated C, written per model from its headers (issue 12, "In CI").
 
-Nothing here knows a model. :func:`parse_header` reads the prototypes, macros and structs of ``<p>_plant.h`` and
-``<p>_ctrl.h`` as they are on disk; :func:`harness_source` turns them into one C file that calls every public
+Nothing here knows a model. :func:`load_api` reads the prototypes, structs, laws and variants of ``<p>_plant.h``
+and ``<p>_ctrl.h`` from the folder's manifest (``manifest.json``, checked against the files on disk);
+:func:`harness_source` turns them into one C file that calls every public
 function of the model over a seeded stream of random and edge inputs; :func:`underact.sim_cases` reads the simulation
 driver's header comment and lists bad command lines for it. tests/test_fuzz_c.py builds and runs them under
 AddressSanitizer and UndefinedBehaviorSanitizer (gcc and clang, double and float) and under valgrind.
@@ -42,6 +43,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from underact.codegen import layout, manifest
+
 
 class HarnessError(Exception):
     """A header the generator cannot turn into a harness (an unknown type or declaration)."""
@@ -80,133 +83,42 @@ class Member:
 
 @dataclass
 class Api:
-    """What the harness reads of a model's headers."""
+    """What the harness reads of a model's plant and controller headers (from the folder's manifest)."""
 
     prefix: str
     functions: list[Function] = field(default_factory=list)
-    macros: dict[str, str] = field(default_factory=dict)
     structs: dict[str, list[Member]] = field(default_factory=dict)
     enums: set[str] = field(default_factory=set)
+    laws: list[int] = field(default_factory=list)  # the header's <P>_LAW* values, in header order
+    n_variants: int = 1
 
     @property
     def upper(self) -> str:
         return self.prefix.upper()
-
-    def int_macro(self, name: str) -> int | None:
-        """The integer value of a macro (through other macros and parentheses), or None."""
-        seen = 0
-        text = self.macros.get(name)
-        while text is not None and seen < 16:
-            t = text.strip()
-            while t.startswith("(") and t.endswith(")"):
-                t = t[1:-1].strip()
-            if re.fullmatch(r"[-+]?\d+", t):
-                return int(t)
-            text = self.macros.get(t)
-            seen += 1
-        return None
-
-    @property
-    def laws(self) -> list[int]:
-        """The law numbers of the header's ``<P>_LAW*`` macros, in header order."""
-        out = []
-        for name in self.macros:
-            if re.fullmatch(rf"{self.upper}_LAW\w*", name):
-                v = self.int_macro(name)
-                if v is not None and v not in out:
-                    out.append(v)
-        return out
-
-    @property
-    def n_variants(self) -> int:
-        v = self.int_macro(f"{self.upper}_CTRL_NVARIANTS")
-        return 1 if v is None or v < 1 else v
 
     def function(self, suffix: str) -> Function | None:
         name = f"{self.prefix}_{suffix}"
         return next((f for f in self.functions if f.name == name), None)
 
 
-_COMMENT = re.compile(r"/\*.*?\*/|//[^\n]*", re.S)
-_TYPEDEF_BLOCK = re.compile(r"typedef\s+(struct|enum|union)\s*\w*\s*\{(.*?)\}\s*(\w+)\s*;", re.S)
-_PROTO = re.compile(r"(?P<ret>[\w\s\*]+?)\s*\b(?P<name>\w+)\s*\((?P<args>[^()]*)\)")
-_ARG = re.compile(r"(?P<const>const\s+)?(?P<type>\w+(?:\s+\w+)*?)\s*(?P<ptr>\*?)\s*(?P<name>\w+)"
-                  r"\s*(?P<dims>(?:\[\s*\w+\s*\])*)")
-_MEMBER = re.compile(r"(?P<type>\w+(?:\s+\w+)*?)\s+(?P<name>\w+)\s*(?P<dims>(?:\[\s*\w+\s*\])*)")
 _INT_TYPES = ("int", "long", "unsigned", "unsigned int", "unsigned long", "size_t", "short", "long long")
 
 
-def _dims(api: Api, text: str, where: str) -> tuple[int, ...]:
-    out = []
-    for d in re.findall(r"\[\s*(\w+)\s*\]", text):
-        v = int(d) if d.isdigit() else api.int_macro(d)
-        if v is None or v < 1:
-            raise HarnessError(f"{where}: array size {d!r} is not a positive integer or integer macro")
-        out.append(v)
-    return tuple(out)
-
-
-def parse_header(path: Path, api: Api) -> None:
-    """Add the macros, struct and enum typedefs and prototypes of one header to ``api``."""
-    raw = path.read_text(encoding="utf-8").replace("\\\n", " ")
-    text = _COMMENT.sub(" ", raw)
-    for m in re.finditer(r"^[ \t]*#[ \t]*define[ \t]+(\w+)(?![\w(])[ \t]*(.*?)[ \t]*$", text, re.M):
-        api.macros.setdefault(m.group(1), m.group(2))
-    text = re.sub(r"^[ \t]*#.*$", " ", text, flags=re.M)
-    for m in _TYPEDEF_BLOCK.finditer(text):
-        what, body, name = m.groups()
-        if what == "enum":
-            api.enums.add(name)
-            continue
-        members = []
-        for decl in body.split(";"):
-            decl = " ".join(decl.split())
-            if not decl:
-                continue
-            mm = _MEMBER.fullmatch(decl)
-            if mm is None:
-                raise HarnessError(f"{path.name}: member {decl!r} of {name} is not 'type name[dims]'")
-            members.append(Member(mm["type"], mm["name"], _dims(api, mm["dims"], f"{path.name}: {name}")))
-        api.structs[name] = members
-    text = _TYPEDEF_BLOCK.sub(" ", text)
-    text = re.sub(r'extern\s+"C"\s*\{', " ", text).replace("}", " ")
-    for decl in text.split(";"):
-        decl = " ".join(decl.split())
-        if not decl:
-            continue
-        if re.fullmatch(r"typedef\s+\w+(\s+\w+)*", decl):
-            continue
-        pm = _PROTO.fullmatch(decl)
-        if pm is None:
-            raise HarnessError(f"{path.name}: declaration {decl!r} is not a function prototype the harness knows")
-        api.functions.append(_function(api, pm, path.name, decl))
-
-
-def _function(api: Api, m: re.Match[str], header: str, decl: str) -> Function:
+def _function(api: Api, fn: layout.Function, header: str) -> Function:
     p = api.prefix
-    name = m["name"]
+    name = fn.name
     if not name.startswith(p + "_"):
         raise HarnessError(f"{header}: public function {name} does not start with the model's prefix {p}_")
-    ret = " ".join(m["ret"].replace("*", " * ").split()).replace(" *", "*")
+    ret = fn.returns.replace(" *", "*")
     reals = (f"{p}_real_t", f"{p}_ctrl_real_t")
     if ret not in ("void", "const char*", *reals, *_INT_TYPES) and ret not in api.enums:
         raise HarnessError(f"{header}: {name} returns {ret!r}, a type the harness does not know")
-    args: list[Arg] = []
-    text = m["args"].strip()
-    if text not in ("", "void"):
-        for a in text.split(","):
-            a = " ".join(a.split())
-            am = _ARG.fullmatch(a)
-            if am is None:
-                raise HarnessError(f"{header}: argument {a!r} of {name} is not 'type name' or 'type name[n]'")
-            args.append(_arg(api, am, f"{header}: {name}({a})"))
-    return Function(name, ret, tuple(args), header, decl)
+    return Function(name, ret, tuple(_arg(api, a, f"{header}: {name}({a.c()})") for a in fn.args), header, fn.c())
 
 
-def _arg(api: Api, am: re.Match[str], where: str) -> Arg:
+def _arg(api: Api, a: layout.Arg, where: str) -> Arg:
     p = api.prefix
-    ctype, name, const, ptr = am["type"], am["name"], am["const"] is not None, am["ptr"] == "*"
-    dims = _dims(api, am["dims"], where)
+    ctype, name, const, ptr, dims = a.ctype, a.name, a.const, a.pointer, a.dims
     structs = {f"{p}_params_t": "params", f"{p}_baumgarte_t": "baumgarte", f"{p}_ctrl_config_t": "config",
                f"{p}_ctrl_state_t": "state"}
     if ctype in structs and ptr and not dims:
@@ -221,18 +133,29 @@ def _arg(api: Api, am: re.Match[str], where: str) -> Arg:
         raise HarnessError(f"{where}: a real pointer or array without one known size cannot be fuzzed safely")
     if ctype in _INT_TYPES and not ptr and not dims:
         return Arg("int", ctype, name, const)
-    raise HarnessError(f"{where}: argument type {'const ' if const else ''}{ctype}{' *' if ptr else ''}"
-                       f"{am['dims']} is not one the harness knows")
+    raise HarnessError(f"{where}: argument type {a.c()} is not one the harness knows")
 
 
 def load_api(c_dir: Path, prefix: str) -> Api:
-    """The API of ``<prefix>_plant.h`` and ``<prefix>_ctrl.h`` in ``c_dir``."""
+    """The API of ``<prefix>_plant.h`` and ``<prefix>_ctrl.h`` in ``c_dir``, from its manifest (checked against
+    the sources by :func:`underact.codegen.manifest.load`; a mismatch is a :class:`HarnessError`)."""
+    try:
+        man = manifest.load(c_dir)
+    except manifest.ManifestError as e:
+        raise HarnessError(str(e)) from e
     api = Api(prefix)
-    for suffix in ("plant", "ctrl"):
-        path = c_dir / f"{prefix}_{suffix}.h"
-        if not path.is_file():
-            raise HarnessError(f"{path} is missing")
-        parse_header(path, api)
+    headers = (f"{prefix}_plant.h", f"{prefix}_ctrl.h")
+    for h in headers:
+        if not (c_dir / h).is_file():
+            raise HarnessError(f"{c_dir / h} is missing")
+    api.structs = {n: [Member(f.ctype, f.name, f.dims) for f in s.fields] for n, s in man.structs.items()
+                   if man.headers[n] in headers}
+    api.enums = {e.ctype for e in man.enums.values() if e.ctype and e.key.startswith("ctrl_")}
+    laws = man.enums.get("ctrl_law")
+    api.laws = list(dict.fromkeys(laws.values().values())) if laws is not None else []
+    api.n_variants = max(int(man.constants.get(f"{api.upper}_CTRL_NVARIANTS", 1)), 1)
+    api.functions = [_function(api, f, man.headers[f.name]) for f in man.functions.values()
+                     if man.headers[f.name] in headers]
     if api.function("params_default") is None:
         raise HarnessError(f"{prefix}_plant.h declares no {prefix}_params_default: the harness cannot make params")
     if any(a.kind == "config" for f in api.functions for a in f.args) and api.function("ctrl_config_init") is None:
@@ -805,9 +728,9 @@ BATCH_FUNCTIONS = ("sim_settings_default", "sim_run", "sim_run_stream", "sim_bat
 
 
 def batch_functions(c_dir: Path, prefix: str) -> set[str]:
-    """The names of the functions ``<prefix>_batch.h`` declares (a plain scan outside comments)."""
-    text = re.sub(r"/\*.*?\*/", " ", (c_dir / f"{prefix}_batch.h").read_text(encoding="utf-8"), flags=re.S)
-    return set(re.findall(rf"\b({prefix}_\w+)\s*\(", text)) - {f"{prefix}_sim_row_fn"}
+    """The names of the functions ``<prefix>_batch.h`` declares (its manifest's)."""
+    man = manifest.load(c_dir)
+    return {f.name for f in man.header_functions(f"{prefix}_batch.h")}
 
 
 _BATCH = r"""

@@ -10,7 +10,7 @@ and driven through the binding:
   every other sample the command of the same sequence without them, bit for bit, and the same state at the end;
   every bad sample is rejected with its status and gives the last accepted command (u_g / u_eq, the oscillator's
   clipped centre, before the first). Every variant with Ts > 0 (the oscillator's: design.json
-  controller.sample_times, variant = position), every law of the kind (the oscillator's from its header);
+  controller.sample_times, variant = position), every law of the kind (the oscillator's from its manifest);
 - the status of each kind of bad sample, their order, the time tolerance (a repeat and half a period of jitter
   pass), NO_PERIOD, a NaN in the config; for lqr with limits set, clipping that catches a NaN; for the oscillator
   the gyro bound, saturation at the stroke and the NaN-safe clip, the reset of a non-finite observer, an unknown
@@ -25,7 +25,6 @@ from __future__ import annotations
 import ctypes as ct
 import json
 import math
-import re
 import subprocess
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -35,7 +34,6 @@ from typing import Any
 import numpy as np
 import pytest
 
-from underact.bench.cheader import structs
 from underact.codegen import kinds, testing
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from underact.codegen.binding import CtrlStatus, Library
@@ -74,16 +72,15 @@ class Built:
     model: ModelArtefact
     design: DesignArtefact
     lib: Library
-    header: str
 
     def view(self, obj: Any, struct: str, field: str) -> Any:
         """A ctypes array over the real member ``field`` of ``obj`` (a ``<p>_ctrl_<struct>_t``), flattened.
 
-        The generated structs put every real member first (bench.cheader checks it), so the offset of a real
+        The generated structs put every real member first (bench.capi checks it), so the offset of a real
         member is the number of reals before it.
         """
         offset = 0
-        for f in structs(self.header)[f"{self.model.name}_ctrl_{struct}_t"].fields:
+        for f in self.lib.manifest.struct(f"{self.model.name}_ctrl_{struct}_t").fields:
             n = math.prod(f.dims)
             if f.name == field:
                 return (self.lib._real * n).from_buffer(obj, offset * ct.sizeof(self.lib._real))
@@ -93,7 +90,7 @@ class Built:
     def int_view(self, obj: Any, struct: str, field: str) -> Any:
         """A ctypes int or long over the integer member ``field`` of ``obj`` (after every real one)."""
         offset = 0
-        for f in structs(self.header)[f"{self.model.name}_ctrl_{struct}_t"].fields:
+        for f in self.lib.manifest.struct(f"{self.model.name}_ctrl_{struct}_t").fields:
             typ: Any = {"int": ct.c_int, "long": ct.c_long}.get(f.ctype)
             if typ is None:
                 offset += math.prod(f.dims) * ct.sizeof(self.lib._real)
@@ -105,10 +102,12 @@ class Built:
         raise KeyError(field)
 
     def define(self, name: str) -> int:
-        """The integer value of ``#define <P>_<name>`` in the controller header (a parenthesised negative too)."""
-        m = re.search(rf"^#define\s+{self.model.name.upper()}_{name}\s+\(?(-?\d+)\)?", self.header, re.M)
-        assert m is not None, f"the header defines no {self.model.name.upper()}_{name}"
-        return int(m.group(1))
+        """The value of the C constant ``<P>_<name>`` (a law, a variant, a size), from the generated manifest."""
+        man = self.lib.manifest
+        values = dict(man.constants) | {e.prefix + k: v for e in man.enums.values() for k, v in e.values().items()}
+        key = f"{self.model.name.upper()}_{name}"
+        assert key in values, f"the generated C defines no {key}"
+        return values[key]
 
 
 @pytest.fixture(scope="module")
@@ -125,15 +124,14 @@ def build(tmp_path_factory: pytest.TempPathFactory) -> Callable[[str, BuildConfi
             bdir = tmp_path_factory.mktemp(f"{model}-{config.tag}")
             make(src.folder, bdir, config, str(bdir / f"lib{model}.so"))
             cache[key] = Built(m, load_design_for(src.design_path, m),
-                               Library(bdir / f"lib{model}.so", m, float_build=config.float_build),
-                               (src.folder / f"{model}_ctrl.h").read_text(encoding="utf-8"))
+                               Library(bdir / f"lib{model}.so", m, float_build=config.float_build))
         return cache[key]
 
     return get
 
 
 def _laws(b: Built) -> list[int]:
-    """The kind's law numbers; the oscillator's from its header (``<P>_LAW_PUMP``, ``<P>_LAW_DAMP``)."""
+    """The kind's law numbers; the oscillator's from its manifest (``<P>_LAW_PUMP``, ``<P>_LAW_DAMP``)."""
     d = b.design
     if d.kind == "oscillator":
         return [b.define(f"LAW_{name}") for name, _ in kinds.module(d.kind).LAWS]

@@ -213,10 +213,12 @@ def test_a_kind_without_a_recipe_is_skipped_with_the_reason() -> None:
 
 
 def test_driver_plant_and_arguments() -> None:
-    text = "/*\n *   m_sim PLANT LAW VARIANT OUT.csv\n *     PLANT    full | reduced\n */"
-    assert kinds.driver_plant(text) == "full"
-    assert kinds.driver_plant(text.replace("full | reduced", "reduced")) == "reduced"
-    run = kinds.DriverRun(driver_text=text, law="46", variant="Ts0.02", csv="/o.csv", log_every=20, scenario="s")
+    assert kinds.driver_plant(("full", "reduced")) == "full"
+    assert kinds.driver_plant(("reduced",)) == "reduced"
+    with pytest.raises(targets.NoFirmware, match="lists no plants"):
+        kinds.driver_plant(())
+    run = kinds.DriverRun(plants=("full", "reduced"), law="46", variant="Ts0.02", csv="/o.csv", log_every=20,
+                          scenario="s")
     assert kinds.recipe("lq_servo").argv(run) == ["full", "46", "Ts0.02", "/o.csv", "20", "0", "0", "1", "s"]
 
 

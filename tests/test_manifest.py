@@ -97,8 +97,7 @@ def _copy(name: str, tmp_path: Path) -> Path:
     return dst
 
 
-@pytest.mark.parametrize("tamper", ["edit_c", "edit_hash", "remove_file", "extra_file", "bad_json", "no_manifest",
-                                    "bad_format"])
+@pytest.mark.parametrize("tamper", ["edit_c", "edit_hash", "remove_file", "bad_json", "no_manifest", "bad_format"])
 def test_a_manifest_that_does_not_match_is_refused_in_one_line(tamper: str, tmp_path: Path) -> None:
     folder = _copy("swing", tmp_path)
     man = folder / manifest.NAME
@@ -111,8 +110,6 @@ def test_a_manifest_that_does_not_match_is_refused_in_one_line(tamper: str, tmp_
         man.write_text(json.dumps(doc), encoding="utf-8")
     elif tamper == "remove_file":
         (folder / "swing_plant.c").unlink()
-    elif tamper == "extra_file":
-        (folder / "stray.c").write_text("int x;\n", encoding="utf-8")
     elif tamper == "bad_json":
         man.write_text("{", encoding="utf-8")
     elif tamper == "no_manifest":
@@ -134,3 +131,30 @@ def test_load_is_cached_until_a_file_changes(tmp_path: Path) -> None:
         f.write("/* edited */\n")
     with pytest.raises(manifest.ManifestError, match="changed after codegen"):
         manifest.load(folder)
+
+
+def test_every_reader_refuses_a_folder_edited_after_codegen(tmp_path: Path) -> None:
+    """firmware, the bench, the fuzz harness, the build (and so the binding) and the batch simulator: one line."""
+    from tests import fuzz_harness
+    from underact.bench import capi
+    from underact.firmware import targets
+    from underact.sim.batch import BatchSimulator
+
+    gen = tmp_path / "generated"
+    for name in ("swing", "ball_beam"):
+        shutil.copytree(ROOT / "generated" / name, gen / name)
+        with (gen / name / "c" / f"{name}_plant.c").open("a", encoding="utf-8") as f:
+            f.write("/* edited by hand */\n")
+    readers = {
+        "firmware": lambda: targets.load("swing", gen),
+        "bench": lambda: capi.read_layout(gen / "swing" / "c", "swing"),
+        "build": lambda: make(gen / "swing" / "c", tmp_path / "b", BuildConfig(), str(tmp_path / "b" / "x.so")),
+        "batch": lambda: BatchSimulator.load("ball_beam", generated=gen, build=tmp_path / "bb"),
+    }
+    for what, read in readers.items():
+        with pytest.raises(manifest.ManifestError) as e:
+            read()
+        assert "\n" not in str(e.value) and "changed after codegen" in str(e.value), what
+    with pytest.raises(fuzz_harness.HarnessError, match="changed after codegen"):
+        fuzz_harness.load_api(gen / "swing" / "c", "swing")
+    assert not (tmp_path / "b").exists() and not (tmp_path / "bb").exists()  # nothing built

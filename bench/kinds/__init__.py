@@ -17,7 +17,7 @@ from types import ModuleType
 import numpy as np
 import sympy as sp
 
-from underact.bench.cheader import Layout
+from underact.bench.capi import Layout
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact
 from underact.codegen.functions import CFunction
 from underact.codegen.plant import CNames

@@ -47,8 +47,10 @@ class KindContext:
         return self.design.sha256
 
 
-#: kind → module (with ``emit(ctx) -> dict[str, str]``, ``law_macros(design_doc)`` and ``variant_macros(design)``,
-#: each ``tuple[tuple[str, int], ...]`` of C macro names without the model prefix and their numbers).
+#: kind → module (with ``emit(ctx) -> dict[str, str]``, ``layout(ctx) -> tuple[HeaderLayout, ...]`` (what its
+#: headers declare, as data: the manifest's, :mod:`underact.codegen.layout`), ``law_macros(design_doc)`` and
+#: ``variant_macros(design)``, each ``tuple[tuple[str, int], ...]`` of C macro names without the model prefix and
+#: their numbers).
 KINDS = {"lq_servo": "underact.codegen.kinds.lq_servo", "lqr": "underact.codegen.kinds.lqr",
          "oscillator": "underact.codegen.kinds.oscillator"}
 

@@ -203,6 +203,7 @@ def emit(ctx: KindContext) -> dict[str, str]:
             state_doc=text.c_comment(", ".join(s.name for s in states)), command_doc=text.c_comment(cmd["coordinate"]),
             observed_doc=text.c_comment(" + ".join(f"{w:g} {k}" for k, w in obs["observe"].items())),
             bound_doc=bound_doc, **layout_ctrl.ctrl_text(layout(ctx)[0]),
+            UNKNOWN_LAW=layout_ctrl.OSCILLATOR_UNKNOWN_LAW,
             variant_defines="\n".join(f"#define {P}_CTRL_{variant_symbol(lab)} {i}  /* Ts = {real_literal(t)} s */"
                                       for i, (lab, t) in enumerate(zip(variant_labels, ts, strict=True))),
             law_defines="\n".join(f"#define {P}_LAW_{n} {v if v >= 0 else f'({v})'}" for n, v in lw)),
