@@ -217,7 +217,7 @@ def _manifest(ctx: kinds.KindContext, kind: Any, headers: tuple[HeaderLayout, ..
     """``manifest.json`` of the generated ``files`` (:mod:`underact.codegen.manifest`)."""
     m, d = ctx.model, ctx.design
     macros = dict((v, n) for n, v in kinds.laws(d))
-    named = [*getattr(kind, "LAWS", ()), *(kind.extra_laws(d) if hasattr(kind, "extra_laws") else ())]
+    named = kind.driver_laws(d) if hasattr(kind, "driver_laws") else getattr(kind, "LAWS", ())
     laws = [(str(n), macros[int(v)], int(v)) for n, v in named if int(v) in macros]
     order = manifest.variant_order(d)
     variants = [(lab, mac, i, ts) for (mac, i), (lab, ts) in zip(kinds.variants(d), order, strict=True)]

@@ -106,7 +106,7 @@ class Member:
 class Enum:
     """A set of named integers of a header: a ``typedef enum`` (``ctype``) or ``#define`` constants (no ctype).
 
-    The C names are ``prefix + member.name`` (``prefix`` = ``ACROBOT_CTRL_``, ``ACROBOT_SIM_``, …).
+    The C names are ``prefix + member.name`` (``prefix`` = ``<P>_CTRL_``, ``<P>_SIM_``, …).
     """
 
     key: str
@@ -185,7 +185,7 @@ _DECL = re.compile(r"(?P<const>const\s+)?(?P<type>\w+(?:\s+\w+)*?)\s*(?P<ptr>\*?
 
 
 def arg_of(decl: str) -> Arg:
-    """An :class:`Arg` of one parameter declaration the emitter wrote (``const acrobot_real_t x[4]``)."""
+    """An :class:`Arg` of one parameter declaration the emitter wrote (``const <p>_real_t x[4]``)."""
     m = _DECL.fullmatch(" ".join(decl.split()))
     if m is None:
         raise ValueError(f"the parameter declaration {decl!r} is not 'type name' or 'type name[n]'")

@@ -34,6 +34,11 @@ def variant_macros(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
     return tuple((controller.variant_symbol(g.label), i) for i, g in enumerate(design.variants))
 
 
+def driver_laws(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
+    """The laws the simulation driver takes, name → C number: :data:`LAWS`, and the 46+FF ones of a feed-forward."""
+    return LAWS + (tuple(feedforward.LAW_NUMBERS.items()) if "feedforward" in design.doc else ())
+
+
 def extra_laws(design: DesignArtefact) -> tuple[tuple[str, int], ...]:
     """Laws beyond :data:`LAWS` that this design has: 46+FF when design.json has a feed-forward (firmware runs it)."""
     return (("46+FF", feedforward.LAW_NUMBERS["46+FF"]),) if "feedforward" in design.doc else ()
@@ -118,7 +123,6 @@ def emit(ctx: KindContext) -> dict[str, str]:
             functions="\n".join(render(f, macro_prefix=c.ctrl_macro, real_t=c.ctrl_real)
                                 for f in cfns + controller.servo_laws(m, spec, c)), **ffs),
     }
-    laws = LAWS + (tuple(feedforward.LAW_NUMBERS.items()) if ff is not None else ())
-    files[f"{p}_sim.c"] = sim_driver(ctx, laws=laws, integrators=True, reference=True)
+    files[f"{p}_sim.c"] = sim_driver(ctx, laws=driver_laws(d), integrators=True, reference=True)
     files.update(batch_files(ctx, integrators=True))
     return files
