@@ -158,3 +158,19 @@ def test_every_reader_refuses_a_folder_edited_after_codegen(tmp_path: Path) -> N
     with pytest.raises(fuzz_harness.HarnessError, match="changed after codegen"):
         fuzz_harness.load_api(gen / "swing" / "c", "swing")
     assert not (tmp_path / "b").exists() and not (tmp_path / "bb").exists()  # nothing built
+
+
+def test_the_command_line_refuses_an_edited_folder_in_one_line(tmp_path: Path) -> None:
+    import sys
+
+    gen = tmp_path / "generated"
+    shutil.copytree(ROOT / "generated" / "swing", gen / "swing")
+    with (gen / "swing" / "c" / "swing_ctrl.c").open("a", encoding="utf-8") as f:
+        f.write("/* edited by hand */\n")
+    res = subprocess.run([sys.executable, "-m", "underact.firmware", "--generated", str(gen), "--out",
+                          str(tmp_path / "out"), "--no-install", "--no-closed-loop", "swing"],
+                         cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: firmware: ") and "changed after codegen" in lines[0]
+    assert not (tmp_path / "out").exists()
