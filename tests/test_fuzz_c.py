@@ -563,6 +563,7 @@ def test_batch_harness_finds_a_broken_capacity(tmp_path: Path) -> None:
     model = BATCH_MODELS[0]
     src = tmp_path / "src"
     shutil.copytree(ROOT / "generated" / model / "c", src)
+    harness = fh.batch_harness_source(fh.load_api(src, model))  # from the manifest, before the C is broken
     batch_c = src / f"{model}_batch.c"
     text = batch_c.read_text(encoding="utf-8")
     guard = "  if (b->used >= b->cap) return;\n"
@@ -573,7 +574,7 @@ def test_batch_harness_finds_a_broken_capacity(tmp_path: Path) -> None:
                        .replace(check, "  (void)traj_code;\n")
                        .replace("  res->traj_rows = b.used; /*", "  res->traj_rows = b.used + (b.cap > 0); /*"),
                        encoding="utf-8")
-    (src / f"fuzz_batch_{model}.c").write_text(fh.batch_harness_source(fh.load_api(src, model)), encoding="utf-8")
+    (src / f"fuzz_batch_{model}.c").write_text(harness, encoding="utf-8")
     exe = tmp_path / "fz"
     _run_cc(["gcc", *WARN, f"-I{src}", "-g", "-O1", *(str(src / f"{n}.c") for n in (
         f"{model}_plant", f"{model}_ctrl", f"{model}_batch", f"fuzz_batch_{model}")), "-o", str(exe), "-lm"])
