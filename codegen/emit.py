@@ -150,16 +150,17 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> tuple[dict[str, s
     common = dict(prefix=p, PREFIX=P, NZ=2 * nq, NX=nx, NU=len(m.u), NL=nl, NRES=2 * nl,
                   frame=spec.contact_frame or "")
     lay = plant_layout(inp, spec, c, fns, ncache)
+    protos = lay.prototypes(p)
     parts_h, parts_c, types_h = "", "", ""
     if spec.constrained:
-        bd = dict(common, baumgarte_struct=lay.structs[1].c(),
+        bd = dict(common, **protos, baumgarte_struct=lay.structs[1].c(),
                   baumgarte_doc=repr(spec.baumgarte_per_step), baumgarte_tau=f"{1 / spec.baumgarte_per_step:g}",
                   baumgarte_c=real_literal(spec.baumgarte_per_step))
         types_h = template("plant_constrained_types.h.in").substitute(bd)
         parts_h = template("plant_constrained.h.in").substitute(bd)
         parts_c = template("plant_constrained.c.in").substitute(bd)
         if spec.contact_frame is not None:
-            parts_h += template("plant_contact.h.in").substitute(common)
+            parts_h += template("plant_contact.h.in").substitute(common, **protos)
             parts_c += template("plant_contact.c.in").substitute(common)
     return {
         f"{p}_real.h": template("real.h.in").substitute(
@@ -168,7 +169,7 @@ def _plant_files(inp: Inputs, spec: CodegenSpec, c: CNames) -> tuple[dict[str, s
             plant_float_macros=math_macros(c.macro, "f"), plant_double_macros=math_macros(c.macro, ""),
             ctrl_float_macros=math_macros(c.ctrl_macro, "f"), ctrl_double_macros=math_macros(c.ctrl_macro, "")),
         f"{p}_plant.h": template("plant.h.in").substitute(
-            common, provenance=prov("underact.codegen.plant", "plant.h.in"), sizes="\n".join(sizes),
+            common, **protos, provenance=prov("underact.codegen.plant", "plant.h.in"), sizes="\n".join(sizes),
             params_struct=lay.structs[0].c(),
             index_defines="\n\n".join(blocks), identity_decls=identity.declarations(),
             derived_names=", ".join(derived_names) or "none", NCACHE=max(ncache, 1),

@@ -175,6 +175,20 @@ class Function:
         ret = self.returns if self.returns.endswith("*") else self.returns + " "
         return f"{ret}{self.name}({', '.join(a.c() for a in self.args) or 'void'})"
 
+    def declaration(self) -> str:
+        """The prototype for a header, wrapped at 120 columns (continuation lines indented by four)."""
+        ret = self.returns if self.returns.endswith("*") else self.returns + " "
+        parts = [a.c() for a in self.args] or ["void"]
+        lines, line = [], f"{ret}{self.name}("
+        for i, part in enumerate(parts):
+            piece = part + (", " if i < len(parts) - 1 else ");")
+            if len(line) + len(piece.rstrip()) > _WIDTH and line.strip():
+                lines.append(line.rstrip())
+                line = "    "
+            line += piece
+        lines.append(line.rstrip())
+        return "\n".join(lines)
+
     def doc_dict(self) -> dict[str, Any]:
         """The manifest's entry."""
         return {"returns": self.returns, "args": [a.doc_dict() for a in self.args]}
@@ -232,6 +246,10 @@ class HeaderLayout:
     enums: tuple[Enum, ...] = ()
     functions: tuple[Function, ...] = ()
     constants: dict[str, int] | None = None
+
+    def prototypes(self, prefix: str) -> dict[str, str]:
+        """``fn_<name without the prefix>`` → the rendered prototype: the template placeholders of its functions."""
+        return {f"fn_{f.name.removeprefix(prefix + '_')}": f.declaration() for f in self.functions}
 
 
 # The plant -----------------------------------------------------------------------------------------------------

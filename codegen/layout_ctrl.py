@@ -231,6 +231,8 @@ def oscillator(p: str, P: str, *, nx: int, nu: int, bound_doc: str, observed_doc
 
 
 def ctrl_text(lay: HeaderLayout) -> dict[str, str]:
-    """The placeholders ``status_enum``, ``config_struct``, ``state_struct`` of a controller header template."""
+    """The placeholders of a controller header template: its structs, its status enum, each ``fn_<name>``."""
     config, state = lay.structs
-    return {"status_enum": lay.enums[0].c(), "config_struct": config.c(), "state_struct": state.c()}
+    prefix = lay.header.removesuffix("_ctrl.h")
+    return {"status_enum": lay.enums[0].c(), "config_struct": config.c(), "state_struct": state.c(),
+            **lay.prototypes(prefix)}

@@ -112,7 +112,7 @@ def batch_text(ctx: KindContext, *, integrators: bool) -> dict[str, str]:
     settings, result = lay.structs
     return {"plant_defines": es["sim_plant"].c(), "integrator_defines": es["sim_integrator"].c(),
             "status_defines": es["sim_status"].c(), "reject_defines": es["sim_reject"].c(),
-            "settings_struct": settings.c(), "result_struct": result.c()}
+            "settings_struct": settings.c(), "result_struct": result.c(), **lay.prototypes(ctx.c.prefix)}
 
 
 def batch_files(ctx: KindContext, *, integrators: bool) -> dict[str, str]:

@@ -123,8 +123,8 @@ int acrobot_sim_run(const acrobot_params_t *p, const acrobot_ctrl_config_t *cfg,
     acrobot_sim_result_t *res, acrobot_real_t *traj, long traj_cap);
 
 /* The same with each trajectory row handed to row(ctx, row) (none when traj_dt = 0 or row is NULL). */
-int acrobot_sim_run_stream(const acrobot_params_t *p, const acrobot_ctrl_config_t *cfg,
-    const acrobot_sim_settings_t *s, acrobot_sim_result_t *res, acrobot_sim_row_fn row, void *ctx);
+int acrobot_sim_run_stream(const acrobot_params_t *p, const acrobot_ctrl_config_t *cfg, const acrobot_sim_settings_t *s,
+    acrobot_sim_result_t *res, acrobot_sim_row_fn row, void *ctx);
 
 /* n runs: run i reads p[i], cfg[i], s[i], writes res[i] and (traj != NULL) rows traj + i traj_cap
  * ACROBOT_SIM_TRAJ_COLS. The same as n calls of acrobot_sim_run, bit for bit. Returns the number of runs

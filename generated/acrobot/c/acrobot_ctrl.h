@@ -105,8 +105,7 @@ void acrobot_ctrl_init(const acrobot_ctrl_config_t *cfg, acrobot_ctrl_state_t *s
 
 /* u = u_eq - K (x - x_eq), clipped (pure; for a continuous-time simulation). It does not validate x: a NaN or
  * infinite entry gives a command at a bound (u_min where the command is NaN: the clip catches it). */
-void acrobot_ctrl_law(const acrobot_ctrl_config_t *cfg, const acrobot_ctrl_real_t x[4],
-    acrobot_ctrl_real_t u[1]);
+void acrobot_ctrl_law(const acrobot_ctrl_config_t *cfg, const acrobot_ctrl_real_t x[4], acrobot_ctrl_real_t u[1]);
 
 /* One sample at t: u = law(x), stored in st as the held command. Call it every cfg->Ts seconds. Returns a
  * acrobot_ctrl_status_t (above): ACROBOT_CTRL_OK or ACROBOT_CTRL_SATURATED; a rejected sample (u = the

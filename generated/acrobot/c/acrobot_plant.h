@@ -124,8 +124,8 @@ void acrobot_reduced_rhs(const acrobot_params_t *p, const acrobot_real_t x[4], c
 acrobot_real_t acrobot_reduced_energy(const acrobot_params_t *p, const acrobot_real_t x[4]);
 
 /* One classical Runge-Kutta step of the reduced model with u held over the step. */
-void acrobot_reduced_rk4_step(const acrobot_params_t *p, const acrobot_real_t x[4],
-    const acrobot_real_t u[1], acrobot_real_t h, acrobot_real_t x_next[4]);
+void acrobot_reduced_rk4_step(const acrobot_params_t *p, const acrobot_real_t x[4], const acrobot_real_t u[1],
+    acrobot_real_t h, acrobot_real_t x_next[4]);
 
 #ifdef __cplusplus
 }

@@ -124,8 +124,8 @@ void ball_beam_sim_settings_default(ball_beam_sim_settings_t *s);
 /* One closed loop; returns res->status. traj: room for traj_cap rows of BALL_BEAM_SIM_TRAJ_COLS (rows at
  * t = 0, traj_dt, 2 traj_dt, ... and at t_end), or NULL. A traj_dt whose rows floor(duration / traj_dt) + 1
  * exceed traj_cap is REJECTED (BAD_TRAJ_DT); the row at t_end is dropped when it finds the trajectory full. */
-int ball_beam_sim_run(const ball_beam_params_t *p, const ball_beam_ctrl_config_t *cfg, const ball_beam_sim_settings_t *s,
-    ball_beam_sim_result_t *res, ball_beam_real_t *traj, long traj_cap);
+int ball_beam_sim_run(const ball_beam_params_t *p, const ball_beam_ctrl_config_t *cfg,
+    const ball_beam_sim_settings_t *s, ball_beam_sim_result_t *res, ball_beam_real_t *traj, long traj_cap);
 
 /* The same with each trajectory row handed to row(ctx, row) (none when traj_dt = 0 or row is NULL). */
 int ball_beam_sim_run_stream(const ball_beam_params_t *p, const ball_beam_ctrl_config_t *cfg,

@@ -147,8 +147,8 @@ void ball_beam_ctrl_init(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_stat
 
 /* The feedback law at time t, state x and integrator state w (pure; for a continuous-time simulation). It does
  * not validate: a NaN or infinite t, x or w gives a NaN or infinite u. */
-void ball_beam_ctrl_law(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t,
-    const ball_beam_ctrl_real_t x[8], const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3]);
+void ball_beam_ctrl_law(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t, const ball_beam_ctrl_real_t x[8],
+    const ball_beam_ctrl_real_t w[3], ball_beam_ctrl_real_t u[3]);
 
 /* The integrand r(t) - y(x) of eq. 39 (pure; does not validate, as ball_beam_ctrl_law). */
 void ball_beam_ctrl_integrand(const ball_beam_ctrl_config_t *cfg, ball_beam_ctrl_real_t t,

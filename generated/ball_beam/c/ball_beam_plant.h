@@ -193,21 +193,19 @@ void ball_beam_full_residuals(const ball_beam_params_t *p, const ball_beam_real_
 void ball_beam_force_in_contact_F(const ball_beam_params_t *p, const ball_beam_real_t z[12], const ball_beam_real_t lambda[2], ball_beam_real_t f[2]);
 
 /* One classical Runge-Kutta step of the reduced model with u held over the step. */
-void ball_beam_reduced_rk4_step(const ball_beam_params_t *p, const ball_beam_real_t x[8],
-    const ball_beam_real_t u[3], ball_beam_real_t h, ball_beam_real_t x_next[8]);
+void ball_beam_reduced_rk4_step(const ball_beam_params_t *p, const ball_beam_real_t x[8], const ball_beam_real_t u[3],
+    ball_beam_real_t h, ball_beam_real_t x_next[8]);
 
 /* Full model: zdot = [q'; q''] (the multipliers computed and dropped). */
 void ball_beam_full_rhs(const ball_beam_params_t *p, const ball_beam_baumgarte_t *bg, const ball_beam_real_t z[12],
     const ball_beam_real_t u[3], ball_beam_real_t zdot[12]);
 
 /* Constraint residuals [psi; A q'] of a reduced state (zero up to rounding: A S = 0, eq. 28). */
-void ball_beam_reduced_residuals(const ball_beam_params_t *p, const ball_beam_real_t x[8],
-    ball_beam_real_t res[4]);
+void ball_beam_reduced_residuals(const ball_beam_params_t *p, const ball_beam_real_t x[8], ball_beam_real_t res[4]);
 
 /* One classical Runge-Kutta step of the full model with u held over the step. */
-void ball_beam_full_rk4_step(const ball_beam_params_t *p, const ball_beam_baumgarte_t *bg,
-    const ball_beam_real_t z[12], const ball_beam_real_t u[3], ball_beam_real_t h,
-    ball_beam_real_t z_next[12]);
+void ball_beam_full_rk4_step(const ball_beam_params_t *p, const ball_beam_baumgarte_t *bg, const ball_beam_real_t z[12],
+    const ball_beam_real_t u[3], ball_beam_real_t h, ball_beam_real_t z_next[12]);
 
 /* Contact force in the frame 'contact_F' (seed 001 eq. 45) of a full state under input u. */
 void ball_beam_full_contact_force(const ball_beam_params_t *p, const ball_beam_baumgarte_t *bg,

@@ -119,8 +119,8 @@ void cart_pole_sim_settings_default(cart_pole_sim_settings_t *s);
 /* One closed loop; returns res->status. traj: room for traj_cap rows of CART_POLE_SIM_TRAJ_COLS (rows at
  * t = 0, traj_dt, 2 traj_dt, ... and at t_end), or NULL. A traj_dt whose rows floor(duration / traj_dt) + 1
  * exceed traj_cap is REJECTED (BAD_TRAJ_DT); the row at t_end is dropped when it finds the trajectory full. */
-int cart_pole_sim_run(const cart_pole_params_t *p, const cart_pole_ctrl_config_t *cfg, const cart_pole_sim_settings_t *s,
-    cart_pole_sim_result_t *res, cart_pole_real_t *traj, long traj_cap);
+int cart_pole_sim_run(const cart_pole_params_t *p, const cart_pole_ctrl_config_t *cfg,
+    const cart_pole_sim_settings_t *s, cart_pole_sim_result_t *res, cart_pole_real_t *traj, long traj_cap);
 
 /* The same with each trajectory row handed to row(ctx, row) (none when traj_dt = 0 or row is NULL). */
 int cart_pole_sim_run_stream(const cart_pole_params_t *p, const cart_pole_ctrl_config_t *cfg,

@@ -119,8 +119,8 @@ void cart_pole_reduced_rhs(const cart_pole_params_t *p, const cart_pole_real_t x
 cart_pole_real_t cart_pole_reduced_energy(const cart_pole_params_t *p, const cart_pole_real_t x[4]);
 
 /* One classical Runge-Kutta step of the reduced model with u held over the step. */
-void cart_pole_reduced_rk4_step(const cart_pole_params_t *p, const cart_pole_real_t x[4],
-    const cart_pole_real_t u[1], cart_pole_real_t h, cart_pole_real_t x_next[4]);
+void cart_pole_reduced_rk4_step(const cart_pole_params_t *p, const cart_pole_real_t x[4], const cart_pole_real_t u[1],
+    cart_pole_real_t h, cart_pole_real_t x_next[4]);
 
 #ifdef __cplusplus
 }

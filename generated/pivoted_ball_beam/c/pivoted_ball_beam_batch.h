@@ -130,22 +130,26 @@ void pivoted_ball_beam_sim_settings_default(pivoted_ball_beam_sim_settings_t *s)
 /* One closed loop; returns res->status. traj: room for traj_cap rows of PIVOTED_BALL_BEAM_SIM_TRAJ_COLS (rows at
  * t = 0, traj_dt, 2 traj_dt, ... and at t_end), or NULL. A traj_dt whose rows floor(duration / traj_dt) + 1
  * exceed traj_cap is REJECTED (BAD_TRAJ_DT); the row at t_end is dropped when it finds the trajectory full. */
-int pivoted_ball_beam_sim_run(const pivoted_ball_beam_params_t *p, const pivoted_ball_beam_ctrl_config_t *cfg, const pivoted_ball_beam_sim_settings_t *s,
-    pivoted_ball_beam_sim_result_t *res, pivoted_ball_beam_real_t *traj, long traj_cap);
+int pivoted_ball_beam_sim_run(const pivoted_ball_beam_params_t *p, const pivoted_ball_beam_ctrl_config_t *cfg,
+    const pivoted_ball_beam_sim_settings_t *s, pivoted_ball_beam_sim_result_t *res, pivoted_ball_beam_real_t *traj,
+    long traj_cap);
 
 /* The same with each trajectory row handed to row(ctx, row) (none when traj_dt = 0 or row is NULL). */
 int pivoted_ball_beam_sim_run_stream(const pivoted_ball_beam_params_t *p, const pivoted_ball_beam_ctrl_config_t *cfg,
-    const pivoted_ball_beam_sim_settings_t *s, pivoted_ball_beam_sim_result_t *res, pivoted_ball_beam_sim_row_fn row, void *ctx);
+    const pivoted_ball_beam_sim_settings_t *s, pivoted_ball_beam_sim_result_t *res, pivoted_ball_beam_sim_row_fn row,
+    void *ctx);
 
 /* n runs: run i reads p[i], cfg[i], s[i], writes res[i] and (traj != NULL) rows traj + i traj_cap
  * PIVOTED_BALL_BEAM_SIM_TRAJ_COLS. The same as n calls of pivoted_ball_beam_sim_run, bit for bit. Returns the number of runs
  * with status PIVOTED_BALL_BEAM_SIM_OK. */
-long pivoted_ball_beam_sim_batch(long n, const pivoted_ball_beam_params_t *p, const pivoted_ball_beam_ctrl_config_t *cfg,
-    const pivoted_ball_beam_sim_settings_t *s, pivoted_ball_beam_sim_result_t *res, pivoted_ball_beam_real_t *traj, long traj_cap);
+long pivoted_ball_beam_sim_batch(long n, const pivoted_ball_beam_params_t *p,
+    const pivoted_ball_beam_ctrl_config_t *cfg, const pivoted_ball_beam_sim_settings_t *s,
+    pivoted_ball_beam_sim_result_t *res, pivoted_ball_beam_real_t *traj, long traj_cap);
 
 /* The gains of a config as one flat array (K_F (1x4, row-major), K_I (1x1, row-major)), and back. */
 void pivoted_ball_beam_sim_config_gains(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t g[5]);
-void pivoted_ball_beam_sim_config_set_gains(pivoted_ball_beam_ctrl_config_t *cfg, const pivoted_ball_beam_ctrl_real_t g[5]);
+void pivoted_ball_beam_sim_config_set_gains(pivoted_ball_beam_ctrl_config_t *cfg,
+    const pivoted_ball_beam_ctrl_real_t g[5]);
 
 /* cfg->Ts = Ts (for bindings that hold the config as an opaque buffer). */
 void pivoted_ball_beam_sim_config_set_Ts(pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t Ts);

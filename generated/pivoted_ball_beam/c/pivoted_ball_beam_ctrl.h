@@ -138,7 +138,8 @@ void pivoted_ball_beam_ctrl_init(const pivoted_ball_beam_ctrl_config_t *cfg, piv
 /* The feedback law at time t, state x and integrator state w (pure; for a continuous-time simulation). It does
  * not validate: a NaN or infinite t, x or w gives a NaN or infinite u. */
 void pivoted_ball_beam_ctrl_law(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t,
-    const pivoted_ball_beam_ctrl_real_t x[4], const pivoted_ball_beam_ctrl_real_t w[1], pivoted_ball_beam_ctrl_real_t u[1]);
+    const pivoted_ball_beam_ctrl_real_t x[4], const pivoted_ball_beam_ctrl_real_t w[1],
+    pivoted_ball_beam_ctrl_real_t u[1]);
 
 /* The integrand r(t) - y(x) of eq. 39 (pure; does not validate, as pivoted_ball_beam_ctrl_law). */
 void pivoted_ball_beam_ctrl_integrand(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_real_t t,
@@ -150,9 +151,9 @@ void pivoted_ball_beam_ctrl_integrand(const pivoted_ball_beam_ctrl_config_t *cfg
  * same st at successive times, e.g. at the stages of a Runge-Kutta step. It does not validate: a NaN or infinite
  * input gives a NaN or infinite u and w' (the reference's sines and cosines recover by themselves: the next
  * finite t evaluates them directly). */
-void pivoted_ball_beam_ctrl_eval(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_state_t *st, pivoted_ball_beam_ctrl_real_t t,
-    const pivoted_ball_beam_ctrl_real_t x[4], const pivoted_ball_beam_ctrl_real_t w[1], pivoted_ball_beam_ctrl_real_t u[1],
-    pivoted_ball_beam_ctrl_real_t wdot[1]);
+void pivoted_ball_beam_ctrl_eval(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_state_t *st,
+    pivoted_ball_beam_ctrl_real_t t, const pivoted_ball_beam_ctrl_real_t x[4], const pivoted_ball_beam_ctrl_real_t w[1],
+    pivoted_ball_beam_ctrl_real_t u[1], pivoted_ball_beam_ctrl_real_t wdot[1]);
 
 /* One sample at t_k: u_k = law(t_k, x_k, w_k), then w_{k+1} = w_k + Ts (r(t_k) - y(x_k)) (eq. 39, forward Euler).
  * Call it every cfg->Ts seconds and hold u until the next call. The continuous design has Ts = 0 (the
@@ -160,8 +161,8 @@ void pivoted_ball_beam_ctrl_eval(const pivoted_ball_beam_ctrl_config_t *cfg, piv
  * Returns a pivoted_ball_beam_ctrl_status_t (above): PIVOTED_BALL_BEAM_CTRL_OK; a rejected sample (u = the last accepted command,
  * st unchanged); or PIVOTED_BALL_BEAM_CTRL_NO_PERIOD when cfg->Ts <= 0 (u is computed, the integrators are not
  * advanced). */
-int pivoted_ball_beam_ctrl_step(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_state_t *st, pivoted_ball_beam_ctrl_real_t t,
-    const pivoted_ball_beam_ctrl_real_t x[4], pivoted_ball_beam_ctrl_real_t u[1]);
+int pivoted_ball_beam_ctrl_step(const pivoted_ball_beam_ctrl_config_t *cfg, pivoted_ball_beam_ctrl_state_t *st,
+    pivoted_ball_beam_ctrl_real_t t, const pivoted_ball_beam_ctrl_real_t x[4], pivoted_ball_beam_ctrl_real_t u[1]);
 
 /*
  * The desired state x_d = [r(t); r'(t)] of seed 001 eq. 46, with r(t) of §4.1.

@@ -185,8 +185,8 @@ void pivoted_ball_beam_reduced_rk4_step(const pivoted_ball_beam_params_t *p, con
     const pivoted_ball_beam_real_t u[1], pivoted_ball_beam_real_t h, pivoted_ball_beam_real_t x_next[4]);
 
 /* Full model: zdot = [q'; q''] (the multipliers computed and dropped). */
-void pivoted_ball_beam_full_rhs(const pivoted_ball_beam_params_t *p, const pivoted_ball_beam_baumgarte_t *bg, const pivoted_ball_beam_real_t z[8],
-    const pivoted_ball_beam_real_t u[1], pivoted_ball_beam_real_t zdot[8]);
+void pivoted_ball_beam_full_rhs(const pivoted_ball_beam_params_t *p, const pivoted_ball_beam_baumgarte_t *bg,
+    const pivoted_ball_beam_real_t z[8], const pivoted_ball_beam_real_t u[1], pivoted_ball_beam_real_t zdot[8]);
 
 /* Constraint residuals [psi; A q'] of a reduced state (zero up to rounding: A S = 0, eq. 28). */
 void pivoted_ball_beam_reduced_residuals(const pivoted_ball_beam_params_t *p, const pivoted_ball_beam_real_t x[4],

@@ -107,19 +107,17 @@ void swing_ctrl_init(const swing_ctrl_config_t *cfg, swing_ctrl_state_t *st);
 swing_ctrl_real_t swing_ctrl_observed(const swing_ctrl_real_t x[4]);
 
 /* dz/dt of the observer at z = (x, x') with input y. */
-void swing_ctrl_observer_rhs(const swing_ctrl_config_t *cfg, const swing_ctrl_real_t z[2],
-    swing_ctrl_real_t y, swing_ctrl_real_t dz[2]);
+void swing_ctrl_observer_rhs(const swing_ctrl_config_t *cfg, const swing_ctrl_real_t z[2], swing_ctrl_real_t y,
+    swing_ctrl_real_t dz[2]);
 
 /* One Runge-Kutta-Gill step of length h of the observer, in place, y held (pure arithmetic: it does not
  * validate; a NaN or infinite input gives a NaN or infinite z). */
-void swing_ctrl_gill(const swing_ctrl_config_t *cfg, swing_ctrl_real_t z[2], swing_ctrl_real_t y,
-    swing_ctrl_real_t h);
+void swing_ctrl_gill(const swing_ctrl_config_t *cfg, swing_ctrl_real_t z[2], swing_ctrl_real_t y, swing_ctrl_real_t h);
 
 /* The command of cfg->law at observer state z, clipped to [u_min, u_max] so that a NaN becomes u_min. Returns
  * SWING_CTRL_OK, SWING_CTRL_SATURATED (clipped), SWING_CTRL_REJECTED_MEASUREMENT (NaN before the
  * clip, or not finite after it), or SWING_CTRL_UNKNOWN_LAW (u untouched). */
-int swing_ctrl_command(const swing_ctrl_config_t *cfg, const swing_ctrl_real_t z[2],
-    swing_ctrl_real_t u[1]);
+int swing_ctrl_command(const swing_ctrl_config_t *cfg, const swing_ctrl_real_t z[2], swing_ctrl_real_t u[1]);
 
 /* One sample at t: check t and every entry of x, y = swing_ctrl_observed(x) against
  * cfg->measurement_bound; advance a copy of the observer over cfg->Ts with y held (one Runge-Kutta-Gill step),

@@ -151,8 +151,8 @@ void swing_servo_advance(const swing_params_t *p, const swing_real_t r[1], const
 void swing_actuated_step(const swing_params_t *p, swing_real_t x[4], const swing_real_t r0[1], const swing_real_t r1[1], swing_real_t h);
 
 /* One classical Runge-Kutta step of the reduced model with u held over the step. */
-void swing_reduced_rk4_step(const swing_params_t *p, const swing_real_t x[4],
-    const swing_real_t u[1], swing_real_t h, swing_real_t x_next[4]);
+void swing_reduced_rk4_step(const swing_params_t *p, const swing_real_t x[4], const swing_real_t u[1], swing_real_t h,
+    swing_real_t x_next[4]);
 
 #ifdef __cplusplus
 }

@@ -124,22 +124,26 @@ void wheeled_pendulum_sim_settings_default(wheeled_pendulum_sim_settings_t *s);
 /* One closed loop; returns res->status. traj: room for traj_cap rows of WHEELED_PENDULUM_SIM_TRAJ_COLS (rows at
  * t = 0, traj_dt, 2 traj_dt, ... and at t_end), or NULL. A traj_dt whose rows floor(duration / traj_dt) + 1
  * exceed traj_cap is REJECTED (BAD_TRAJ_DT); the row at t_end is dropped when it finds the trajectory full. */
-int wheeled_pendulum_sim_run(const wheeled_pendulum_params_t *p, const wheeled_pendulum_ctrl_config_t *cfg, const wheeled_pendulum_sim_settings_t *s,
-    wheeled_pendulum_sim_result_t *res, wheeled_pendulum_real_t *traj, long traj_cap);
+int wheeled_pendulum_sim_run(const wheeled_pendulum_params_t *p, const wheeled_pendulum_ctrl_config_t *cfg,
+    const wheeled_pendulum_sim_settings_t *s, wheeled_pendulum_sim_result_t *res, wheeled_pendulum_real_t *traj,
+    long traj_cap);
 
 /* The same with each trajectory row handed to row(ctx, row) (none when traj_dt = 0 or row is NULL). */
 int wheeled_pendulum_sim_run_stream(const wheeled_pendulum_params_t *p, const wheeled_pendulum_ctrl_config_t *cfg,
-    const wheeled_pendulum_sim_settings_t *s, wheeled_pendulum_sim_result_t *res, wheeled_pendulum_sim_row_fn row, void *ctx);
+    const wheeled_pendulum_sim_settings_t *s, wheeled_pendulum_sim_result_t *res, wheeled_pendulum_sim_row_fn row,
+    void *ctx);
 
 /* n runs: run i reads p[i], cfg[i], s[i], writes res[i] and (traj != NULL) rows traj + i traj_cap
  * WHEELED_PENDULUM_SIM_TRAJ_COLS. The same as n calls of wheeled_pendulum_sim_run, bit for bit. Returns the number of runs
  * with status WHEELED_PENDULUM_SIM_OK. */
 long wheeled_pendulum_sim_batch(long n, const wheeled_pendulum_params_t *p, const wheeled_pendulum_ctrl_config_t *cfg,
-    const wheeled_pendulum_sim_settings_t *s, wheeled_pendulum_sim_result_t *res, wheeled_pendulum_real_t *traj, long traj_cap);
+    const wheeled_pendulum_sim_settings_t *s, wheeled_pendulum_sim_result_t *res, wheeled_pendulum_real_t *traj,
+    long traj_cap);
 
 /* The gains of a config as one flat array (K (2x4, row-major)), and back. */
 void wheeled_pendulum_sim_config_gains(const wheeled_pendulum_ctrl_config_t *cfg, wheeled_pendulum_ctrl_real_t g[8]);
-void wheeled_pendulum_sim_config_set_gains(wheeled_pendulum_ctrl_config_t *cfg, const wheeled_pendulum_ctrl_real_t g[8]);
+void wheeled_pendulum_sim_config_set_gains(wheeled_pendulum_ctrl_config_t *cfg,
+    const wheeled_pendulum_ctrl_real_t g[8]);
 
 /* cfg->Ts = Ts (for bindings that hold the config as an opaque buffer). */
 void wheeled_pendulum_sim_config_set_Ts(wheeled_pendulum_ctrl_config_t *cfg, wheeled_pendulum_ctrl_real_t Ts);

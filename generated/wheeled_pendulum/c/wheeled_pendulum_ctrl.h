@@ -119,8 +119,8 @@ void wheeled_pendulum_ctrl_law(const wheeled_pendulum_ctrl_config_t *cfg, const 
  * wheeled_pendulum_ctrl_status_t (above): WHEELED_PENDULUM_CTRL_OK or WHEELED_PENDULUM_CTRL_SATURATED; a rejected sample (u = the
  * last accepted command, st unchanged); or WHEELED_PENDULUM_CTRL_NO_PERIOD when cfg->Ts <= 0 (u is computed and held
  * all the same). */
-int wheeled_pendulum_ctrl_step(const wheeled_pendulum_ctrl_config_t *cfg, wheeled_pendulum_ctrl_state_t *st, wheeled_pendulum_ctrl_real_t t,
-    const wheeled_pendulum_ctrl_real_t x[9], wheeled_pendulum_ctrl_real_t u[2]);
+int wheeled_pendulum_ctrl_step(const wheeled_pendulum_ctrl_config_t *cfg, wheeled_pendulum_ctrl_state_t *st,
+    wheeled_pendulum_ctrl_real_t t, const wheeled_pendulum_ctrl_real_t x[9], wheeled_pendulum_ctrl_real_t u[2]);
 
 /* sizeof the config and state structs (for bindings that hold them as opaque buffers). */
 size_t wheeled_pendulum_ctrl_config_size(void);
