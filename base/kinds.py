@@ -58,8 +58,9 @@ FAMILIES: Mapping[str, Family] = {
         parts={
             "design": Part("synth", ("document",),
                            "document(plant) -> (design.json document, design.md text)"),
-            "emit": Part("codegen", ("emit", "law_macros", "variant_macros", "LAWS"),
-                         "emit(ctx) -> {file: text}; law_macros(design_doc), variant_macros(design); LAWS"),
+            "emit": Part("codegen", ("emit", "layout", "law_macros", "variant_macros", "LAWS"),
+                         "emit(ctx) -> {file: text}; layout(ctx): the headers' declarations as data (the "
+                         "manifest's); law_macros(design_doc), variant_macros(design); LAWS"),
             "sim": Part("sim", ("run",), "run(ctx) -> metrics.json runs (optional run_document(ctx))"),
             "bench": Part("bench", ("ctrl_kernel",),
                           "ctrl_kernel(ctx): the explicit step; with a continuous design LAW, continuous_law(ctx) "

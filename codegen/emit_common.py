@@ -38,17 +38,20 @@ def diverge_limits(n_coordinates: int, n_rates: int, kept: Sequence[int] | None)
             (DIVERGE_LIMIT if i < n_coordinates else DIVERGE_RATE_LIMIT) for i in range(n)]
 
 
-def template_parts(*names: str) -> string.Template:
+def template_parts(*names: str, package: str = "underact.codegen") -> string.Template:
     """One generated file's template kept in parts: their concatenation, in order.
 
-    Each part is a template of ``codegen/templates`` under 400 lines with one responsibility.
+    Each part is a template (of ``package``'s ``templates/``) under 400 lines with one responsibility.
     """
-    return string.Template("".join(template(n).template for n in names))
+    return string.Template("".join(template(n, package=package).template for n in names))
 
 
-def template(name: str) -> string.Template:
-    """A template of ``codegen/templates`` (``string.Template``: a missing key raises, nothing is silent)."""
-    return string.Template(resources.files("underact.codegen").joinpath("templates", name).read_text(encoding="utf-8"))
+def template(name: str, *, package: str = "underact.codegen") -> string.Template:
+    """A template of ``package``'s ``templates/`` folder: codegen's own, or a kind's (``underact.kinds.<kind>``).
+
+    A ``string.Template``: a missing key raises, nothing is silent.
+    """
+    return string.Template(resources.files(package).joinpath("templates", name).read_text(encoding="utf-8"))
 
 
 def provenance(model: ModelArtefact, model_label: str, design_sha256: str, design_label: str, *, module: str,

@@ -4,7 +4,8 @@ A :class:`Chunk` is plain data (it travels to the workers). Per controller kind:
 
 * ``lq_servo``, ``lqr``: :func:`underact.sweep.backend.run` (the adapter: status, contact extremes, output errors);
 * ``oscillator``: the compiled driver ``<p>_sim SCENARIO - KEY=VALUE…`` with the case as overrides
-  (``param.``, ``opt.``, ``x0.``, ``noise.``, ``seed``, ``law``), then :func:`sim.kinds.oscillator.run_metrics`.
+  (``param.``, ``opt.``, ``x0.``, ``noise.``, ``seed``, ``law``), then
+  :func:`~underact.kinds.oscillator.sim.run_metrics`.
 
 A row is the case, the status and ``diverged``/``contact_lost`` flags, the scalar metrics flattened with dotted
 names (``outputs.alpha_F.max_error_last_10pct``), ``success`` (finished, and every output named in the sweep's
@@ -99,7 +100,7 @@ def _state_feedback(chunk: Chunk) -> list[dict[str, Any]]:
 
 
 def _oscillator(chunk: Chunk) -> list[dict[str, Any]]:
-    from underact.sim.kinds import oscillator
+    from underact.kinds.oscillator import sim as oscillator
 
     m, d = _artefacts(chunk.model_json, chunk.design_json)
     rows = []

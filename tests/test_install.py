@@ -98,6 +98,7 @@ def test_the_stages_are_imported_from_the_installed_wheel(installed: Path, tmp_p
     for pkg, path in zip(PACKAGES, r.stdout.split(), strict=True):
         assert Path(path).is_relative_to(site), f"{pkg} imported from {path}, not the installed wheel in {site}"
     assert (site / "underact" / "codegen" / "templates").is_dir(), "the wheel lacks the codegen templates"
+    assert list((site / "underact" / "kinds" / "lqr" / "templates").glob("*.in")), "no kinds' templates in the wheel"
     assert list((site / "underact" / "firmware").glob("*.c")), "the wheel lacks the firmware sources"
     assert (site / "underact" / "models" / "cart_pole.py").is_file(), "the wheel lacks the shipped example models"
     top = sorted({Path(line.split(",")[0]).parts[0] for dist in site.glob("underact-*.dist-info")

@@ -212,7 +212,8 @@ def test_integrator_values_are_the_runtimes(tmp_path: Path) -> None:
 
 def test_every_template_is_under_400_lines() -> None:
     """Issue 20's figure: templates keep what depends on the model, the rest is the runtime's (< 400 lines each)."""
-    paths = [*(ROOT / "codegen" / "templates").glob("*.in"), *(ROOT / "fmu" / "templates").glob("*.in")]
+    paths = [*(ROOT / "codegen" / "templates").glob("*.in"), *(ROOT / "fmu" / "templates").glob("*.in"),
+             *(ROOT / "kinds").glob("*/templates/*.in")]
     long = {p.name: n for p in paths if (n := len(p.read_text(encoding="utf-8").splitlines())) >= 400}
     assert not long, long
 

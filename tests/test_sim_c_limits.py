@@ -27,8 +27,8 @@ from pathlib import Path
 import pytest
 
 from underact.base import fmt
+from underact.kinds.oscillator import sim as osc_kind
 from underact.sim.batch import MAX_COUNT, REJECT_REASONS, BatchInputError, BatchSimulator, RunStatus
-from underact.sim.kinds import oscillator as osc_kind
 from underact.sim.kinds import state_feedback as sf_kind
 
 ROOT = Path(__file__).resolve().parent.parent

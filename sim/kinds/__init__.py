@@ -1,9 +1,9 @@
 """Controller kinds as plug-ins of the sim stage: each runs its closed loops and returns metrics.json's runs.
 
-``run(ctx: SimContext) -> dict`` per kind module; keyed by kind, never by model. A kind whose model studies
-add entries of their own to metrics.json (the oscillator kind) also defines ``run_document(ctx) -> dict``, which
-returns ``{"runs": …}`` and those entries; sim.run prefers it. The state-feedback kinds share
-:mod:`underact.sim.kinds.state_feedback`; the oscillator kind is :mod:`underact.sim.kinds.oscillator`.
+``run(ctx: SimContext) -> dict`` in each kind's sim part (``kinds/<kind>/sim.py``); keyed by kind, never by
+model. A kind whose model studies add entries of their own to metrics.json (the oscillator kind) also defines
+``run_document(ctx) -> dict``, which returns ``{"runs": …}`` and those entries; sim.run prefers it. The
+state-feedback kinds share :mod:`underact.sim.kinds.state_feedback`.
 """
 
 from __future__ import annotations
