@@ -102,7 +102,7 @@ class BatchSimulator:
             self.gain_layout = (("K", nu, len(design.kept)),)
         self.ne = len(self.errors)
         self.n_gains = sum(r * c for _, r, c in self.gain_layout)
-        self.laws = dict(kinds.module(design.kind).LAWS)
+        self.laws: dict[str, int] = dict(kinds.module(design.kind).LAWS)
         self.variants = tuple(g.label for g in design.variants)
         self.variant_Ts = tuple(float(g.Ts or 0.0) for g in design.variants)
         self.traj_cols = 1 + (2 * len(model.q) if self.constrained else 0) + nxx + self.ny + nu

@@ -7,7 +7,7 @@ report as ``REJECTED`` is refused first with the run, the field and the fix.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
@@ -21,10 +21,20 @@ from underact.sim.batch_types import (
     check_shape,
 )
 
-if TYPE_CHECKING:
-    from underact.sim.batch import BatchSimulator
-
 _Arr = np.ndarray
+
+
+class BatchSimulator(Protocol):
+    """What the checks read of a :class:`underact.sim.batch.BatchSimulator`: its sizes, designs and laws."""
+
+    param_names: tuple[str, ...]
+    nx: int
+    nu: int
+    n_gains: int
+    constrained: bool
+    laws: dict[str, int]
+    variants: tuple[str, ...]
+    variant_Ts: tuple[float, ...]
 
 
 def effective_Ts(sim: BatchSimulator, runs: RunArrays) -> _Arr:

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from underact.base import fmt
+from underact.base import fmt, kinds
 from underact.codegen.artefacts import DesignArtefact, ModelArtefact, load_design_for, load_model
 from underact.derive import registry
 from underact.sim import metrics as sim_metrics
@@ -100,9 +100,8 @@ def _state_feedback(chunk: Chunk) -> list[dict[str, Any]]:
 
 
 def _oscillator(chunk: Chunk) -> list[dict[str, Any]]:
-    from underact.kinds.oscillator import sim as oscillator
-
     m, d = _artefacts(chunk.model_json, chunk.design_json)
+    oscillator = kinds.part(d.kind, "sim")  # the kind's sim part: its driver's runs and metrics
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         csv = Path(tmp) / "run.csv"
