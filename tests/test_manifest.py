@@ -66,10 +66,16 @@ def test_manifest_matches_the_compiled_c(name: str, tmp_path: Path) -> None:
         for fld in s.fields:
             assert int(got[f"{s.name}.{fld.name}"]) == getattr(typ, fld.name).offset, (s.name, fld.name)
     make(folder, tmp_path / "b", BuildConfig(), str(tmp_path / "b" / f"lib{name}.a"))
-    objs = sorted(str(p) for p in (tmp_path / "b").glob("*.o") if not p.name.endswith("_sim.o"))
-    out = subprocess.run(["nm", "-g", "--defined-only", *objs], check=True, capture_output=True, text=True).stdout
-    exported = {ln.split()[-1] for ln in out.splitlines() if ln.count(" ") >= 2 and ln.split()[-2] == "T"}
-    assert exported == set(m.functions)
+    objs = sorted(p for p in (tmp_path / "b").glob("*.o") if not p.name.endswith("_sim.o"))
+
+    def exported(files: list[Path]) -> set[str]:
+        out = subprocess.run(["nm", "-g", "--defined-only", *map(str, files)], check=True, capture_output=True,
+                             text=True).stdout
+        return {ln.split()[-1] for ln in out.splitlines() if ln.count(" ") >= 2 and ln.split()[-2] == "T"}
+
+    runtime = [p for p in objs if p.name.startswith("ua_")]
+    assert runtime and exported([p for p in objs if p not in runtime]) == set(m.functions)
+    assert all(f.startswith("ua_") for f in exported(runtime))  # the shared C runtime's own API (ua_runtime.h)
 
 
 @pytest.mark.parametrize("name", MODELS)

@@ -11,9 +11,10 @@ import pytest
 
 from underact.derive import registry
 from underact.derive.spec import Controller
+from underact.kinds.oscillator import design as kind
 from underact.synth.errors import SynthError
 from underact.synth.load import PlantModel, load
-from underact.synth.oscillator import harmonic, kind
+from underact.synth.oscillator import harmonic
 
 entrainment = registry.submodule("swing", "entrainment")
 eq15 = registry.submodule("swing", "eq15")
