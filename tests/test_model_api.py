@@ -35,3 +35,25 @@ def test_the_models_using_it_keep_their_weights(name: str, limit: str) -> None:
     assert c.Q == tuple((1.0 / a) ** 2 for a in values)
     assert c.R == (1.0 / getattr(mod, limit) ** 2,)
     assert all(math.isfinite(q) and q > 0 for q in c.Q)  # type: ignore[arg-type]
+
+
+def test_the_public_api_lists_each_name_once_and_resolves_it() -> None:
+    """``underact``'s three lists (the lazy table, ``__all__``, the names for type checkers) name the same objects."""
+    import ast
+    import importlib
+    from pathlib import Path
+
+    exports = underact._EXPORTS
+    assert sorted(underact.__all__) == sorted(exports) and len(set(underact.__all__)) == len(underact.__all__)
+    tree = ast.parse(Path(underact.__file__).read_text(encoding="utf-8"))
+    typed = {(node.module, a.asname or a.name) for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)
+             for a in node.names if node.module and node.module.startswith("underact.")}
+    typed_names = {n for _, n in typed}
+    assert typed_names == set(exports), typed_names ^ set(exports)
+    for name, where in exports.items():
+        module = importlib.import_module(where)
+        expected = module if where.rpartition(".")[2] == name else getattr(module, name)
+        assert getattr(underact, name) is expected, name
+        assert (where, name) in typed or (where.rpartition(".")[0], name) in typed, (where, name)
+    with pytest.raises(AttributeError, match="no attribute 'Nonesuch'"):
+        underact.Nonesuch  # noqa: B018

@@ -20,7 +20,7 @@ from underact.codegen.printer import real_literal
 
 #: The laws of this kind: name on the driver's command line → C law number.
 #: This kind's package: its templates are in its folder's templates/.
-PACKAGE = __package__ or "underact.kinds.lq_servo"
+PACKAGE = "underact.kinds.lq_servo"
 LAWS = kinds.get("lq_servo").laws
 
 

@@ -18,7 +18,7 @@ from underact.codegen.layout import HeaderLayout
 from underact.codegen.printer import real_literal
 
 #: This kind's package: its templates are in its folder's templates/.
-PACKAGE = __package__ or "underact.kinds.lqr"
+PACKAGE = "underact.kinds.lqr"
 LAWS = kinds.get("lqr").laws
 
 

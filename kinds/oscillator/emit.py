@@ -47,7 +47,7 @@ OPEN_LOOP = ("OPEN_LOOP", 0)
 
 #: The laws of the kind, name → C number, the default first (kinds/oscillator/design.py LAWS, in design.json).
 #: This kind's package: its templates are in its folder's templates/.
-PACKAGE = __package__ or "underact.kinds.oscillator"
+PACKAGE = "underact.kinds.oscillator"
 LAWS = kinds.get("oscillator").laws
 
 
